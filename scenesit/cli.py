@@ -1,0 +1,140 @@
+"""The ``scenesit`` command line: parse arguments, call the library, report.
+
+Thin on purpose: each verb's handler calls one library function (``pipeline`` for the
+multi-stage verbs). Any ``ScenesitError`` becomes one line on stderr and exit status 2.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Callable, Sequence
+
+from scenesit.errors import ScenesitError
+
+_Handler = Callable[[argparse.Namespace], int | None]
+
+
+def _parse_floats(text: str, n: int, name: str) -> list[float]:
+    """Parse 'a,b,c' into n floats, or raise a user error naming the argument."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != n:
+        raise ScenesitError(f"{name} should be {n} comma-separated numbers: got {text!r}")
+    return values
+
+
+def _parse_size(text: str) -> tuple[int, int]:
+    """Parse 'WxH' into positive ints, or raise a user error."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ScenesitError(f"--size should be WIDTHxHEIGHT in pixels, e.g. 640x480: got {text!r}") from None
+    if w <= 0 or h <= 0:
+        raise ScenesitError(f"--size should be positive: got {text!r}")
+    return w, h
+
+
+# --- verbs -------------------------------------------------------------------------------
+# Each verb: _add_<verb>(subparsers) builds its parser, _cmd_<verb>(args) runs it.
+
+
+def _add_make_room(sub) -> None:
+    p = sub.add_parser("make-room", help="procedural room + simulated scan + truth.json")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the room")
+    p.add_argument("--out", required=True, help="output folder (scan.ply, room.ply, truth.json)")
+    p.set_defaults(func=_cmd_make_room)
+
+
+def _cmd_make_room(args: argparse.Namespace) -> int:
+    raise ScenesitError("make-room is not built yet")
+
+
+def _add_reconstruct(sub) -> None:
+    p = sub.add_parser("reconstruct", help="clean, align to gravity and mesh a scan")
+    p.add_argument("scan", help="scan file (.ply .pcd .xyz .txt .npz .npy .obj .glb)")
+    p.add_argument("--out", required=True, help="output mesh (.ply)")
+    p.set_defaults(func=_cmd_reconstruct)
+
+
+def _cmd_reconstruct(args: argparse.Namespace) -> int:
+    raise ScenesitError("reconstruct is not built yet")
+
+
+def _add_detect_seats(sub) -> None:
+    p = sub.add_parser("detect-seats", help="find every place a person can sit")
+    p.add_argument("scan", help="scan or mesh file")
+    p.add_argument("--json", action="store_true", help="print the seats JSON document")
+    p.set_defaults(func=_cmd_detect_seats)
+
+
+def _cmd_detect_seats(args: argparse.Namespace) -> int:
+    raise ScenesitError("detect-seats is not built yet")
+
+
+def _add_build_scene(sub) -> None:
+    p = sub.add_parser("build-scene", help="assemble a MuJoCo scene from a scan or mesh")
+    p.add_argument("scan", help="scan or mesh file")
+    p.add_argument("--out", required=True, help="output folder (scene.xml, meshes/, seats.json)")
+    p.set_defaults(func=_cmd_build_scene)
+
+
+def _cmd_build_scene(args: argparse.Namespace) -> int:
+    raise ScenesitError("build-scene is not built yet")
+
+
+def _add_play_clip(sub) -> None:
+    p = sub.add_parser("play-clip", help="play a reference clip (or a BVH) kinematically")
+    p.add_argument("clip", help="walk, left-turn, right-turn, sit, or FILE.bvh")
+    p.add_argument("--scene", help="scene folder from build-scene (default: empty floor)")
+    p.add_argument("--out", required=True, help="run folder to write")
+    p.set_defaults(func=_cmd_play_clip)
+
+
+def _cmd_play_clip(args: argparse.Namespace) -> int:
+    raise ScenesitError("play-clip is not built yet")
+
+
+def _add_render(sub) -> None:
+    p = sub.add_parser("render", help="render a run folder to mp4")
+    p.add_argument("run", help="run folder (scene.xml + trajectory.npz)")
+    p.add_argument("--out", required=True, help="output video (.mp4)")
+    p.add_argument("--size", default="640x480", help="WIDTHxHEIGHT in pixels")
+    p.add_argument("--fps", type=int, default=30, help="video frames per second")
+    p.set_defaults(func=_cmd_render)
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    raise ScenesitError("render is not built yet")
+
+
+_VERBS = (_add_make_room, _add_reconstruct, _add_detect_seats, _add_build_scene,
+          _add_play_clip, _add_render)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every verb."""
+    parser = argparse.ArgumentParser(
+        prog="scenesit", description="scene-aware living-space simulation: scan -> scene -> seated humans")
+    sub = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
+    for add in _VERBS:
+        add(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``scenesit`` console script; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ScenesitError as exc:
+        print(f"scenesit {args.verb}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"scenesit {args.verb}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,55 @@
+"""Package-wide conventions, in one place.
+
+- Units: SI. Lengths in metres, angles in radians (degrees only where a name says ``_deg``),
+  time in seconds, mass in kilograms.
+- World frame: +Z up, the floor is the plane z = 0. Every stage after ``reconstruct`` works
+  in it.
+- Humanoid heading frame: origin under the pelvis on the floor, +X the pelvis's facing
+  direction projected on the floor, +Z up.
+- Quaternions: (w, x, y, z), as MuJoCo stores them (scipy's ``Rotation`` uses x, y, z, w:
+  convert at the boundary).
+- Transforms: 4x4 homogeneous float64 matrices, affine, applied to column vectors:
+  ``p_world = T[:3, :3] @ p_input + T[:3, 3]``.
+- Physics runs at 240 Hz, subtask controllers at 60 Hz, the meta controller at 2 Hz.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+UP = np.array([0.0, 0.0, 1.0])
+"""(3,) float64: the world up axis."""
+
+PHYSICS_HZ = 240
+CONTROL_HZ = 60
+META_HZ = 2
+SIM_DT = 1.0 / PHYSICS_HZ
+"""Physics timestep, in seconds."""
+CTRL_DT = 1.0 / CONTROL_HZ
+"""Subtask-controller timestep, in seconds."""
+
+SEAT_KINDS = ("chair", "stool", "sofa", "bench", "other")
+"""Kinds a seat (and its object) may have."""
+
+PLACE_WIDTH = 0.55
+"""Width of one sitting place on a sofa or bench, in metres."""
+
+
+def apply_transform(points: np.ndarray, transform: np.ndarray) -> np.ndarray:
+    """Apply an affine 4x4 transform to points.
+
+    Args:
+        points: (n, 3) float, in the transform's source frame.
+        transform: (4, 4) float, homogeneous, affine.
+
+    Returns:
+        (n, 3) float64 points in the target frame.
+    """
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    transform = np.asarray(transform, dtype=np.float64)
+    return points @ transform[:3, :3].T + transform[:3, 3]
+
+
+def yaw_rotation(yaw: float) -> np.ndarray:
+    """(3, 3) float64 rotation about +Z by ``yaw`` radians."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
