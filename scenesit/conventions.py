@@ -53,3 +53,24 @@ def yaw_rotation(yaw: float) -> np.ndarray:
     """(3, 3) float64 rotation about +Z by ``yaw`` radians."""
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def n_places(width: float) -> int:
+    """Number of sitting places along a seat of ``width`` metres (sofas, benches).
+
+    One place per about ``PLACE_WIDTH`` of width, at least one; chairs and stools are one place.
+    """
+    return max(1, int(round(float(width) / PLACE_WIDTH)))
+
+
+# Contact filtering (MuJoCo collides two geoms when contype1 & conaffinity2 or contype2 & conaffinity1).
+# Static world (floor, walls, static furniture) never collides with itself; humanoid geoms collide with
+# the world and with dynamic furniture but not with themselves; dynamic furniture collides with both.
+CONTACT_WORLD = (1, 0)
+"""(contype, conaffinity) of static world geoms: floor, walls, static furniture."""
+CONTACT_HUMAN = (2, 1)
+"""(contype, conaffinity) of humanoid geoms."""
+CONTACT_DYNAMIC = (1, 1)
+"""(contype, conaffinity) of free-body (dynamic) furniture."""
+CONTACT_NONE = (0, 0)
+"""(contype, conaffinity) of visual-only geoms."""
