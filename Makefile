@@ -14,8 +14,13 @@ $(STAMP): pyproject.toml scripts/setup.sh
 	bash scripts/setup.sh
 	touch $(STAMP)
 
+# Until the trained controllers land, the demo builds the default room's scene, plays the
+# authored sit clip in it kinematically and renders the video.
 demo: setup
-	$(BIN)/scenesit demo --out runs/demo
+	$(BIN)/scenesit build-scene scenes/default/scan.ply --out runs/demo/scene
+	$(BIN)/scenesit play-clip sit --scene runs/demo/scene --out runs/demo/sit
+	$(BIN)/scenesit render runs/demo/sit --out runs/demo/sit.mp4
+	@echo "demo: video at runs/demo/sit.mp4, scene at runs/demo/scene/scene.xml"
 
 test: setup
 	$(BIN)/python -m pytest -q -m "not slow"
