@@ -44,11 +44,19 @@ def _add_make_room(sub) -> None:
     p = sub.add_parser("make-room", help="procedural room + simulated scan + truth.json")
     p.add_argument("--seed", type=int, default=0, help="random seed of the room")
     p.add_argument("--out", required=True, help="output folder (scan.ply, room.ply, truth.json)")
+    p.add_argument("--points", type=int, default=300_000, help="scan points (default 300000)")
     p.set_defaults(func=_cmd_make_room)
 
 
 def _cmd_make_room(args: argparse.Namespace) -> int:
-    raise ScenesitError("make-room is not built yet")
+    from scenesit.schema import SeatsDocument
+    from scenesit.synth import make_room
+
+    out = make_room(args.seed, args.out, n_points=args.points)
+    truth = SeatsDocument.load(out / "truth.json")
+    print(f"{out}: scan.ply ({args.points} points), room.ply, truth.json "
+          f"({len(truth.seats)} seats on {len({s.object_id for s in truth.seats})} objects)")
+    return 0
 
 
 def _add_reconstruct(sub) -> None:
@@ -97,16 +105,44 @@ def _cmd_play_clip(args: argparse.Namespace) -> int:
 
 
 def _add_render(sub) -> None:
-    p = sub.add_parser("render", help="render a run folder to mp4")
-    p.add_argument("run", help="run folder (scene.xml + trajectory.npz)")
-    p.add_argument("--out", required=True, help="output video (.mp4)")
-    p.add_argument("--size", default="640x480", help="WIDTHxHEIGHT in pixels")
-    p.add_argument("--fps", type=int, default=30, help="video frames per second")
+    p = sub.add_parser("render", help="render a run folder to mp4 (+ thumbnail and contact sheet PNGs)")
+    p.add_argument("run", help="run folder (scene.xml + trajectory.npz, optional seats.json)")
+    p.add_argument("--out", required=True, help="output video (.mp4, H.264 yuv420p)")
+    p.add_argument("--camera", default="auto", choices=("auto", "fixed", "orbit", "follow"),
+                   help="auto/fixed: one view framing the action; orbit: circle it; follow: track the first pelvis")
+    p.add_argument("--eye", help="camera position X,Y,Z in metres (world frame)")
+    p.add_argument("--target", help="point the camera looks at X,Y,Z in metres (world frame)")
+    p.add_argument("--size", default="640x480", help="WIDTHxHEIGHT in pixels, both even")
+    p.add_argument("--fps", type=float, default=30.0, help="video frames per second")
+    p.add_argument("--thumbnail", help="thumbnail PNG (default: beside the video, NAME.png)")
+    p.add_argument("--contact-sheet", help="contact sheet PNG (default: beside the video, NAME_sheet.png)")
+    p.add_argument("--no-stills", action="store_true", help="write the video only")
+    p.add_argument("--backend", help="headless GL backend: auto (EGL, then OSMesa), egl, osmesa")
+    p.add_argument("--json", action="store_true", help="print what was written as JSON")
     p.set_defaults(func=_cmd_render)
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    raise ScenesitError("render is not built yet")
+    import json
+
+    from scenesit.render import render_run
+
+    eye = _parse_floats(args.eye, 3, "--eye") if args.eye else None
+    target = _parse_floats(args.target, 3, "--target") if args.target else None
+    result = render_run(args.run, args.out, camera=args.camera, size=_parse_size(args.size), fps=args.fps,
+                        eye=eye, target=target, thumbnail=args.thumbnail, sheet=args.contact_sheet,
+                        stills=not args.no_stills, progress=sys.stderr.isatty() and not args.json,
+                        backend=args.backend)
+    written = [p for p in (result.video, result.thumbnail, result.contact_sheet) if p is not None]
+    if args.json:
+        print(json.dumps({"video": str(result.video), "thumbnail": str(result.thumbnail or ""),
+                          "contact_sheet": str(result.contact_sheet or ""), "frames": result.frames,
+                          "size": list(result.size), "fps": result.fps, "wall_s": round(result.wall_s, 3),
+                          "render_fps": round(result.render_fps, 2)}))
+    else:
+        print(f"wrote {', '.join(map(str, written))}: {result.frames} frames {result.size[0]}x{result.size[1]} "
+              f"at {result.fps:g} fps ({result.render_fps:.1f} frames/s rendered)")
+    return 0
 
 
 _VERBS = (_add_make_room, _add_reconstruct, _add_detect_seats, _add_build_scene,

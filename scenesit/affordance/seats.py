@@ -1,0 +1,178 @@
+"""Seat detection: from a scan (or mesh) to the places where a person can sit.
+
+``detect`` segments the furniture (``segment.py``), finds each object's seat regions
+(``surfaces.py``), and turns each region into one ``Seat`` per place: chairs and stools
+one, sofas and benches ``n_places(width)`` equal places along their width. A seat faces
+away from its backrest; a stool faces the center of the room's floor rectangle, a
+backless bench the side of its long axis that points more toward it.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from scenesit.affordance.segment import ObjectSegment, SegmentParams, segment_and_analyze
+from scenesit.affordance.surfaces import SeatRegion, _rectangle
+from scenesit.conventions import apply_transform
+from scenesit.errors import InputError
+from scenesit.schema import SceneObject, Seat, SeatsDocument
+
+
+@dataclass(frozen=True)
+class SeatParams:
+    """Seat detection settings."""
+
+    mesh_samples: int = 200_000  # points sampled on a mesh's surface (area-weighted)
+    mesh_seed: int = 0  # seed of that sampling, so results are reproducible
+    segment: SegmentParams = field(default_factory=SegmentParams)
+
+
+@dataclass
+class Detection:
+    """Everything ``detect`` found in one scan.
+
+    Attributes:
+        seats: one per place, ids 0..k-1.
+        objects: every furniture instance (the seats' ``object_id`` refers to them).
+        segments: the instances' points (same ids as ``objects``).
+        floor_idx: (k,) int64, indices of floor points in ``world.points``.
+        wall_idx: (k,) int64, indices of walls, ceiling and other structure.
+        world: the scan that was segmented (for a mesh input: its surface samples).
+    """
+
+    seats: list[Seat]
+    objects: list[SceneObject]
+    segments: list[ObjectSegment]
+    floor_idx: np.ndarray
+    wall_idx: np.ndarray
+    world: object
+
+
+def detect(world, params: SeatParams = SeatParams()) -> Detection:
+    """Segment a world-frame scan and detect its seats.
+
+    Args:
+        world: a ``WorldScan``: ``points`` (n, 3) float64, world frame (metres, +Z up, floor
+            z = 0), ``normals`` (n, 3) or None, ``faces`` (m, 3) int or None (a mesh: its
+            surface is sampled first), ``input_to_world`` (4, 4) affine.
+        params: settings.
+
+    Returns:
+        The detection; ``seats`` is empty when the room has none.
+
+    Raises:
+        InputError: the scan has no points.
+    """
+    world = _as_point_scan(world, params)
+    if len(world.points) == 0:
+        raise InputError("the scan has no points")
+    seg = segment_and_analyze(world, params.segment)
+    points = np.asarray(world.points, dtype=np.float64)
+    room_xy = _room_center(points, seg.floor_idx, seg.wall_idx)
+    to_input = np.linalg.inv(np.asarray(world.input_to_world, dtype=np.float64))
+    seats: list[Seat] = []
+    for segment, analysis in zip(seg.segments, seg.analyses):
+        for region in analysis.seats:
+            for center, forward, size in _places(region, room_xy):
+                seats.append(Seat(id=len(seats), object_id=segment.id, kind=region.kind, center=center,
+                                  forward=forward, size=size, height=float(center[2]),
+                                  has_backrest=region.backrest_dir is not None,
+                                  confidence=region.confidence,
+                                  center_input=apply_transform(center, to_input)[0]))
+    objects = [SceneObject(id=s.id, kind=s.kind, bbox_min=s.bbox_min, bbox_max=s.bbox_max,
+                           points=len(s.point_indices)) for s in seg.segments]
+    return Detection(seats=seats, objects=objects, segments=seg.segments, floor_idx=seg.floor_idx,
+                     wall_idx=seg.wall_idx, world=world)
+
+
+def detect_seats(scan_or_mesh, *, up: str | None = None, units: str | None = None) -> list[Seat]:
+    """Every place a person can sit in a scan or mesh.
+
+    Args:
+        scan_or_mesh: a file path (any format ``scenesit.reconstruct.prepare`` reads) or a
+            ``WorldScan`` already in the world frame.
+        up: the input's up axis (e.g. "y", "+z"), None to detect it (files only).
+        units: the input's length unit (m, cm, mm), None to detect it (files only).
+
+    Returns:
+        The seats (world frame, ``center_input`` in the input's frame); [] when none.
+    """
+    if isinstance(scan_or_mesh, (str, os.PathLike)):
+        from scenesit.reconstruct import prepare
+
+        world = prepare(scan_or_mesh, up=up, units=units)
+    else:
+        world = scan_or_mesh
+    return detect(world).seats
+
+
+def seats_document(detection: Detection, input_name: str) -> SeatsDocument:
+    """The seats JSON document of a detection.
+
+    Args:
+        detection: from ``detect``.
+        input_name: the input file name, as given by the user.
+    """
+    return SeatsDocument(input=str(input_name),
+                         input_to_world=np.asarray(detection.world.input_to_world, dtype=np.float64),
+                         seats=list(detection.seats), objects=list(detection.objects))
+
+
+def _as_point_scan(world, params: SeatParams):
+    """The scan itself, or for a mesh its area-weighted surface samples with face normals."""
+    faces = getattr(world, "faces", None)
+    if faces is None or len(faces) == 0:
+        return world
+    import trimesh
+
+    mesh = trimesh.Trimesh(vertices=np.asarray(world.points, dtype=np.float64),
+                           faces=np.asarray(faces, dtype=np.int64), process=False)
+    if mesh.area <= 0:
+        raise InputError("the mesh has no surface area (all faces are degenerate)")
+    points, face_idx = trimesh.sample.sample_surface(mesh, params.mesh_samples, seed=params.mesh_seed)
+    return dataclasses.replace(world, points=np.asarray(points, dtype=np.float64),
+                               normals=np.asarray(mesh.face_normals[face_idx], dtype=np.float64),
+                               colors=None, faces=None)
+
+
+def _room_center(points: np.ndarray, floor_idx: np.ndarray, wall_idx: np.ndarray) -> np.ndarray:
+    """(2,) world xy of the center of the floor rectangle, from the floor and wall points.
+
+    The rectangle is the minimum-area rectangle of their footprint (so a room turned about
+    +Z still gets its own rectangle); without floor or walls, the bounding box of all points.
+    """
+    idx = np.concatenate([floor_idx, wall_idx])
+    xy = points[idx, :2] if len(idx) >= 10 else points[:, :2]
+    try:
+        hull = xy[ConvexHull(xy).vertices]
+    except (QhullError, ValueError):
+        return 0.5 * (xy.min(axis=0) + xy.max(axis=0))
+    center, _, _ = _rectangle(hull)
+    return center
+
+
+def _places(region: SeatRegion, room_xy: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """(center (3,), forward (3,), size (2,)) of each place of a seat region."""
+    c = region.center
+    if region.backrest_dir is not None:
+        fwd = -region.backrest_dir
+    elif region.kind == "stool":
+        fwd = room_xy - c[:2]
+        if np.linalg.norm(fwd) < 1e-6:
+            fwd = np.array([1.0, 0.0])
+    else:
+        normal = np.array([-region.width_axis[1], region.width_axis[0]])
+        fwd = normal if normal @ (room_xy - c[:2]) >= 0 else -normal
+    forward = np.array([fwd[0], fwd[1], 0.0]) / np.linalg.norm(fwd)
+    n = region.places
+    step = region.width / n
+    out = []
+    for i in range(n):
+        offset = (-0.5 * region.width + (i + 0.5) * step) * region.width_axis
+        center = np.array([c[0] + offset[0], c[1] + offset[1], c[2]])
+        out.append((center, forward, np.array([step, region.depth])))
+    return out

@@ -1,0 +1,297 @@
+"""Split a world-frame scan into floor, structure (walls, ceiling) and furniture instances.
+
+Floor: points below a thin band above z = 0 (the band grows with the floor's noise).
+Walls and ceiling: large vertical planes found by RANSAC on a voxel-downsampled cloud (and
+a dense wide layer above head height); only points within a few centimetres of such a plane, inside its
+extent, are removed, so a sofa standing against a wall keeps its front and seat.
+Furniture: 3-D connected components of a voxel occupancy grid of what is left (furniture
+stands on the floor and is separated from its neighbours by air); small fragments (leg
+tips, sparse edges) are attached to the nearest instance.
+
+Everything is in the world frame (metres, +Z up, floor z = 0).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+
+from scenesit.affordance.surfaces import ObjectAnalysis, Occupancy, SurfaceParams, analyze_object
+
+_MAX_GRID_VOXELS = 40_000_000  # a larger clustering grid means stray far-away points: coarsen
+
+
+@dataclass(frozen=True)
+class SegmentParams:
+    """Segmentation thresholds (lengths in metres)."""
+
+    floor_band: float = 0.02  # points below this height are floor (at least)
+    floor_band_max: float = 0.05  # the band never grows beyond this, whatever the noise
+    plane_voxel: float = 0.05  # downsampling voxel for plane finding
+    plane_dist: float = 0.03  # RANSAC inlier distance, and the structure band around a plane
+    max_planes: int = 12  # planes tried (walls and furniture faces alike)
+    min_plane_voxels: int = 150  # a plane with fewer downsampled inliers ends the search
+    wall_min_length: float = 1.0  # a wall is at least this long ...
+    wall_min_height: float = 1.2  # ... and this tall
+    wall_min_coverage: float = 0.3  # fraction of its (length x height) extent holding points
+    wall_max_behind: float = 0.03  # fraction of the other points allowed on its far side
+    ceiling_min_z: float = 1.8  # a ceiling is a horizontal plane above this
+    voxel: float = 0.04  # clustering voxel
+    attach_voxels: int = 3  # fragments within this many voxels join the nearest instance
+    min_points: int = 80  # smaller instances (after attaching) are dropped as noise
+    normal_knn: int = 20  # neighbours for normal estimation when the scan has none
+    surface: SurfaceParams = field(default_factory=SurfaceParams)
+
+
+@dataclass
+class ObjectSegment:
+    """One furniture instance of a scan.
+
+    Attributes:
+        id: object id (also the seats' ``object_id``).
+        kind: chair, stool, sofa, bench, table, shelf or other.
+        point_indices: (k,) int64, indices into the points of the scan that was segmented
+            (``Detection.world.points``).
+        bbox_min, bbox_max: (3,) float64, world frame, metres: axis-aligned bounds.
+    """
+
+    id: int
+    kind: str
+    point_indices: np.ndarray
+    bbox_min: np.ndarray
+    bbox_max: np.ndarray
+
+
+@dataclass
+class _Segmentation:
+    segments: list[ObjectSegment]
+    analyses: list[ObjectAnalysis]
+    floor_idx: np.ndarray
+    wall_idx: np.ndarray
+
+
+def segment_objects(world, params: SegmentParams = SegmentParams()
+                    ) -> tuple[list[ObjectSegment], np.ndarray, np.ndarray]:
+    """Segment the furniture standing on the floor into instances.
+
+    Args:
+        world: a ``WorldScan`` (``points`` (n, 3) float64 world frame, metres; ``normals``
+            (n, 3) or None). Meshes should be surface-sampled first (``detect`` does it).
+        params: thresholds.
+
+    Returns:
+        (segments, floor_idx, wall_idx): the instances, with their kinds; (k,) int64 indices
+        of the floor points; (k,) int64 indices of walls, ceiling and other structure.
+    """
+    seg = segment_and_analyze(world, params)
+    return seg.segments, seg.floor_idx, seg.wall_idx
+
+
+def segment_and_analyze(world, params: SegmentParams = SegmentParams()) -> _Segmentation:
+    """``segment_objects`` plus each instance's surface analysis (used by ``detect``)."""
+    points = np.ascontiguousarray(world.points, dtype=np.float64).reshape(-1, 3)
+    floor = points[:, 2] < _floor_band(points, params)
+    wall = np.zeros(len(points), dtype=bool)
+    wall[~floor] = _structure_mask(points[~floor], params)
+    rest = np.flatnonzero(~floor & ~wall)
+    labels, occupancy = _cluster(points[rest], params)
+    normals = _normals(world, points, rest, params)
+    segments, analyses = [], []
+    order = _instance_order(points[rest], labels)
+    for new_id, lab in enumerate(order):
+        idx = rest[labels == lab]
+        analysis = analyze_object(points[idx], normals[idx], occupancy, params.surface)
+        segments.append(ObjectSegment(id=new_id, kind=analysis.kind, point_indices=idx.astype(np.int64),
+                                      bbox_min=points[idx].min(axis=0), bbox_max=points[idx].max(axis=0)))
+        analyses.append(analysis)
+    return _Segmentation(segments, analyses, np.flatnonzero(floor).astype(np.int64),
+                         np.flatnonzero(wall).astype(np.int64))
+
+
+def _floor_band(points: np.ndarray, p: SegmentParams) -> float:
+    """Height below which points are floor: 3 sigma of the floor's noise, within limits."""
+    near = points[np.abs(points[:, 2]) < p.floor_band_max, 2]
+    if len(near) < 100:
+        return p.floor_band
+    sigma = 1.4826 * float(np.median(np.abs(near - np.median(near))))
+    return float(np.clip(3.0 * sigma, p.floor_band, p.floor_band_max))
+
+
+def _structure_mask(points: np.ndarray, p: SegmentParams) -> np.ndarray:
+    """(n,) bool: points on walls (large vertical planes) or the ceiling."""
+    mask = np.zeros(len(points), dtype=bool)
+    if len(points) < p.min_plane_voxels:
+        return mask
+    keys = np.floor(points / p.plane_voxel).astype(np.int64)
+    _, first = np.unique(keys, axis=0, return_index=True)
+    pool = points[first]
+    rng = np.random.default_rng(0)  # RANSAC draws: fixed, so a scan always segments the same way
+    for _ in range(p.max_planes):
+        if len(pool) < p.min_plane_voxels:
+            break
+        normal, offset, inliers = _vertical_plane(pool, rng, p)
+        if len(inliers) < p.min_plane_voxels:
+            break
+        if _is_wall(pool, inliers, normal, offset, p):
+            mask |= _plane_band(points, pool[inliers], normal, offset, p)
+        pool = np.delete(pool, inliers, axis=0)
+    return mask | _ceiling_mask(points, p)
+
+
+def _vertical_plane(pool: np.ndarray, rng: np.random.Generator, p: SegmentParams,
+                    n_hypotheses: int = 400) -> tuple[np.ndarray, float, np.ndarray]:
+    """Best vertical plane through the pool (RANSAC on xy lines, then a least-squares refit).
+
+    Returns:
+        normal (3,) unit horizontal, offset (the plane is ``x . normal + offset = 0``), and
+        (k,) int64 inlier indices into ``pool``.
+    """
+    xy = pool[:, :2]
+    pairs = rng.integers(0, len(xy), size=(n_hypotheses, 2))
+    d = xy[pairs[:, 1]] - xy[pairs[:, 0]]
+    length = np.linalg.norm(d, axis=1)
+    ok = length > 0.3  # short baselines give poorly defined lines
+    if not np.any(ok):
+        return np.array([1.0, 0.0, 0.0]), 0.0, np.zeros(0, dtype=np.int64)
+    n2 = np.column_stack([-d[ok, 1], d[ok, 0]]) / length[ok, None]
+    off = -np.sum(n2 * xy[pairs[ok, 0]], axis=1)
+    best, best_count = 0, -1
+    for start in range(0, len(n2), 64):  # chunks keep the distance matrix small
+        counts = np.count_nonzero(np.abs(xy @ n2[start:start + 64].T + off[start:start + 64]) < p.plane_dist,
+                                  axis=0)
+        i = int(np.argmax(counts))
+        if counts[i] > best_count:
+            best, best_count = start + i, int(counts[i])
+    inliers = np.flatnonzero(np.abs(xy @ n2[best] + off[best]) < p.plane_dist)
+    # Refit: the line through the inliers' centroid along their main direction.
+    mean = xy[inliers].mean(axis=0)
+    _, _, vt = np.linalg.svd(xy[inliers] - mean, full_matrices=False)
+    n_fit = np.array([-vt[0, 1], vt[0, 0]])
+    inliers = np.flatnonzero(np.abs((xy - mean) @ n_fit) < p.plane_dist)
+    return np.array([n_fit[0], n_fit[1], 0.0]), float(-n_fit @ mean), inliers
+
+
+def _plane_axes(normal: np.ndarray) -> np.ndarray:
+    """(2, 3): horizontal and vertical unit axes spanning a vertical plane."""
+    along = np.cross([0.0, 0.0, 1.0], normal)
+    along /= np.linalg.norm(along)
+    return np.array([along, [0.0, 0.0, 1.0]])
+
+
+def _is_wall(pool: np.ndarray, inliers: np.ndarray, normal: np.ndarray, offset: float,
+             p: SegmentParams) -> bool:
+    """Whether a vertical plane is a wall: long, tall, densely covered, and a boundary.
+
+    A plane through several pieces of furniture can be long and tall too; but its inliers
+    cover little of its extent, and it has points on both sides. A wall has the room on one
+    side only.
+    """
+    loc = pool[inliers] @ _plane_axes(normal).T
+    lo, hi = np.percentile(loc, [1, 99], axis=0)
+    ext = hi - lo
+    if ext[0] < p.wall_min_length or ext[1] < p.wall_min_height:
+        return False
+    cells = np.unique(np.floor((loc - lo) / p.plane_voxel).astype(np.int64), axis=0)
+    coverage = len(cells) / max(1.0, np.prod(np.ceil(ext / p.plane_voxel) + 1))
+    side = pool @ normal + offset
+    far = np.abs(side) > p.plane_dist + p.plane_voxel
+    minority = min(np.count_nonzero(far & (side > 0)), np.count_nonzero(far & (side < 0)))
+    return bool(coverage >= p.wall_min_coverage and minority <= p.wall_max_behind * np.count_nonzero(far))
+
+
+def _plane_band(points: np.ndarray, inliers: np.ndarray, normal: np.ndarray, offset: float,
+                p: SegmentParams) -> np.ndarray:
+    """(n,) bool: points near the plane and within the inliers' extent on it."""
+    near = np.abs(points @ normal + offset) < p.plane_dist
+    axes = _plane_axes(normal)
+    loc_in = inliers @ axes.T
+    lo, hi = loc_in.min(axis=0) - p.plane_voxel, loc_in.max(axis=0) + p.plane_voxel
+    loc = points[near] @ axes.T
+    inside = np.all((loc >= lo) & (loc <= hi), axis=1)
+    out = np.zeros(len(points), dtype=bool)
+    out[np.flatnonzero(near)[inside]] = True
+    return out
+
+
+def _ceiling_mask(points: np.ndarray, p: SegmentParams) -> np.ndarray:
+    """(n,) bool: points on (or above) a wide horizontal layer above ``ceiling_min_z``."""
+    high = points[:, 2] > p.ceiling_min_z
+    if np.count_nonzero(high) < p.min_plane_voxels:
+        return np.zeros(len(points), dtype=bool)
+    z = points[high, 2]
+    edges = np.arange(p.ceiling_min_z, z.max() + 2 * p.plane_dist, p.plane_dist)
+    counts = np.histogram(z, edges)[0]
+    for i in np.argsort(-counts):  # densest layer first
+        layer = points[high][(z >= edges[i] - p.plane_dist) & (z < edges[i + 1] + p.plane_dist)]
+        ext = np.percentile(layer[:, :2], 99, axis=0) - np.percentile(layer[:, :2], 1, axis=0)
+        if len(layer) >= p.min_plane_voxels and ext.min() >= p.wall_min_length:
+            return points[:, 2] > edges[i] - p.plane_dist
+        break
+    return np.zeros(len(points), dtype=bool)
+
+
+def _cluster(points: np.ndarray, p: SegmentParams) -> tuple[np.ndarray, Occupancy]:
+    """Instance label per point ((n,) int64, -1 for noise) and the occupancy grid."""
+    if len(points) == 0:
+        return np.zeros(0, dtype=np.int64), Occupancy(np.zeros(3), p.voxel, np.zeros((1, 1, 1), bool))
+    lo, hi = np.percentile(points, [0.01, 99.99], axis=0)
+    voxel = p.voxel
+    while np.prod(np.ceil((hi - lo) / voxel) + 1) > _MAX_GRID_VOXELS:
+        voxel *= 1.5
+    origin = lo - voxel
+    ijk = np.floor((points - origin) / voxel).astype(np.int64)
+    shape = np.ceil((hi - origin) / voxel).astype(np.int64) + 2
+    inside = np.all((ijk >= 0) & (ijk < shape), axis=1)
+    grid = np.zeros(shape, dtype=bool)
+    ii = ijk[inside]
+    grid[ii[:, 0], ii[:, 1], ii[:, 2]] = True
+    comp, n = ndimage.label(grid, structure=np.ones((3, 3, 3)))
+    point_comp = np.full(len(points), 0, dtype=np.int64)
+    point_comp[inside] = comp[ii[:, 0], ii[:, 1], ii[:, 2]]
+    counts = np.bincount(point_comp, minlength=n + 1)
+    big = counts >= p.min_points
+    big[0] = False
+    comp = _attach_fragments(comp, big, p.attach_voxels)
+    point_comp[inside] = comp[ii[:, 0], ii[:, 1], ii[:, 2]]
+    counts = np.bincount(point_comp, minlength=n + 1)
+    keep = counts >= p.min_points
+    keep[0] = False
+    labels = np.where(keep[point_comp], point_comp, -1)
+    return labels, Occupancy(origin=origin, voxel=voxel, grid=grid)
+
+
+def _attach_fragments(comp: np.ndarray, big: np.ndarray, max_voxels: int) -> np.ndarray:
+    """Relabel voxels of small components with the nearest big component within reach."""
+    small_vox = (comp > 0) & ~big[comp]
+    if not np.any(small_vox) or not np.any(big):
+        return comp
+    big_vox = big[comp]
+    dist, idx = ndimage.distance_transform_edt(~big_vox, return_indices=True)
+    reach = small_vox & (dist <= max_voxels)
+    out = comp.copy()
+    nearest = tuple(ix[reach] for ix in idx)
+    out[reach] = comp[nearest]
+    return out
+
+
+def _instance_order(points: np.ndarray, labels: np.ndarray) -> list[int]:
+    """Instance labels in a stable order (by centroid x, then y), so ids are reproducible."""
+    labs = [int(v) for v in np.unique(labels) if v >= 0]
+    cents = {lab: points[labels == lab].mean(axis=0) for lab in labs}
+    return sorted(labs, key=lambda lab: (round(cents[lab][0], 2), round(cents[lab][1], 2)))
+
+
+def _normals(world, points: np.ndarray, idx: np.ndarray, p: SegmentParams) -> np.ndarray:
+    """(n, 3) normals: the scan's own, else estimated (k nearest neighbours) on ``idx`` only."""
+    given = getattr(world, "normals", None)
+    if given is not None and len(given) == len(points):
+        return np.asarray(given, dtype=np.float64)
+    import open3d as o3d
+
+    normals = np.zeros_like(points)
+    if len(idx) >= 3:
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[idx]))
+        cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(knn=p.normal_knn))
+        normals[idx] = np.asarray(cloud.normals)
+    return normals

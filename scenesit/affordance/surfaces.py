@@ -1,0 +1,428 @@
+"""Horizontal surfaces of one object, and which of them a person can sit on.
+
+Per object: a height histogram of the points whose normals point up finds horizontal
+surfaces; each surface is a connected patch of a 2-D occupancy grid at that height, with
+an oriented rectangle (minimum-area rectangle of its points). A seat region is a patch at
+seat height, large enough, with support below and clear space above; raised points along
+one side make a backrest (the seat faces away from it), raised points along both lateral
+sides make armrests (the place lies between them).
+
+Everything is in the world frame (metres, +Z up, floor z = 0).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import ConvexHull, QhullError
+
+from scenesit.conventions import n_places
+
+
+@dataclass(frozen=True)
+class SurfaceParams:
+    """Thresholds of surface finding and seat tests (lengths in metres)."""
+
+    max_tilt_deg: float = 25.0  # a point is "horizontal" when its normal is within this of +Z
+    bin: float = 0.01  # height histogram bin
+    slab_half: float = 0.03  # half thickness of the slab taken around a histogram peak
+    cell: float = 0.025  # smallest 2-D occupancy cell of a slab
+    max_cell: float = 0.07  # largest one (sparse scans)
+    cell_per_spacing: float = 3.0  # cell = this x the median point spacing of the object, within limits
+    min_peak_points: int = 25  # fewer horizontal points at one height is not a surface
+    seat_z: tuple[float, float] = (0.28, 0.67)  # seat heights (0.30-0.65 with noise margin)
+    min_side: float = 0.27  # smallest seat side (0.30 with margin for partial scans)
+    clear_above: tuple[float, float] = (0.07, 0.25)  # above the seat, this band must be empty
+    clear_core: float = 0.6  # fraction of each side of the seat that must be clear (central part)
+    max_blocked: float = 0.3  # largest fraction of blocked central columns
+    support_below: float = 0.10  # an object point this far below the seat is its support
+    rise_band: float = 0.15  # backrest / armrest points lie this close to a seat edge
+    backrest_z: tuple[float, float] = (0.10, 0.55)  # backrest band above the seat
+    backrest_min_fraction: float = 0.15  # raised points behind the seat, per point of the seat itself
+    backrest_min_rise: float = 0.18  # a backrest rises at least this high above the seat
+    armrest_z: tuple[float, float] = (0.08, 0.35)  # armrest band above the seat
+    armrest_min_fraction: float = 0.08  # raised points at one lateral side, per point of the seat
+    table_z: float = 0.65  # a large top above this is a table
+    table_min_area: float = 0.2  # square metres
+    low_table_depth: float = 0.58  # backless tops deeper than this and ...
+    low_table_width: float = 0.85  # ... longer than this are (coffee) tables
+    shelf_height: float = 1.2  # objects taller than this with several boards are shelves
+    shelf_boards: int = 3  # ... at this many heights, each at least ...
+    shelf_board_area: float = 0.08  # ... this large (square metres)
+
+
+@dataclass(frozen=True)
+class Occupancy:
+    """Boolean voxel grid of the scan's furniture points (structure removed).
+
+    Attributes:
+        origin: (3,) float64, world frame, metres: corner of voxel (0, 0, 0).
+        voxel: edge length, metres.
+        grid: (nx, ny, nz) bool.
+    """
+
+    origin: np.ndarray
+    voxel: float
+    grid: np.ndarray
+
+    def occupied(self, xyz: np.ndarray) -> np.ndarray:
+        """(n,) bool: whether each (n, 3) world point falls in an occupied voxel."""
+        ijk = np.floor((xyz - self.origin) / self.voxel).astype(np.int64)
+        inside = np.all((ijk >= 0) & (ijk < np.array(self.grid.shape)), axis=1)
+        out = np.zeros(len(xyz), dtype=bool)
+        i = ijk[inside]
+        out[inside] = self.grid[i[:, 0], i[:, 1], i[:, 2]]
+        return out
+
+
+@dataclass
+class Surface:
+    """A horizontal patch of one object.
+
+    Attributes:
+        height: metres above the floor (median z of its points).
+        center: (2,) float64, world xy of the rectangle center.
+        axes: (2, 2) float64, rows u, v: unit xy axes of the rectangle.
+        half: (2,) float64, half extents along u and v, metres.
+        fill: fraction of the rectangle covered by the patch's cells.
+        xy: (k, 2) float64, the patch's points.
+    """
+
+    height: float
+    center: np.ndarray
+    axes: np.ndarray
+    half: np.ndarray
+    fill: float
+    xy: np.ndarray
+
+    @property
+    def area(self) -> float:
+        """Rectangle area, square metres."""
+        return float(4.0 * self.half[0] * self.half[1])
+
+    def local(self, xy: np.ndarray) -> np.ndarray:
+        """(n, 2) coordinates of world xy points along (u, v), from the center."""
+        return (xy - self.center) @ self.axes.T
+
+
+@dataclass
+class SeatRegion:
+    """A sittable surface found on an object (before splitting into places).
+
+    Attributes:
+        surface: the horizontal patch.
+        width_axis: (2,) unit xy along the seat width (along the backrest).
+        width, depth: metres.
+        center: (3,) world center of the sittable part (between armrests, in front of the backrest).
+        backrest_dir: (2,) unit xy from the center toward the backrest, or None.
+        armrests: whether raised points stand at both lateral sides.
+        confidence: in [0, 1].
+        kind: chair, stool, sofa or bench.
+    """
+
+    surface: Surface
+    width_axis: np.ndarray
+    width: float
+    depth: float
+    center: np.ndarray
+    backrest_dir: np.ndarray | None
+    armrests: bool
+    confidence: float
+    kind: str = "other"
+
+    @property
+    def places(self) -> int:
+        """Places along the width: one for chairs and stools, ``n_places(width)`` otherwise."""
+        return 1 if self.kind in ("chair", "stool") else n_places(self.width)
+
+
+@dataclass
+class ObjectAnalysis:
+    """What one object is and where one can sit on it."""
+
+    kind: str
+    surfaces: list[Surface] = field(default_factory=list)
+    seats: list[SeatRegion] = field(default_factory=list)
+
+
+def analyze_object(points: np.ndarray, normals: np.ndarray, occupancy: Occupancy | None,
+                   params: SurfaceParams = SurfaceParams()) -> ObjectAnalysis:
+    """Find an object's horizontal surfaces, its seat regions and its kind.
+
+    Args:
+        points: (n, 3) float64, world frame, metres: the object's points.
+        normals: (n, 3) float64, unit (sign ignored).
+        occupancy: furniture occupancy of the whole scan for the clear-space test (None: the
+            object's own points only).
+        params: thresholds.
+
+    Returns:
+        The analysis; ``kind`` is chair, stool, sofa, bench, table, shelf or other.
+    """
+    cell = _cell_size(points, params)
+    surfaces = _horizontal_surfaces(points, normals, cell, params)
+    if occupancy is None:
+        occupancy = own_occupancy(points)
+    regions = [r for s in surfaces if (r := _seat_region(s, points, occupancy, params)) is not None]
+    regions = _drop_armrest_tops(regions)
+    kind = _object_kind(points, surfaces, regions, params)
+    if kind in ("table", "shelf"):
+        regions = []
+    return ObjectAnalysis(kind=kind, surfaces=surfaces, seats=regions)
+
+
+def own_occupancy(points: np.ndarray, voxel: float = 0.04) -> Occupancy:
+    """Occupancy grid of some points alone, ``voxel`` metres."""
+    origin = points.min(axis=0) - voxel
+    ijk = np.floor((points - origin) / voxel).astype(np.int64)
+    grid = np.zeros(ijk.max(axis=0) + 2, dtype=bool)
+    grid[ijk[:, 0], ijk[:, 1], ijk[:, 2]] = True
+    return Occupancy(origin=origin, voxel=voxel, grid=grid)
+
+
+def _cell_size(points: np.ndarray, p: SurfaceParams) -> float:
+    """2-D grid cell for this object: a few point spacings, so sparse scans still connect."""
+    from scipy.spatial import cKDTree
+
+    if len(points) < 3:
+        return p.cell
+    sample = points[:: max(1, len(points) // 2000)]
+    dist, _ = cKDTree(points).query(sample, k=2)
+    return float(np.clip(p.cell_per_spacing * np.median(dist[:, 1]), p.cell, p.max_cell))
+
+
+def _horizontal_surfaces(points: np.ndarray, normals: np.ndarray, cell: float,
+                         p: SurfaceParams) -> list[Surface]:
+    """Horizontal patches, from peaks of the height histogram of up-facing points."""
+    flat = np.abs(normals[:, 2]) > np.cos(np.radians(p.max_tilt_deg))
+    z = points[flat, 2]
+    if len(z) < p.min_peak_points:
+        return []
+    edges = np.arange(z.min() - p.bin, z.max() + 2 * p.bin, p.bin)
+    hist = np.convolve(np.histogram(z, edges)[0], [1, 2, 3, 2, 1], mode="same") / 3.0
+    peaks = [i for i in range(1, len(hist) - 1)
+             if hist[i] >= hist[i - 1] and hist[i] > hist[i + 1] and hist[i] >= p.min_peak_points]
+    peaks.sort(key=lambda i: -hist[i])
+    taken: list[float] = []
+    surfaces: list[Surface] = []
+    flat_pts = points[flat]
+    for i in peaks:
+        h = 0.5 * (edges[i] + edges[i + 1])
+        if any(abs(h - t) < 1.5 * p.slab_half for t in taken):
+            continue
+        taken.append(h)
+        slab = flat_pts[np.abs(flat_pts[:, 2] - h) < p.slab_half]
+        surfaces.extend(_patches(slab, cell, p))
+    return surfaces
+
+
+def _patches(slab: np.ndarray, cell: float, p: SurfaceParams) -> list[Surface]:
+    """Connected patches of a slab's 2-D occupancy grid (``cell`` metres), each with its rectangle."""
+    lo = slab[:, :2].min(axis=0) - 2 * cell
+    ij = np.floor((slab[:, :2] - lo) / cell).astype(np.int64)
+    img = np.zeros(ij.max(axis=0) + 3, dtype=bool)
+    img[ij[:, 0], ij[:, 1]] = True
+    # Closing bridges cushion seams and sampling gaps (two cells).
+    closed = ndimage.binary_closing(img, structure=np.ones((3, 3)), iterations=2) | img
+    labels, n = ndimage.label(closed, structure=np.ones((3, 3)))
+    point_label = labels[ij[:, 0], ij[:, 1]]
+    out = []
+    min_cells = (p.min_side / cell) ** 2 * 0.3
+    for k in range(1, n + 1):
+        cells = int(np.count_nonzero(labels == k))
+        if cells < min_cells:
+            continue
+        pts = slab[point_label == k]
+        if len(pts) < p.min_peak_points:
+            continue
+        center, axes, half = _rectangle(pts[:, :2])
+        fill = min(1.0, cells * cell ** 2 / max(4 * half[0] * half[1], 1e-9))
+        out.append(Surface(height=float(np.median(pts[:, 2])), center=center, axes=axes,
+                           half=half, fill=fill, xy=pts[:, :2]))
+    return out
+
+
+def _rectangle(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Oriented rectangle of 2-D points: center (2,), axes (2, 2) rows u, v, half extents (2,).
+
+    The orientation is the minimum-area rectangle of the convex hull (rotating calipers);
+    the extents are robust percentiles so that a few stray points do not grow it.
+    """
+    angle = 0.0
+    try:
+        hull = xy[ConvexHull(xy).vertices]
+        edges = np.diff(np.vstack([hull, hull[:1]]), axis=0)
+        angles = np.unique(np.round(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2), 4))
+        best = np.inf
+        for a in angles:
+            axes = np.array([[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]])
+            loc = hull @ axes.T
+            area = np.prod(loc.max(axis=0) - loc.min(axis=0))
+            if area < best:
+                best, angle = area, a
+    except (QhullError, ValueError):
+        pass  # collinear or too few points: keep the axis-aligned frame
+    axes = np.array([[np.cos(angle), np.sin(angle)], [-np.sin(angle), np.cos(angle)]])
+    loc = xy @ axes.T
+    lo, hi = np.percentile(loc, [0.5, 99.5], axis=0)
+    return 0.5 * (lo + hi) @ axes, axes, 0.5 * (hi - lo)
+
+
+def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParams) -> SeatRegion | None:
+    """The seat region of a surface, or None when it is not sittable."""
+    if not p.seat_z[0] <= s.height <= p.seat_z[1] or 2 * s.half.min() < p.min_side:
+        return None
+    if np.count_nonzero(points[:, 2] < s.height - p.support_below) < 5:
+        return None  # nothing holds it up
+    near = _near_points(s, points, p.rise_band + 0.05)
+    loc = s.local(near[:, :2])
+    dz = near[:, 2] - s.height
+    back = _backrest_side(s, loc, dz, len(s.xy), p)
+    if back is None:
+        k_depth, sign = 1 - int(np.argmax(s.half)), 1.0  # no backrest: the width runs along the long side
+        back_at = s.half[k_depth]
+    else:
+        k_depth, sign = back
+        # The sittable part ends at the backrest's front face (the seat board may run under it).
+        back_at = _backrest_face(s, loc, dz, back, p)
+    k = 1 - k_depth
+    # Depth coordinate: + toward the backrest; the place spans [-half, back_at].
+    depth_lo, depth_hi = -s.half[k_depth], back_at
+    lateral_lo, lateral_hi = -s.half[k], s.half[k]
+    armrests = False
+    if back is not None:
+        front_back = sign * loc[:, k_depth]
+        arm_zone = (front_back > depth_lo) & (front_back < depth_hi - p.rise_band / 2)
+        arm_lo, arm_hi = _armrest_faces(s, loc[arm_zone], dz[arm_zone], k, len(s.xy), p)
+        armrests = arm_lo is not None and arm_hi is not None
+        if armrests:
+            lateral_lo, lateral_hi = max(lateral_lo, arm_lo), min(lateral_hi, arm_hi)
+    width, depth = lateral_hi - lateral_lo, depth_hi - depth_lo
+    if min(width, depth) < p.min_side:
+        return None
+    mid = np.zeros(2)
+    mid[k] = 0.5 * (lateral_lo + lateral_hi)
+    mid[k_depth] = sign * 0.5 * (depth_lo + depth_hi)
+    xy = s.center + mid @ s.axes
+    if not _clear_above(s, xy, s.axes[k], width, depth, occ, p):
+        return None
+    return SeatRegion(surface=s, width_axis=s.axes[k].copy(), width=float(width), depth=float(depth),
+                      center=np.array([xy[0], xy[1], s.height]),
+                      backrest_dir=None if back is None else sign * s.axes[k_depth],
+                      armrests=armrests, confidence=float(np.clip(0.5 + 0.5 * s.fill, 0.0, 1.0)))
+
+
+def _near_points(s: Surface, points: np.ndarray, margin: float) -> np.ndarray:
+    """Object points above the surface whose xy lies in its rectangle grown by ``margin``."""
+    above = points[points[:, 2] > s.height + 0.05]
+    loc = s.local(above[:, :2])
+    keep = np.all(np.abs(loc) <= s.half + margin, axis=1)
+    return above[keep]
+
+
+def _rise_counts(s: Surface, loc: np.ndarray, dz: np.ndarray, k: int, sign: float, zr: tuple[float, float],
+                 p: SurfaceParams, lateral_frac: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Raised points along one side: (c, dz) of those within ``rise_band`` of the edge.
+
+    ``c`` is the coordinate toward the side (the edge at ``s.half[k]``); only points whose
+    lateral coordinate lies within ``lateral_frac`` of the side's half length count.
+    """
+    c = sign * loc[:, k]
+    band = (np.abs(c - s.half[k]) <= p.rise_band) & (dz > zr[0]) & (dz < zr[1])
+    band &= np.abs(loc[:, 1 - k]) <= lateral_frac * s.half[1 - k] + 0.02
+    return c[band], dz[band]
+
+
+def _backrest_side(s: Surface, loc: np.ndarray, dz: np.ndarray, n_seat: int,
+                   p: SurfaceParams) -> tuple[int, float] | None:
+    """(axis index, sign) of the side the backrest stands on, or None.
+
+    The backrest is the side with the most raised points, provided they rise high enough
+    and are many compared with the seat's own points (scan density varies a lot).
+    """
+    best, side = 0, None
+    for k in (0, 1):
+        for sign in (-1.0, 1.0):
+            _, rise = _rise_counts(s, loc, dz, k, sign, p.backrest_z, p)
+            if len(rise) > best and np.percentile(rise, 90) > p.backrest_min_rise:
+                best, side = len(rise), (k, sign)
+    return side if best >= max(8, p.backrest_min_fraction * n_seat) else None
+
+
+def _backrest_face(s: Surface, loc: np.ndarray, dz: np.ndarray, back: tuple[int, float],
+                   p: SurfaceParams) -> float:
+    """Distance from the seat center to the backrest's front face (middle part), along the backrest side."""
+    k, sign = back
+    c, _ = _rise_counts(s, loc, dz, k, sign, p.backrest_z, p, lateral_frac=0.4)
+    if len(c) < 5:
+        return float(s.half[k])
+    return float(min(np.percentile(c, 10), s.half[k]))
+
+
+def _armrest_faces(s: Surface, loc: np.ndarray, dz: np.ndarray, k: int, n_seat: int,
+                   p: SurfaceParams) -> tuple[float | None, float | None]:
+    """Inner faces (lateral coordinates) of armrests on the -/+ lateral sides, None where absent.
+
+    ``loc``, ``dz``: the raised points beside the place only (not the backrest's).
+    """
+    faces: list[float | None] = []
+    for sign in (-1.0, 1.0):
+        c, _ = _rise_counts(s, loc, dz, k, sign, p.armrest_z, p, lateral_frac=2.0)
+        if len(c) < max(5, p.armrest_min_fraction * n_seat):
+            faces.append(None)
+            continue
+        faces.append(sign * min(float(np.percentile(c, 5)), s.half[k]))
+    return faces[0], faces[1]
+
+
+def _clear_above(s: Surface, xy: np.ndarray, width_axis: np.ndarray, width: float, depth: float,
+                 occ: Occupancy, p: SurfaceParams) -> bool:
+    """Whether the central part of the seat has free space above it."""
+    depth_axis = np.array([-width_axis[1], width_axis[0]])
+    step = occ.voxel
+    a = np.arange(-0.5, 0.5 + 1e-9, step / max(width, step)) * p.clear_core * width
+    b = np.arange(-0.5, 0.5 + 1e-9, step / max(depth, step)) * p.clear_core * depth
+    aa, bb = np.meshgrid(a, b, indexing="ij")
+    cols = xy + aa.reshape(-1, 1) * width_axis + bb.reshape(-1, 1) * depth_axis
+    zs = s.height + np.arange(p.clear_above[0], p.clear_above[1] + 1e-9, step)
+    xyz = np.concatenate([np.column_stack([cols, np.full(len(cols), z)]) for z in zs])
+    blocked = occ.occupied(xyz).reshape(len(zs), len(cols)).any(axis=0)
+    return float(blocked.mean()) <= p.max_blocked
+
+
+def _drop_armrest_tops(regions: list[SeatRegion]) -> list[SeatRegion]:
+    """Drop regions that sit well above a larger region close beside them (armrest tops)."""
+    keep = []
+    for r in regions:
+        higher = any(o is not r and o.surface.area > r.surface.area
+                     and r.center[2] - o.center[2] > 0.08
+                     and np.linalg.norm(r.center[:2] - o.center[:2]) < 0.5 * (o.width + r.width) + 0.3
+                     for o in regions)
+        if not higher:
+            keep.append(r)
+    return keep
+
+
+def _object_kind(points: np.ndarray, surfaces: list[Surface], regions: list[SeatRegion],
+                 p: SurfaceParams) -> str:
+    """Kind of the object; sets each seat region's kind as a side effect."""
+    top = float(points[:, 2].max()) if len(points) else 0.0
+    boards = {round(s.height / 0.05) for s in surfaces if s.area * s.fill >= p.shelf_board_area}
+    if top > p.shelf_height and len(boards) >= p.shelf_boards:
+        return "shelf"
+    big_high = [s for s in surfaces if s.height > p.table_z and s.area * s.fill >= p.table_min_area]
+    for r in regions:
+        if r.backrest_dir is not None:
+            r.kind = "sofa" if n_places(r.width) >= 2 else "chair"
+        elif r.depth > p.low_table_depth and r.width > p.low_table_width:
+            r.kind = "table"
+        else:
+            r.kind = "bench" if r.width >= 0.8 else "stool"
+    regions[:] = [r for r in regions if r.kind != "table"]
+    if regions:
+        main = max(regions, key=lambda r: r.width * r.depth)
+        if main.backrest_dir is None and big_high and max(s.area for s in big_high) > main.width * main.depth:
+            return "table"  # a large top above a small backless "seat": a table's lower board
+        return main.kind
+    return "table" if big_high else "other"

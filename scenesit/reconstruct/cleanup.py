@@ -1,0 +1,224 @@
+"""Clean a scan: voxel downsample, drop statistical outliers, estimate and orient normals.
+
+Orientation: normals are estimated by local PCA (sign arbitrary), then made consistent by
+propagating signs along a minimum spanning tree of a coarse k-nearest-neighbour graph
+(weights 1 - |n_i . n_j|, so signs cross smooth regions first), and each connected part is
+flipped so that its horizontal surfaces face up (floors, seats, table tops). Across a convex
+crease the PCA normal blends both faces, so the up-facing top of a box carries "outward"
+down its sides; across a floor-wall crease it carries "into the room" up the walls.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import TypeVar
+
+import numpy as np
+
+from scenesit.reconstruct.types import Scan, WorldScan
+
+_S = TypeVar("_S", Scan, WorldScan)
+
+
+@dataclass(frozen=True)
+class CleanParams:
+    """Cleaning settings; lengths in metres (converted with the scan's scale)."""
+
+    voxel: float = 0.01  # metres: voxel downsampling cell (0 keeps every point)
+    outlier_neighbours: int = 16  # statistical outlier removal: neighbours per point
+    outlier_std: float = 3.0  # ... and the distance threshold, in standard deviations
+    normal_radius: float = 0.05  # metres: PCA normal neighbourhood radius
+    normal_neighbours: int = 20  # ... at most this many neighbours
+    orient_voxel: float = 0.04  # metres: coarse grid the orientation propagates on
+    orient_neighbours: int = 8  # neighbours per node of the orientation graph
+    max_mesh_samples: int = 300_000  # points sampled from a mesh input's surface, at most
+
+
+def clean_scan(scan: _S, params: CleanParams = CleanParams(), *, scale: float | None = None) -> _S:
+    """Downsample, remove outliers and (re)estimate oriented normals.
+
+    A mesh input (``faces`` set) is first sampled uniformly over its surface at about the
+    voxel spacing (normals from the faces' winding); the result is a point cloud
+    (``faces`` None). "Up" is +Z: the world's for a ``WorldScan``, the input's for a ``Scan``.
+
+    Args:
+        scan: a ``Scan`` (input frame) or ``WorldScan`` (world frame, metres).
+        params: cleaning settings, lengths in metres.
+        scale: metres per unit of ``scan.points``; default 1 for a ``Scan`` and the metre
+            world frame (always 1) for a ``WorldScan``.
+
+    Returns:
+        A copy of the same type with fewer points, oriented unit normals and no faces.
+    """
+    import open3d as o3d
+
+    unit = 1.0 / (scale or 1.0) if isinstance(scan, Scan) else 1.0  # input units per metre
+    points, colors, normals = scan.points, scan.colors, None
+    if scan.faces is not None and len(scan.faces):
+        points, colors, normals = _sample_surface(scan, params.voxel * unit, params.max_mesh_samples)
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    if colors is not None:
+        pcd.colors = o3d.utility.Vector3dVector(colors)
+    if normals is not None:
+        pcd.normals = o3d.utility.Vector3dVector(normals)
+    if params.voxel > 0:
+        pcd = pcd.voxel_down_sample(params.voxel * unit)
+    if params.outlier_neighbours > 0 and len(pcd.points) > params.outlier_neighbours:
+        pcd, _ = pcd.remove_statistical_outlier(params.outlier_neighbours, params.outlier_std)
+    if normals is None:
+        pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(params.normal_radius * unit,
+                                                                  params.normal_neighbours))
+    points = np.asarray(pcd.points).copy()
+    normals = np.asarray(pcd.normals).copy()
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+    if scan.faces is None or not len(scan.faces):
+        normals = orient_normals(points, normals, coarse=params.orient_voxel * unit,
+                                 neighbours=params.orient_neighbours)
+    _floor_up(points, normals, 3 * params.voxel * unit if params.voxel > 0 else 0.03 * unit)
+    return dataclasses.replace(scan, points=points, normals=normals, faces=None,
+                               colors=np.asarray(pcd.colors).copy() if pcd.has_colors() else None)
+
+
+def orient_normals(points: np.ndarray, normals: np.ndarray, *, coarse: float, neighbours: int = 8) -> np.ndarray:
+    """Consistently orient unit normals, horizontal surfaces facing +Z.
+
+    On a coarse grid: smooth regions (joined by edges whose normals agree confidently) are
+    made consistent inside; mostly-horizontal regions face up; every other region takes the
+    sign its edges to already-oriented regions vote for, strongest vote first.
+
+    Args:
+        points: (n, 3) float64, +Z up.
+        normals: (n, 3) float64 unit normals, any signs.
+        coarse: grid cell (same units as ``points``) of the graph the signs propagate on.
+        neighbours: neighbours per graph node.
+
+    Returns:
+        (n, 3) float64 normals, each ``normals[i]`` or ``-normals[i]``.
+    """
+    from scipy.spatial import cKDTree
+
+    if len(points) < 3:
+        return normals.copy()
+    keys = np.floor((points - points.min(axis=0)) / coarse).astype(np.int64)
+    keys = (keys[:, 0] * 1_000_003 + keys[:, 1]) * 1_000_033 + keys[:, 2]
+    node_of = np.unique(keys, return_index=True)[1]
+    cp, cn = points[node_of], normals[node_of].copy()
+    k = min(neighbours + 1, len(cp))
+    nbr = cKDTree(cp).query(cp, k=k)[1]
+    rows, cols = np.repeat(np.arange(len(cp)), k - 1), nbr[:, 1:].ravel()
+    region = _orient_regions(cp, cn, rows, cols)
+    cn *= _region_signs(cp, cn, rows, cols, region)[region][:, None]
+    nearest = cKDTree(cp).query(points, k=1)[1]
+    same = np.einsum("ij,ij->i", normals, cn[nearest]) >= 0
+    return np.where(same[:, None], normals, -normals)
+
+
+def _orient_regions(points: np.ndarray, normals: np.ndarray, rows: np.ndarray, cols: np.ndarray,
+                    confident: float = 0.9) -> np.ndarray:
+    """In place: make normals consistent inside smooth regions; returns (m,) region labels."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
+
+    m = len(points)
+    # only near-parallel neighbours join a region: their sign agreement is unambiguous, while
+    # across a crease it rests on where the points sit, which noise blurs (voted on later)
+    c = np.einsum("ij,ij->i", normals[rows], normals[cols])
+    keep = np.abs(c) > confident
+    r, q, w = rows[keep], cols[keep], 1.0 + 1e-6 - np.abs(c[keep])
+    n_regions, region = connected_components(coo_matrix((w, (r, q)), shape=(m, m)), directed=False)
+    # one extra node joined to one point of every region, so one traversal reaches them all
+    roots = np.unique(region, return_index=True)[1]
+    r, q = np.concatenate([r, np.full(n_regions, m)]), np.concatenate([q, roots])
+    w = np.concatenate([w, np.full(n_regions, 1e-9)])
+    tree = minimum_spanning_tree(coo_matrix((w, (r, q)), shape=(m + 1, m + 1)).tocsr())
+    order, pred = breadth_first_order(tree, m, directed=False, return_predecessors=True)
+    child, parent = order[1:], pred[order[1:]]
+    agree = np.ones(m + 1)
+    inner = parent != m
+    agree[child[inner]] = np.sign(np.einsum("ij,ij->i", normals[child[inner]], normals[parent[inner]]) + 1e-12)
+    flip = np.ones(m + 1)
+    for node, par in zip(child.tolist(), parent.tolist()):  # sequential: a sign depends on the path
+        flip[node] = flip[par] * agree[node]
+    normals *= flip[:m, None]
+    return region
+
+
+def _region_signs(points: np.ndarray, normals: np.ndarray, rows: np.ndarray, cols: np.ndarray,
+                  region: np.ndarray) -> np.ndarray:
+    """(n_regions,) +-1: horizontal regions face up; the rest follow their strongest neighbours."""
+    import heapq
+
+    n = int(region.max()) + 1
+    size = np.bincount(region, minlength=n).astype(float)
+    nz = normals[:, 2]
+    horizontal = np.bincount(region, weights=(np.abs(nz) > 0.8).astype(float), minlength=n)
+    up_vote = np.bincount(region, weights=np.where(np.abs(nz) > 0.8, nz, 0.0), minlength=n)
+    a, b = region[rows], region[cols]
+    cross = a != b
+    vote: dict[int, dict[int, float]] = {}
+    for i, j, v in zip(a[cross].tolist(), b[cross].tolist(),
+                       _consistency(points, normals, rows[cross], cols[cross]).tolist()):
+        vote.setdefault(i, {}).setdefault(j, 0.0)
+        vote[i][j] += v
+        vote.setdefault(j, {}).setdefault(i, 0.0)
+        vote[j][i] += v
+    sign = np.zeros(n)
+    # a region with a fair share of horizontal surface (floor, a seat, a table top) faces it up
+    anchors = (horizontal >= 0.2 * size) & (horizontal >= 3)
+    sign[anchors] = np.where(up_vote[anchors] < 0, -1.0, 1.0)
+    if not anchors.any():
+        sign[int(np.argmax(size))] = 1.0
+    pull = np.zeros(n)  # sum of consistency votes times the neighbour's sign, over oriented neighbours
+    heap: list[tuple[float, int]] = []
+
+    def push_from(i: int) -> None:
+        for j, v in vote.get(i, {}).items():
+            if sign[j] == 0:
+                pull[j] += v * sign[i]
+                heapq.heappush(heap, (-abs(pull[j]), j))
+
+    for i in np.flatnonzero(sign).tolist():
+        push_from(i)
+    while heap:
+        _, j = heapq.heappop(heap)
+        if sign[j] != 0:
+            continue
+        sign[j] = -1.0 if pull[j] < 0 else 1.0
+        push_from(j)
+    sign[sign == 0] = 1.0  # parts never linked to an oriented region keep their signs
+    return sign
+
+
+def _consistency(points: np.ndarray, normals: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """(e,) in [-1, 1]: > 0 where normals i and j face the same side of the surface between them.
+
+    ``n_i . reflect(n_j)`` through the plane normal to ``p_j - p_i``: on a flat patch it is
+    ``n_i . n_j``; across a 90-degree crease (where that dot is ~0) it still reads +-1, since
+    consistent normals there have ``(d . n_i)(d . n_j) < 0`` for the edge direction ``d``.
+    """
+    d = points[j] - points[i]
+    d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+    ni, nj = normals[i], normals[j]
+    return np.einsum("ij,ij->i", ni, nj) - 2.0 * np.einsum("ij,ij->i", d, ni) * np.einsum("ij,ij->i", d, nj)
+
+
+def _floor_up(points: np.ndarray, normals: np.ndarray, band: float) -> None:
+    """In place: near-vertical normals of points within ``band`` of z = 0 point up."""
+    down = (np.abs(points[:, 2]) < band) & (normals[:, 2] < -0.7)
+    normals[down] *= -1.0
+
+
+def _sample_surface(scan: Scan | WorldScan, spacing: float, max_samples: int):
+    """Area-uniform points on a mesh: (points, colors or None, face normals), about ``spacing`` apart."""
+    import trimesh
+
+    mesh = trimesh.Trimesh(scan.points, scan.faces, process=False)
+    count = int(np.clip(mesh.area / max(spacing, 1e-12) ** 2, 1000, max_samples))
+    samples, face = trimesh.sample.sample_surface(mesh, count, seed=0)
+    normals = mesh.face_normals[face]
+    colors = None
+    if scan.colors is not None:
+        corners = mesh.vertices[mesh.faces[face]]
+        bary = trimesh.triangles.points_to_barycentric(corners, samples)
+        colors = np.einsum("ij,ijk->ik", np.clip(bary, 0, 1), scan.colors[mesh.faces[face]])
+    return np.asarray(samples), colors, normals

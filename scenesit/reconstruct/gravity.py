@@ -1,0 +1,199 @@
+"""Find the floor, the up axis and the units of a scan; map it to the world frame.
+
+The floor is a large plane with (nearly) every other point on one side of it, its normal
+within a few degrees of the input's likely up axis (+Z or +Y). RANSAC runs on a random
+subset of the points whose local normal is near that axis, so a floor that is only a few
+per cent of a real scan (under a table) is still found. The units come from the scene's
+height above the floor (rooms are 2-3 m tall, furniture 0.4-2 m).
+"""
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from scenesit.errors import InputError, NoFloorError
+from scenesit.reconstruct.types import Scan, WorldScan
+
+_log = logging.getLogger(__name__)
+
+UNIT_SCALES = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+"""Metres per input unit, by unit name."""
+_AXES = {"z": np.array([0.0, 0.0, 1.0]), "y": np.array([0.0, 1.0, 0.0])}
+
+
+@dataclass(frozen=True)
+class GravityParams:
+    """Floor search settings (lengths are fractions of the scene size: units are not known yet)."""
+
+    sample_points: int = 60_000  # points the search looks at (a random subset)
+    threshold_frac: float = 0.004  # RANSAC inlier distance, fraction of the robust bbox diagonal
+    normal_cone_deg: float = 35.0  # points whose normal is within this of an axis feed its RANSAC
+    max_tilt_deg: float = 25.0  # a floor's normal is within this of the up axis
+    planes_per_axis: int = 6  # RANSAC planes tried per axis
+    min_floor_fraction: float = 0.005  # floor inliers, fraction of the sampled points
+    max_below_fraction: float = 0.02  # sampled points allowed below the floor (noise, reflections)
+    min_floor_span_frac: float = 0.25  # floor inliers span this fraction of the scene's width
+    typical_height: float = 2.2  # metres: height of a typical scene above its floor, for the units
+
+
+@dataclass
+class _Floor:
+    normal: np.ndarray  # (3,) unit, input frame, pointing to the side the scene is on
+    offset: float  # plane: normal . p + offset = 0, input units
+    inliers: int
+    score: float
+
+
+def to_world(scan: Scan, *, up: str | None = None, units: str | None = None,
+             params: GravityParams = GravityParams()) -> WorldScan:
+    """Align a scan to the world frame: metres, +Z up, the floor at z = 0.
+
+    The rotation is the smallest one that takes the floor normal to +Z (a Y-up input turns
+    about X: input +Y -> world +Z, input +Z -> world -Y); there is no horizontal shift.
+
+    Args:
+        scan: points in the input frame and units.
+        up: the input's up axis: None or 'auto' (search +Z and +Y), 'z' or 'y'.
+        units: the input's length unit: None or 'auto' (from the scene height), 'm', 'cm', 'mm'.
+        params: search settings.
+
+    Returns:
+        The scan in the world frame, with ``input_to_world`` (4, 4) affine (scale included).
+
+    Raises:
+        InputError: ``up`` or ``units`` is not one of the accepted names.
+        NoFloorError: no plane qualifies as a floor (a lone object, a random blob).
+    """
+    up = _choice(up, ("auto", "z", "y"), "up")
+    units = _choice(units, ("auto", *UNIT_SCALES), "units")
+    rng = np.random.default_rng(0)  # fixed: the same scan always aligns the same way
+    pts = scan.points
+    if len(pts) > params.sample_points:
+        pts = pts[rng.choice(len(pts), params.sample_points, replace=False)]
+    if len(pts) < 50:
+        raise NoFloorError(f"{scan.source}: {len(pts)} points are too few to find a floor")
+    lo, hi = np.percentile(pts, [1, 99], axis=0)
+    threshold = params.threshold_frac * float(np.linalg.norm(hi - lo))
+    if threshold <= 0:
+        raise NoFloorError(f"{scan.source}: the points are all at one place; no floor")
+    floor = _find_floor(pts, threshold, (up,) if up != "auto" else ("z", "y"), rng, params)
+    if floor is None:
+        raise NoFloorError(f"{scan.source}: no floor found (no large plane with the scene above it"
+                           f"{'' if up == 'auto' else f' and normal near +{up.upper()}'}); try --up z or --up y")
+    heights = pts @ floor.normal + floor.offset
+    height = float(np.percentile(heights, 99.5))
+    scale = UNIT_SCALES[units] if units != "auto" else _guess_scale(height, params.typical_height)
+    rotation = _rotation_to_z(floor.normal)
+    transform = np.eye(4)
+    transform[:3, :3] = scale * rotation
+    transform[2, 3] = scale * floor.offset  # z_world = scale * (normal . p + offset)
+    _log.info("%s: up %s, %.4g m per unit, floor %.1f%% of points", scan.source,
+              np.round(floor.normal, 3), scale, 100 * floor.inliers / len(pts))
+    return WorldScan(
+        points=scan.points @ transform[:3, :3].T + transform[:3, 3],
+        colors=scan.colors,
+        normals=None if scan.normals is None else scan.normals @ rotation.T,
+        faces=scan.faces, input_to_world=transform, up_input=floor.normal.copy(), scale=scale,
+        floor_inlier_fraction=floor.inliers / len(pts), source=scan.source)
+
+
+def _choice(value: str | None, allowed: tuple[str, ...], name: str) -> str:
+    value = "auto" if value is None else str(value).lower()
+    if value not in allowed:
+        raise InputError(f"--{name} should be one of {', '.join(allowed)}: got {value!r}")
+    return value
+
+
+def _find_floor(pts: np.ndarray, threshold: float, axes: tuple[str, ...], rng: np.random.Generator,
+                params: GravityParams) -> _Floor | None:
+    """Best floor over the candidate axes (+ then - sign), or None."""
+    import open3d as o3d
+
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(16))
+    normals = np.asarray(pcd.normals)
+    best: _Floor | None = None
+    for name in axes:
+        axis = _AXES[name]
+        near = np.abs(normals @ axis) > np.cos(np.radians(params.normal_cone_deg))
+        planes = _planes(pts, near, threshold, rng, params)
+        for sign in (1.0, -1.0):  # a Y-down (camera) frame only when no +Y floor exists
+            floors = [f for f in planes if f.normal @ (sign * axis) > np.cos(np.radians(params.max_tilt_deg))]
+            if floors:
+                cand = max(floors, key=lambda f: f.inliers)
+                if best is None or cand.score > best.score:
+                    best = cand
+                break
+    return best
+
+
+def _planes(pts: np.ndarray, subset: np.ndarray, threshold: float, rng: np.random.Generator,
+            params: GravityParams) -> list[_Floor]:
+    """Sequential RANSAC planes in ``pts[subset]`` that pass the floor tests on all of ``pts``."""
+    import open3d as o3d
+
+    min_inliers = max(30, int(params.min_floor_fraction * len(pts)))
+    remaining = np.flatnonzero(subset)
+    found: list[_Floor] = []
+    o3d.utility.random.seed(int(rng.integers(1 << 30)))
+    for _ in range(params.planes_per_axis):
+        if len(remaining) < min_inliers:
+            break
+        pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts[remaining]))
+        model, idx = pcd.segment_plane(threshold, 3, 400)
+        if len(idx) < min_inliers:
+            break
+        remaining = np.delete(remaining, idx)
+        floor = _floor_from_plane(pts, np.asarray(model, dtype=np.float64), threshold, params)
+        if floor is not None and floor.inliers >= min_inliers:
+            found.append(floor)
+    return found
+
+
+def _floor_from_plane(pts: np.ndarray, model: np.ndarray, threshold: float,
+                      params: GravityParams) -> _Floor | None:
+    """Refit a RANSAC plane to its inliers, orient it toward the scene; None unless floor-like."""
+    normal, offset = model[:3] / np.linalg.norm(model[:3]), model[3] / np.linalg.norm(model[:3])
+    for _ in range(2):  # least-squares refit: RANSAC's 3-point normal is a degree or so off
+        on = np.abs(pts @ normal + offset) < threshold
+        if on.sum() < 3:
+            return None
+        centre = pts[on].mean(axis=0)
+        fit = np.linalg.svd(pts[on] - centre, full_matrices=False)[2][2]
+        normal = fit if fit @ normal > 0 else -fit
+        offset = -float(normal @ centre)
+    dist = pts @ normal + offset
+    if np.median(dist) < 0:
+        normal, offset, dist = -normal, -offset, -dist
+    if np.mean(dist < -3 * threshold) > params.max_below_fraction:
+        return None
+    on = np.abs(dist) < threshold
+    # a floor spreads across the scene: the tangent cap of a lone ball or blob does not
+    basis = np.linalg.svd(np.eye(3) - np.outer(normal, normal))[0][:, :2]
+    span = np.ptp(pts[on] @ basis, axis=0).max()
+    width = np.ptp(pts @ basis, axis=0).max()
+    if span < params.min_floor_span_frac * width:
+        return None
+    height = float(np.percentile(dist, 99.5))
+    # floors are wider than the scene is tall; a wall taken for a floor is not (the room's depth)
+    score = on.mean() * width / max(height, 1e-12)
+    return _Floor(normal=normal, offset=offset, inliers=int(on.sum()), score=score)
+
+
+def _guess_scale(height: float, typical: float) -> float:
+    """Metres per unit that makes the scene's height closest (in ratio) to a typical one."""
+    return min(UNIT_SCALES.values(), key=lambda s: abs(np.log(max(height * s, 1e-12) / typical)))
+
+
+def _rotation_to_z(normal: np.ndarray) -> np.ndarray:
+    """(3, 3) float64: the smallest rotation taking unit ``normal`` to +Z."""
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(normal, z)
+    s, c = np.linalg.norm(axis), float(normal @ z)
+    if s < 1e-12:
+        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    k = axis / s
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * kx + (1 - c) * kx @ kx

@@ -1,0 +1,130 @@
+"""GLSL 330 sources: one vertex shader for static (world-space) and moving geoms, a lit
+fragment shader (directional light, shadow map with hardware 2x2 PCF, ambient, floor grid,
+distance fade), and a depth-only fragment shader for the shadow passes.
+
+Moving geoms read their pose from ``u_poses``: an RGBA32F texture, one row per geom slot,
+three texels holding the rows of the 3x4 world-from-geom matrix (``#define DYNAMIC``).
+With ``#define CUT``, fragments on or beyond any of ``u_cuts`` (planes n.x + w = 0, n
+pointing into the room) are discarded, except floor-grid ones: that hides the walls
+between the camera and the room (a dollhouse view) whatever mesh they belong to.
+"""
+from __future__ import annotations
+
+_CUT = """
+#ifdef CUT
+uniform vec4 u_cuts[8];
+uniform int u_n_cuts;
+#endif
+void cut_away(vec3 p, float kind) {
+#ifdef CUT
+    if (kind > 0.5) return;
+    for (int i = 0; i < u_n_cuts; ++i) {
+        if (dot(u_cuts[i].xyz, p) + u_cuts[i].w < 0.02) discard;
+    }
+#endif
+}
+"""
+
+VERTEX = """
+in vec3 in_pos;
+in vec3 in_normal;
+in vec3 in_color;
+in float in_aux;  // static: surface kind (0 plain, 1 floor grid); dynamic: pose slot
+uniform mat4 u_view_proj;
+uniform mat4 u_light_vp;
+uniform float u_normal_offset;  // metres: shadow lookup pushed along the normal (acne)
+#ifdef DYNAMIC
+uniform sampler2D u_poses;
+#endif
+out vec3 v_world;
+out vec3 v_normal;
+out vec3 v_color;
+out float v_kind;
+out vec3 v_light;
+void main() {
+    vec3 p = in_pos;
+    vec3 n = in_normal;
+    float kind = in_aux;
+#ifdef DYNAMIC
+    int slot = int(in_aux + 0.5);
+    vec4 r0 = texelFetch(u_poses, ivec2(0, slot), 0);
+    vec4 r1 = texelFetch(u_poses, ivec2(1, slot), 0);
+    vec4 r2 = texelFetch(u_poses, ivec2(2, slot), 0);
+    vec4 h = vec4(in_pos, 1.0);
+    p = vec3(dot(r0, h), dot(r1, h), dot(r2, h));
+    n = vec3(dot(r0.xyz, in_normal), dot(r1.xyz, in_normal), dot(r2.xyz, in_normal));
+    kind = 0.0;
+#endif
+    v_world = p;
+    v_normal = n;
+    v_color = in_color;
+    v_kind = kind;
+#ifdef SHADOW
+    gl_Position = u_light_vp * vec4(p, 1.0);
+#else
+    vec4 lp = u_light_vp * vec4(p + n * u_normal_offset, 1.0);
+    v_light = lp.xyz * 0.5 + 0.5;  // orthographic light: w == 1
+    gl_Position = u_view_proj * vec4(p, 1.0);
+#endif
+}
+"""
+
+FRAGMENT_LIT = """
+in vec3 v_world;
+in vec3 v_normal;
+in vec3 v_color;
+in float v_kind;
+in vec3 v_light;
+uniform sampler2DShadow u_shadow_static;
+uniform sampler2DShadow u_shadow_dynamic;
+uniform vec3 u_light_dir;  // unit, the direction light travels
+uniform vec3 u_eye;
+uniform vec3 u_background;
+uniform float u_ambient;
+uniform float u_diffuse;
+uniform float u_fade_start;  // metres from the eye where far surfaces start fading
+uniform float u_fade_end;
+out vec4 f_color;
+""" + _CUT + """
+float lit_fraction(vec3 c) {
+    if (any(lessThan(c, vec3(0.0))) || any(greaterThan(c, vec3(1.0)))) return 1.0;
+    return min(texture(u_shadow_static, c), texture(u_shadow_dynamic, c));
+}
+
+void main() {
+    cut_away(v_world, v_kind);
+    vec3 n = normalize(gl_FrontFacing ? v_normal : -v_normal);
+    vec3 to_light = -u_light_dir;
+    vec3 to_eye = normalize(u_eye - v_world);
+    float ndl = max(dot(n, to_light), 0.0);
+    float shade = ndl > 0.0 ? lit_fraction(v_light) : 0.0;
+    vec3 base = v_color;
+    if (v_kind > 0.5) {
+        // 1 m grid lines, anti-aliased by the screen-space derivative of the position.
+        vec2 w = fwidth(v_world.xy);
+        vec2 g = abs(fract(v_world.xy + 0.5) - 0.5) / max(w * 1.2, vec2(1e-5));
+        float line = 1.0 - clamp(min(g.x, g.y), 0.0, 1.0);
+        base = mix(base, base * 0.55, line);
+    }
+    float sky = 0.5 + 0.5 * n.z;  // hemisphere ambient: surfaces facing up get more
+    float fill = 0.15 * max(dot(n, to_eye), 0.0);  // a dim headlight so no side is black
+    vec3 h = normalize(to_light + to_eye);
+    float spec = 0.08 * pow(max(dot(n, h), 0.0), 32.0) * shade;
+    vec3 color = base * (u_ambient * (0.6 + 0.4 * sky) + fill + u_diffuse * ndl * shade) + spec;
+    float fade = smoothstep(u_fade_start, u_fade_end, distance(u_eye, v_world));
+    f_color = vec4(mix(color, u_background, fade), 1.0);
+}
+"""
+
+FRAGMENT_DEPTH = """
+in vec3 v_world;
+in float v_kind;
+""" + _CUT + """void main() {
+    cut_away(v_world, v_kind);
+}
+"""
+
+
+def source(body: str, *defines: str) -> str:
+    """A complete shader: the version line, ``#define``s, then ``body``."""
+    return "#version 330\n" + "".join(f"#define {d}\n" for d in defines) + body

@@ -1,0 +1,256 @@
+"""A virtual scanner for procedural rooms, the scan's file form, and sensor-frame perturbation.
+
+``scan_room`` ray-casts the room (open3d ``RaycastingScene``) from 3-6 panoramic viewpoints
+at 1.2-1.7 m height in free floor space: occlusion is real (first hit), range noise is
+Gaussian along the ray with sigma = ``noise_m + noise_per_m * range``, a random fraction
+``dropout`` of returns is lost and grazing returns (incidence cosine below
+``ScannerParams.grazing_cos``) fade out, and colour is the piece's base colour, shaded
+by incidence, plus small noise. ``perturb_frame`` maps world points into a frame as a sensor
+may deliver it (Y-up or Z-up, m / cm / mm, tilted, translated).
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from scenesit.atomic import atomic_dir, atomic_path
+from scenesit.errors import InputError
+from scenesit.synth.rooms import Room, generate_room
+
+_UNIT_SCALE = {"m": 1.0, "cm": 100.0, "mm": 1000.0}
+
+
+@dataclass(frozen=True)
+class ScannerParams:
+    """Scanner geometry."""
+
+    height_range: tuple[float, float] = (1.2, 1.7)  # viewpoint heights, metres
+    views_range: tuple[int, int] = (3, 6)  # number of viewpoints when not given
+    wall_margin_m: float = 0.4  # viewpoint to wall, metres
+    furniture_margin_m: float = 0.3  # viewpoint to furniture footprints, metres
+    grazing_cos: float = 0.1  # returns fade out below this incidence cosine
+    color_noise: float = 5.0  # colour noise std, 0-255 units
+
+
+@dataclass
+class ScanPoints:
+    """A simulated scan.
+
+    Attributes:
+        points: (n, 3) float64, world frame, metres.
+        colors: (n, 3) uint8 RGB, or None for a scan without colour.
+        labels: (n,) int64: piece id of the surface each point came from, -1 for structure.
+        viewpoints: (v, 3) float64, world frame, metres: the scanner positions.
+    """
+
+    points: np.ndarray
+    colors: np.ndarray | None
+    labels: np.ndarray
+    viewpoints: np.ndarray
+
+
+def scan_room(room: Room, rng: np.random.Generator, *, n_points: int = 300_000, noise_m: float = 0.005,
+              noise_per_m: float = 0.002, dropout: float = 0.05, colour: bool = True, n_views: int | None = None,
+              params: ScannerParams = ScannerParams()) -> ScanPoints:
+    """Ray-cast a simulated scan of a room.
+
+    Args:
+        room: the room to scan.
+        rng: the random source (viewpoints, rays, noise, dropout, colour).
+        n_points: exact number of points returned, 1,000-5,000,000.
+        noise_m: range noise std at zero range, metres.
+        noise_per_m: range noise std growth, metres per metre of range.
+        dropout: fraction of returns randomly lost, in [0, 1).
+        colour: whether to colour the points.
+        n_views: number of viewpoints (default drawn from ``params.views_range``).
+        params: scanner geometry.
+
+    Returns:
+        The scan; points come grouped by viewpoint.
+
+    Raises:
+        ValueError: an argument out of range.
+    """
+    import open3d as o3d
+
+    if not 1_000 <= int(n_points) <= 5_000_000:
+        raise ValueError(f"`n_points` should be 1,000-5,000,000: got {n_points!r}")
+    if not 0.0 <= dropout < 1.0 or noise_m < 0 or noise_per_m < 0:
+        raise ValueError(f"`dropout` should be in [0, 1) and noise >= 0: got dropout={dropout}, "
+                         f"noise_m={noise_m}, noise_per_m={noise_per_m}")
+    scene = o3d.t.geometry.RaycastingScene()
+    meshes = [room.structure] + [p.mesh for p in room.pieces]
+    label_of = np.array([-1] + [p.id for p in room.pieces], dtype=np.int64)
+    base_colors = np.array([room.wall_color] + [p.color for p in room.pieces], dtype=np.float64)
+    gids = [scene.add_triangles(o3d.core.Tensor(np.asarray(m.vertices, np.float32)),
+                                o3d.core.Tensor(np.asarray(m.faces, np.uint32))) for m in meshes]
+    index_of = np.zeros(max(gids) + 2, dtype=np.int64)  # open3d geometry id -> mesh index
+    index_of[gids] = np.arange(len(gids))
+    views = _viewpoints(room, rng, n_views, params)
+
+    chunks, have, yield_rate = [], 0, 0.5
+    while have < n_points:
+        n_rays = int((n_points - have) / max(yield_rate, 0.05) * 1.1) + 1000
+        origins = views[np.arange(n_rays) % len(views)]
+        dirs = rng.normal(size=(n_rays, 3))
+        dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+        ans = scene.cast_rays(o3d.core.Tensor(np.hstack([origins, dirs]).astype(np.float32)))
+        t = ans["t_hit"].numpy().astype(np.float64)
+        hit = np.isfinite(t)
+        cos = np.abs(np.sum(ans["primitive_normals"].numpy() * dirs, axis=1))
+        keep_p = (1.0 - dropout) * np.clip(cos / params.grazing_cos, 0.0, 1.0)
+        keep = hit & (rng.random(n_rays) < keep_p)
+        r = t[keep] + rng.normal(size=int(keep.sum())) * (noise_m + noise_per_m * t[keep])
+        mesh_index = index_of[ans["geometry_ids"].numpy()[keep].astype(np.int64)]
+        floor = (mesh_index == 0) & (ans["primitive_normals"].numpy()[keep, 2] > 0.9)
+        chunks.append((origins[keep] + dirs[keep] * r[:, None], mesh_index, cos[keep], floor))
+        have += int(keep.sum())
+        yield_rate = max(have, 1) / max(n_rays, 1) if len(chunks) == 1 else yield_rate
+    points, mesh_index, cos, floor = (np.concatenate(c) for c in zip(*chunks))
+    pick = np.sort(rng.choice(len(points), int(n_points), replace=False))
+    points, mesh_index, cos, floor = points[pick], mesh_index[pick], cos[pick], floor[pick]
+    colors = None
+    if colour:
+        base = base_colors[mesh_index]
+        base[floor] = room.floor_color
+        shade = (0.7 + 0.3 * cos)[:, None]  # a little darker where surfaces turn away
+        noisy = base * shade + rng.normal(0.0, params.color_noise, (len(points), 3))
+        colors = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
+    return ScanPoints(points=np.ascontiguousarray(points), colors=colors, labels=label_of[mesh_index],
+                      viewpoints=views)
+
+
+def _viewpoints(room: Room, rng: np.random.Generator, n_views: int | None, params: ScannerParams) -> np.ndarray:
+    """(v, 3) viewpoints in free space, spread out by farthest-point selection."""
+    n = int(rng.integers(params.views_range[0], params.views_range[1] + 1)) if n_views is None else int(n_views)
+    if n < 1:
+        raise ValueError(f"`n_views` should be >= 1: got {n_views!r}")
+    half = room.size / 2 - params.wall_margin_m
+    cand = rng.uniform(-half, half, (2000, 2))
+    free = np.ones(len(cand), dtype=bool)
+    for p in room.pieces:
+        lo, hi = p.footprint - np.array([[params.furniture_margin_m], [-params.furniture_margin_m]])
+        free &= ~np.all((cand >= lo) & (cand <= hi), axis=1)
+    cand = cand[free] if free.any() else cand
+    chosen = [int(rng.integers(len(cand)))]
+    dist = np.linalg.norm(cand - cand[chosen[0]], axis=1)
+    while len(chosen) < n:
+        chosen.append(int(np.argmax(dist)))
+        dist = np.minimum(dist, np.linalg.norm(cand - cand[chosen[-1]], axis=1))
+    heights = rng.uniform(*params.height_range, n)
+    return np.column_stack([cand[chosen], heights])
+
+
+def perturb_frame(points: np.ndarray, rng: np.random.Generator, *, up: str = "z", units: str = "m",
+                  tilt_deg: float = 0.0, yaw_deg: float | None = None,
+                  offset_m: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+    """Map world points into an "input frame" as a sensor might deliver them.
+
+    The input frame is the world turned by ``yaw_deg`` about up, tilted by ``tilt_deg``
+    about a random horizontal axis, shifted by a random offset, with its up axis on
+    +Y (``up="y"``: input = (x, z, -y) of the turned world) or +Z, in ``units``.
+
+    Args:
+        points: (n, 3) float, world frame, metres.
+        rng: random source of the tilt axis, yaw (if None) and offset.
+        up: "z" or "y", the input frame's up axis.
+        units: "m", "cm" or "mm", the input frame's length unit.
+        tilt_deg: tilt of the sensor's up axis away from gravity, degrees.
+        yaw_deg: turn about up, degrees; None draws one uniformly.
+        offset_m: the offset is uniform in [-offset_m, offset_m]^3, metres.
+
+    Returns:
+        points_input: (n, 3) float64 in the input frame (its units).
+        input_to_world: (4, 4) float64 affine map with
+            ``apply_transform(points_input, input_to_world) == points``.
+
+    Raises:
+        ValueError: unknown ``up`` or ``units``.
+    """
+    from scipy.spatial.transform import Rotation
+
+    if up not in ("z", "y") or units not in _UNIT_SCALE:
+        raise ValueError(f"`up` should be 'z' or 'y' and `units` one of {tuple(_UNIT_SCALE)}: got {up!r}, {units!r}")
+    yaw = np.deg2rad(rng.uniform(-180.0, 180.0) if yaw_deg is None else yaw_deg)
+    axis_angle = rng.uniform(0.0, 2 * np.pi)
+    tilt_axis = np.array([np.cos(axis_angle), np.sin(axis_angle), 0.0]) * np.deg2rad(tilt_deg)
+    rot = (Rotation.from_rotvec(tilt_axis) * Rotation.from_euler("z", yaw)).as_matrix()
+    if up == "y":  # world +Z becomes input +Y, world +Y becomes input -Z (right-handed)
+        rot = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]) @ rot
+    scale = _UNIT_SCALE[units]
+    world_to_input = np.eye(4)
+    world_to_input[:3, :3] = scale * rot
+    world_to_input[:3, 3] = scale * rng.uniform(-offset_m, offset_m, 3)
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    points_input = pts @ world_to_input[:3, :3].T + world_to_input[:3, 3]
+    return points_input, np.linalg.inv(world_to_input)
+
+
+def write_scan_ply(path: str | os.PathLike, points: np.ndarray, colors: np.ndarray | None = None) -> None:
+    """Write points (and colours) to a binary little-endian PLY file, atomically.
+
+    Args:
+        path: output file.
+        points: (n, 3) float, any frame; stored as float32.
+        colors: (n, 3) uint8 RGB, or None.
+    """
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
+    if colors is not None:
+        colors = np.asarray(colors).reshape(-1, 3)
+        if len(colors) != len(points):
+            raise ValueError(f"`colors` should have one row per point: got {len(colors)} for {len(points)}")
+        fields += [("red", "u1"), ("green", "u1"), ("blue", "u1")]
+    data = np.empty(len(points), dtype=fields)
+    for i, name in enumerate("xyz"):
+        data[name] = points[:, i]
+    if colors is not None:
+        for i, name in enumerate(("red", "green", "blue")):
+            data[name] = colors[:, i]
+    props = "".join(f"property {'float' if t == '<f4' else 'uchar'} {n}\n" for n, t in fields)
+    header = f"ply\nformat binary_little_endian 1.0\nelement vertex {len(points)}\n{props}end_header\n"
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as f:
+            f.write(header.encode("ascii"))
+            f.write(data.tobytes())
+
+
+def make_room(seed: int, out: str | os.PathLike, *, n_points: int = 300_000) -> Path:
+    """Generate a room, scan it, and write ``out/scan.ply``, ``out/room.ply``, ``out/truth.json``.
+
+    The folder is written whole or not at all (``atomic_dir``); an existing one is replaced.
+    The scan uses ``np.random.default_rng(seed)`` after the room, so a seed gives the same files.
+
+    Args:
+        seed: room and scan seed.
+        out: output folder.
+        n_points: scan points.
+
+    Returns:
+        The output folder.
+
+    Raises:
+        InputError: ``out`` cannot be created (e.g. a parent is a file), a negative seed, or
+            ``n_points`` out of range.
+    """
+    out = Path(out)
+    if int(seed) < 0:
+        raise InputError(f"the room seed should be >= 0: got {seed}")
+    if not 1_000 <= int(n_points) <= 5_000_000:
+        raise InputError(f"the number of scan points should be 1,000-5,000,000: got {n_points}")
+    blocking = [p for p in (out, *out.parents) if p.exists() and not p.is_dir()]
+    if blocking:
+        raise InputError(f"cannot write the room folder {out}: {blocking[-1]} is a file, not a folder")
+    room = generate_room(seed)
+    scan = scan_room(room, np.random.default_rng([int(seed), 1]), n_points=n_points)
+    try:
+        with atomic_dir(out) as tmp:
+            write_scan_ply(tmp / "scan.ply", scan.points, scan.colors)
+            room.mesh().export(tmp / "room.ply", file_type="ply", encoding="binary")
+            room.truth("scan.ply", labels=scan.labels).save(tmp / "truth.json")
+    except OSError as exc:
+        raise InputError(f"cannot write the room folder {out}: {exc.strerror or exc}") from exc
+    return out

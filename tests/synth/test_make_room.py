@@ -1,0 +1,54 @@
+"""make_room / `scenesit make-room`: the three files, determinism, one-line errors."""
+import subprocess
+import sys
+
+import numpy as np
+
+from scenesit.schema import SeatsDocument
+from scenesit.synth import make_room
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "scenesit.cli", "make-room", *args],
+                          capture_output=True, text=True, timeout=120)
+
+
+def test_make_room_writes_three_files_deterministically(tmp_path):
+    import open3d as o3d
+    import trimesh
+
+    a = make_room(2, tmp_path / "a", n_points=20_000)
+    make_room(2, tmp_path / "b", n_points=20_000)
+    assert sorted(p.name for p in a.iterdir()) == ["room.ply", "scan.ply", "truth.json"]
+    for name in ("scan.ply", "room.ply", "truth.json"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+    truth = SeatsDocument.load(a / "truth.json")
+    assert truth.input == "scan.ply" and len(truth.seats) >= 1
+    assert sum(o.points for o in truth.objects) > 0
+    for s in truth.seats:
+        np.testing.assert_allclose(s.center_input, s.center)
+    cloud = o3d.io.read_point_cloud(str(a / "scan.ply"))
+    assert len(cloud.points) == 20_000 and cloud.has_colors()
+    mesh = trimesh.load(a / "room.ply", process=False)
+    assert mesh.visual.kind == "vertex" and len(mesh.faces) > 100
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporaries left
+
+
+def test_cli_make_room(tmp_path):
+    out = tmp_path / "room"
+    run = _cli("--seed", "4", "--out", str(out), "--points", "5000")
+    assert run.returncode == 0, run.stderr
+    assert "truth.json" in run.stdout and (out / "truth.json").exists()
+
+
+def test_cli_bad_out_is_one_line(tmp_path):
+    blocker = tmp_path / "file.txt"
+    blocker.write_text("not a folder")
+    run = _cli("--seed", "1", "--out", str(blocker / "room"), "--points", "5000")
+    assert run.returncode != 0
+    assert "Traceback" not in run.stderr and len(run.stderr.strip().splitlines()) == 1
+    assert "is a file" in run.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
+    run = _cli("--seed", "1", "--out", str(tmp_path / "x"), "--points", "3")
+    assert run.returncode != 0 and "Traceback" not in run.stderr and "points" in run.stderr
+    assert not (tmp_path / "x").exists()
