@@ -63,22 +63,60 @@ def _add_reconstruct(sub) -> None:
     p = sub.add_parser("reconstruct", help="clean, align to gravity and mesh a scan")
     p.add_argument("scan", help="scan file (.ply .pcd .xyz .txt .npz .npy .obj .glb)")
     p.add_argument("--out", required=True, help="output mesh (.ply)")
+    p.add_argument("--method", choices=("poisson", "bpa"), default="poisson",
+                   help="screened Poisson (default) or ball pivoting")
+    p.add_argument("--up", choices=("auto", "z", "y"), default="auto", help="the scan's up axis")
+    p.add_argument("--units", choices=("auto", "m", "cm", "mm"), default="auto", help="the scan's length unit")
+    p.add_argument("--target-faces", type=int, default=200_000, help="decimate to at most N faces (0: never)")
+    p.add_argument("--json", action="store_true", help="print a JSON summary (faces, input_to_world)")
     p.set_defaults(func=_cmd_reconstruct)
 
 
 def _cmd_reconstruct(args: argparse.Namespace) -> int:
-    raise ScenesitError("reconstruct is not built yet")
+    import json
+    import time
+
+    from scenesit.reconstruct import MeshParams, reconstruct
+
+    if args.target_faces < 0:
+        raise ScenesitError(f"--target-faces should be >= 0: got {args.target_faces}")
+    start = time.perf_counter()
+    mesh = reconstruct(args.scan, args.out, method=args.method, up=args.up, units=args.units,
+                       params=MeshParams(target_faces=args.target_faces), progress=not args.json)
+    summary = {"input": args.scan, "out": args.out, "vertices": len(mesh.vertices), "faces": len(mesh.faces),
+               "input_to_world": mesh.input_to_world.tolist(), "wall_s": round(time.perf_counter() - start, 2)}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"{args.out}: {summary['faces']} faces, {summary['vertices']} vertices ({summary['wall_s']} s)")
+    return 0
 
 
 def _add_detect_seats(sub) -> None:
     p = sub.add_parser("detect-seats", help="find every place a person can sit")
     p.add_argument("scan", help="scan or mesh file")
     p.add_argument("--json", action="store_true", help="print the seats JSON document")
+    p.add_argument("--up", choices=("auto", "z", "y"), default="auto", help="the scan's up axis")
+    p.add_argument("--units", choices=("auto", "m", "cm", "mm"), default="auto", help="the scan's length unit")
     p.set_defaults(func=_cmd_detect_seats)
 
 
 def _cmd_detect_seats(args: argparse.Namespace) -> int:
-    raise ScenesitError("detect-seats is not built yet")
+    from pathlib import Path
+
+    from scenesit.affordance import detect, seats_document, seats_table
+    from scenesit.reconstruct import prepare
+
+    world = prepare(args.scan, up=None if args.up == "auto" else args.up,
+                    units=None if args.units == "auto" else args.units)
+    doc = seats_document(detect(world), args.scan)
+    if args.json:
+        print(doc.dumps())
+    else:
+        seats_table(doc)
+    if not doc.seats:
+        print(f"scenesit detect-seats: no seats found in {Path(args.scan).name}", file=sys.stderr)
+    return 0
 
 
 def _add_build_scene(sub) -> None:
@@ -101,7 +139,11 @@ def _add_play_clip(sub) -> None:
 
 
 def _cmd_play_clip(args: argparse.Namespace) -> int:
-    raise ScenesitError("play-clip is not built yet")
+    from scenesit.motion.playback import play_clip
+    res = play_clip(args.clip, args.out, scene=args.scene)
+    seat = "" if res.seat is None else f", ends on seat {res.seat} (min dist {res.min_dist:.3f} m)"
+    print(f"{res.run}: {res.clip}, {res.frames} frames, {res.duration:.2f} s, kinematic{seat}")
+    return 0
 
 
 def _add_render(sub) -> None:

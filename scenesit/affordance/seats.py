@@ -176,3 +176,18 @@ def _places(region: SeatRegion, room_xy: np.ndarray) -> list[tuple[np.ndarray, n
         center = np.array([c[0] + offset[0], c[1] + offset[1], c[2]])
         out.append((center, forward, np.array([step, region.depth])))
     return out
+
+
+def seats_table(doc: SeatsDocument, *, file=None) -> None:
+    """Print a short human table of a seats document (rich) to ``file`` (default stdout)."""
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"{len(doc.seats)} seats in {doc.input}")
+    for name in ("id", "object", "kind", "center (m)", "forward", "height", "backrest", "conf."):
+        table.add_column(name)
+    for s in doc.seats:
+        table.add_row(str(s.id), str(s.object_id), s.kind, " ".join(f"{v:.2f}" for v in s.center),
+                      f"{np.degrees(s.yaw):.0f} deg", f"{s.height:.2f}", "yes" if s.has_backrest else "no",
+                      f"{s.confidence:.2f}")
+    Console(file=file).print(table)

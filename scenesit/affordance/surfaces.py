@@ -38,6 +38,8 @@ class SurfaceParams:
     max_blocked: float = 0.3  # largest fraction of blocked central columns
     support_below: float = 0.10  # an object point this far below the seat is its support
     rise_band: float = 0.15  # backrest / armrest points lie this close to a seat edge
+    snap_deg: float = 12.0  # a backrest direction this close to a seat rectangle axis takes the axis ...
+    min_rectangularity: float = 0.88  # ... when the seat is this rectangular (hull area / rectangle area)
     backrest_z: tuple[float, float] = (0.10, 0.55)  # backrest band above the seat
     backrest_min_fraction: float = 0.15  # raised points behind the seat, per point of the seat itself
     backrest_min_rise: float = 0.18  # a backrest rises at least this high above the seat
@@ -86,6 +88,7 @@ class Surface:
         axes: (2, 2) float64, rows u, v: unit xy axes of the rectangle.
         half: (2,) float64, half extents along u and v, metres.
         fill: fraction of the rectangle covered by the patch's cells.
+        rectangularity: convex hull area / rectangle area (1 for a rectangle, pi/4 for a disk).
         xy: (k, 2) float64, the patch's points.
     """
 
@@ -94,6 +97,7 @@ class Surface:
     axes: np.ndarray
     half: np.ndarray
     fill: float
+    rectangularity: float
     xy: np.ndarray
 
     @property
@@ -238,9 +242,18 @@ def _patches(slab: np.ndarray, cell: float, p: SurfaceParams) -> list[Surface]:
             continue
         center, axes, half = _rectangle(pts[:, :2])
         fill = min(1.0, cells * cell ** 2 / max(4 * half[0] * half[1], 1e-9))
-        out.append(Surface(height=float(np.median(pts[:, 2])), center=center, axes=axes,
-                           half=half, fill=fill, xy=pts[:, :2]))
+        out.append(Surface(height=float(np.median(pts[:, 2])), center=center, axes=axes, half=half,
+                           fill=fill, rectangularity=_hull_area(pts[:, :2]) / max(4 * half[0] * half[1], 1e-9),
+                           xy=pts[:, :2]))
     return out
+
+
+def _hull_area(xy: np.ndarray) -> float:
+    """Area of the convex hull of 2-D points (0 when degenerate), square metres."""
+    try:
+        return float(ConvexHull(xy).volume)
+    except (QhullError, ValueError):
+        return 0.0
 
 
 def _rectangle(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -276,40 +289,33 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
     if np.count_nonzero(points[:, 2] < s.height - p.support_below) < 5:
         return None  # nothing holds it up
     near = _near_points(s, points, p.rise_band + 0.05)
-    loc = s.local(near[:, :2])
-    dz = near[:, 2] - s.height
-    back = _backrest_side(s, loc, dz, len(s.xy), p)
-    if back is None:
-        k_depth, sign = 1 - int(np.argmax(s.half)), 1.0  # no backrest: the width runs along the long side
-        back_at = s.half[k_depth]
+    rel, dz = near[:, :2] - s.center, near[:, 2] - s.height
+    slab = s.xy - s.center
+    back_dir = _backrest_direction(s, slab, rel, dz, p)
+    if back_dir is None:  # no backrest: the width runs along the long side
+        depth_axis = s.axes[1 - int(np.argmax(s.half))]
     else:
-        k_depth, sign = back
-        # The sittable part ends at the backrest's front face (the seat board may run under it).
-        back_at = _backrest_face(s, loc, dz, back, p)
-    k = 1 - k_depth
-    # Depth coordinate: + toward the backrest; the place spans [-half, back_at].
-    depth_lo, depth_hi = -s.half[k_depth], back_at
-    lateral_lo, lateral_hi = -s.half[k], s.half[k]
+        depth_axis = back_dir
+    frame = np.array([[depth_axis[1], -depth_axis[0]], depth_axis])  # rows: width axis, depth axis (+ to the back)
+    (l_lo, d_lo), (l_hi, d_hi) = np.percentile(slab @ frame.T, [0.5, 99.5], axis=0)
+    loc = rel @ frame.T
     armrests = False
-    if back is not None:
-        front_back = sign * loc[:, k_depth]
-        arm_zone = (front_back > depth_lo) & (front_back < depth_hi - p.rise_band / 2)
-        arm_lo, arm_hi = _armrest_faces(s, loc[arm_zone], dz[arm_zone], k, len(s.xy), p)
+    if back_dir is not None:
+        # The sittable part ends at the backrest's front face (the seat board may run under it).
+        d_hi = _backrest_face(loc, dz, l_lo, l_hi, d_hi, p)
+        beside = (loc[:, 1] > d_lo) & (loc[:, 1] < d_hi - p.rise_band / 2)
+        arm_lo, arm_hi = _armrest_faces(loc[beside, 0], dz[beside], l_lo, l_hi, len(s.xy), p)
         armrests = arm_lo is not None and arm_hi is not None
         if armrests:
-            lateral_lo, lateral_hi = max(lateral_lo, arm_lo), min(lateral_hi, arm_hi)
-    width, depth = lateral_hi - lateral_lo, depth_hi - depth_lo
+            l_lo, l_hi = max(l_lo, arm_lo), min(l_hi, arm_hi)
+    width, depth = l_hi - l_lo, d_hi - d_lo
     if min(width, depth) < p.min_side:
         return None
-    mid = np.zeros(2)
-    mid[k] = 0.5 * (lateral_lo + lateral_hi)
-    mid[k_depth] = sign * 0.5 * (depth_lo + depth_hi)
-    xy = s.center + mid @ s.axes
-    if not _clear_above(s, xy, s.axes[k], width, depth, occ, p):
+    xy = s.center + np.array([0.5 * (l_lo + l_hi), 0.5 * (d_lo + d_hi)]) @ frame
+    if not _clear_above(s, xy, frame[0], width, depth, occ, p):
         return None
-    return SeatRegion(surface=s, width_axis=s.axes[k].copy(), width=float(width), depth=float(depth),
-                      center=np.array([xy[0], xy[1], s.height]),
-                      backrest_dir=None if back is None else sign * s.axes[k_depth],
+    return SeatRegion(surface=s, width_axis=frame[0].copy(), width=float(width), depth=float(depth),
+                      center=np.array([xy[0], xy[1], s.height]), backrest_dir=back_dir,
                       armrests=armrests, confidence=float(np.clip(0.5 + 0.5 * s.fill, 0.0, 1.0)))
 
 
@@ -321,59 +327,109 @@ def _near_points(s: Surface, points: np.ndarray, margin: float) -> np.ndarray:
     return above[keep]
 
 
-def _rise_counts(s: Surface, loc: np.ndarray, dz: np.ndarray, k: int, sign: float, zr: tuple[float, float],
-                 p: SurfaceParams, lateral_frac: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """Raised points along one side: (c, dz) of those within ``rise_band`` of the edge.
+def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.ndarray,
+                        p: SurfaceParams) -> np.ndarray | None:
+    """(2,) unit xy from the seat toward its backrest, or None when there is none.
 
-    ``c`` is the coordinate toward the side (the edge at ``s.half[k]``); only points whose
-    lateral coordinate lies within ``lateral_frac`` of the side's half length count.
+    Sweeps directions; for each, counts the raised points just beyond the seat's edge in
+    that direction (within the seat's lateral extent). The best direction is refined to the
+    mean direction of its band's points (a curved tub back is symmetric about it), then
+    snapped to the seat rectangle's axis when close (straight backs). A backrest needs
+    enough points, compared with the seat's own, rising high enough.
+
+    Args:
+        s: the seat surface.
+        slab: (k, 2) seat points, xy relative to ``s.center``.
+        rel: (m, 2) raised points nearby, xy relative to ``s.center``.
+        dz: (m,) their heights above the seat, metres.
+        p: thresholds.
     """
-    c = sign * loc[:, k]
-    band = (np.abs(c - s.half[k]) <= p.rise_band) & (dz > zr[0]) & (dz < zr[1])
-    band &= np.abs(loc[:, 1 - k]) <= lateral_frac * s.half[1 - k] + 0.02
-    return c[band], dz[band]
+    keep = (dz > p.backrest_z[0]) & (dz < p.backrest_z[1])
+    rel, dz = rel[keep], dz[keep]
+    if len(rel) < 8:
+        return None
+    angles = np.radians(np.arange(0.0, 360.0, 5.0))
+    dirs = np.column_stack([np.cos(angles), np.sin(angles)])
+    perps = np.column_stack([-dirs[:, 1], dirs[:, 0]])
+    edge = np.percentile(slab @ dirs.T, 99.5, axis=0)  # (a,) the seat's extent per direction
+    side = np.percentile(np.abs(slab @ perps.T), 99.5, axis=0)  # (a,) its half width across
+    along, across = rel @ dirs.T, np.abs(rel @ perps.T)
+    band = (along >= edge - 0.05) & (along <= edge + p.rise_band) & (across <= side + 0.02)
+    counts = band.sum(axis=0)
+    best = int(np.argmax(counts))
+    pts = band[:, best]
+    if counts[best] < max(8, p.backrest_min_fraction * len(slab)) or \
+            np.percentile(dz[pts], 90) <= p.backrest_min_rise:
+        return None
+    direction = dirs[best]
+    if s.rectangularity < p.min_rectangularity:
+        direction = _opposite_of_opening(rel)  # round seat with a curved back
+    if s.rectangularity >= p.min_rectangularity:
+        for axis in np.vstack([s.axes, -s.axes]):
+            if axis @ direction > np.cos(np.radians(p.snap_deg)):
+                return axis.copy()
+    return direction
 
 
-def _backrest_side(s: Surface, loc: np.ndarray, dz: np.ndarray, n_seat: int,
-                   p: SurfaceParams) -> tuple[int, float] | None:
-    """(axis index, sign) of the side the backrest stands on, or None.
+def _opposite_of_opening(rel: np.ndarray, bin_deg: float = 5.0) -> np.ndarray:
+    """(2,) unit xy opposite the widest angular gap in raised points around the seat.
 
-    The backrest is the side with the most raised points, provided they rise high enough
-    and are many compared with the seat's own points (scan density varies a lot).
+    A tub chair's back wraps around; where it is open is the front, and the middle of the
+    opening is robust to the back being seen only in part.
     """
-    best, side = 0, None
-    for k in (0, 1):
-        for sign in (-1.0, 1.0):
-            _, rise = _rise_counts(s, loc, dz, k, sign, p.backrest_z, p)
-            if len(rise) > best and np.percentile(rise, 90) > p.backrest_min_rise:
-                best, side = len(rise), (k, sign)
-    return side if best >= max(8, p.backrest_min_fraction * n_seat) else None
-
-
-def _backrest_face(s: Surface, loc: np.ndarray, dz: np.ndarray, back: tuple[int, float],
-                   p: SurfaceParams) -> float:
-    """Distance from the seat center to the backrest's front face (middle part), along the backrest side."""
-    k, sign = back
-    c, _ = _rise_counts(s, loc, dz, k, sign, p.backrest_z, p, lateral_frac=0.4)
-    if len(c) < 5:
-        return float(s.half[k])
-    return float(min(np.percentile(c, 10), s.half[k]))
-
-
-def _armrest_faces(s: Surface, loc: np.ndarray, dz: np.ndarray, k: int, n_seat: int,
-                   p: SurfaceParams) -> tuple[float | None, float | None]:
-    """Inner faces (lateral coordinates) of armrests on the -/+ lateral sides, None where absent.
-
-    ``loc``, ``dz``: the raised points beside the place only (not the backrest's).
-    """
-    faces: list[float | None] = []
-    for sign in (-1.0, 1.0):
-        c, _ = _rise_counts(s, loc, dz, k, sign, p.armrest_z, p, lateral_frac=2.0)
-        if len(c) < max(5, p.armrest_min_fraction * n_seat):
-            faces.append(None)
+    n_bins = int(round(360.0 / bin_deg))
+    ang = np.degrees(np.arctan2(rel[:, 1], rel[:, 0])) % 360.0
+    occupied = np.bincount((ang // bin_deg).astype(np.int64) % n_bins, minlength=n_bins) >= 2
+    if occupied.all() or not occupied.any():
+        mean = rel.mean(axis=0)
+        return mean / max(np.linalg.norm(mean), 1e-9)
+    start = int(np.argmax(occupied))  # walk from an occupied bin so runs do not wrap
+    run, best_len, best_mid = 0, 0, 0.0
+    for i in range(1, n_bins + 1):
+        j = (start + i) % n_bins
+        if occupied[j]:
+            run = 0
             continue
-        faces.append(sign * min(float(np.percentile(c, 5)), s.half[k]))
-    return faces[0], faces[1]
+        run += 1
+        if run > best_len:
+            best_len, best_mid = run, (start + i - (run - 1) / 2.0) * bin_deg
+    front = np.radians(best_mid + bin_deg / 2.0)
+    return -np.array([np.cos(front), np.sin(front)])
+
+
+def _backrest_face(loc: np.ndarray, dz: np.ndarray, l_lo: float, l_hi: float, d_hi: float,
+                   p: SurfaceParams) -> float:
+    """Depth coordinate of the backrest's front face (its middle part), at most ``d_hi``.
+
+    Args:
+        loc: (m, 2) raised points in the seat frame (width, depth; depth + toward the back).
+        dz: (m,) their heights above the seat.
+    """
+    mid, half = 0.5 * (l_lo + l_hi), 0.5 * (l_hi - l_lo)
+    back = (np.abs(loc[:, 0] - mid) <= 0.4 * half) & (dz > p.backrest_z[0]) & (dz < p.backrest_z[1])
+    back &= (loc[:, 1] > d_hi - p.rise_band) & (loc[:, 1] < d_hi + p.rise_band)
+    if np.count_nonzero(back) < 5:
+        return float(d_hi)
+    return float(min(np.percentile(loc[back, 1], 10), d_hi))
+
+
+def _armrest_faces(lateral: np.ndarray, dz: np.ndarray, l_lo: float, l_hi: float, n_seat: int,
+                   p: SurfaceParams) -> tuple[float | None, float | None]:
+    """Inner faces (lateral coordinates) of armrests on the low and high sides, None where absent.
+
+    Args:
+        lateral: (m,) width coordinates of the raised points beside the place (not the backrest's).
+        dz: (m,) their heights above the seat.
+        l_lo, l_hi: the seat's lateral extent.
+        n_seat: number of seat points (the scan's density scale).
+    """
+    raised = (dz > p.armrest_z[0]) & (dz < p.armrest_z[1])
+    need = max(5, p.armrest_min_fraction * n_seat)
+    lo_side = raised & (lateral < l_lo + p.rise_band) & (lateral > l_lo - p.rise_band)
+    hi_side = raised & (lateral > l_hi - p.rise_band) & (lateral < l_hi + p.rise_band)
+    lo = float(max(np.percentile(lateral[lo_side], 95), l_lo)) if np.count_nonzero(lo_side) >= need else None
+    hi = float(min(np.percentile(lateral[hi_side], 5), l_hi)) if np.count_nonzero(hi_side) >= need else None
+    return lo, hi
 
 
 def _clear_above(s: Surface, xy: np.ndarray, width_axis: np.ndarray, width: float, depth: float,

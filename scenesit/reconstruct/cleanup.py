@@ -63,20 +63,43 @@ def clean_scan(scan: _S, params: CleanParams = CleanParams(), *, scale: float | 
         pcd.normals = o3d.utility.Vector3dVector(normals)
     if params.voxel > 0:
         pcd = pcd.voxel_down_sample(params.voxel * unit)
-    if params.outlier_neighbours > 0 and len(pcd.points) > params.outlier_neighbours:
-        pcd, _ = pcd.remove_statistical_outlier(params.outlier_neighbours, params.outlier_std)
-    if normals is None:
-        pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(params.normal_radius * unit,
-                                                                  params.normal_neighbours))
     points = np.asarray(pcd.points).copy()
-    normals = np.asarray(pcd.normals).copy()
-    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+    colors = np.asarray(pcd.colors).copy() if pcd.has_colors() else None
+    keep, estimated = _outliers_and_normals(points, params, unit)
+    normals = estimated if normals is None else np.asarray(pcd.normals).copy()
+    points, normals = points[keep], normals[keep]
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)  # voxel means shrink them
+    colors = None if colors is None else colors[keep]
     if scan.faces is None or not len(scan.faces):
         normals = orient_normals(points, normals, coarse=params.orient_voxel * unit,
                                  neighbours=params.orient_neighbours)
     _floor_up(points, normals, 3 * params.voxel * unit if params.voxel > 0 else 0.03 * unit)
-    return dataclasses.replace(scan, points=points, normals=normals, faces=None,
-                               colors=np.asarray(pcd.colors).copy() if pcd.has_colors() else None)
+    return dataclasses.replace(scan, points=points, normals=normals, faces=None, colors=colors)
+
+
+def _outliers_and_normals(points: np.ndarray, params: CleanParams, unit: float) -> tuple[np.ndarray, np.ndarray]:
+    """One k-nearest-neighbour pass for both jobs: (n,) bool inliers, (n, 3) PCA unit normals (any sign).
+
+    Statistical outliers: mean distance to the ``outlier_neighbours`` nearest beyond
+    ``outlier_std`` standard deviations of the mean. Normals: the covariance's least
+    eigenvector over the neighbours within ``normal_radius``.
+    """
+    from scipy.spatial import cKDTree
+
+    k = min(max(params.outlier_neighbours, params.normal_neighbours) + 1, len(points))
+    dist, nbr = cKDTree(points).query(points, k=k)
+    keep = np.ones(len(points), dtype=bool)
+    if params.outlier_neighbours > 0 and k > params.outlier_neighbours:
+        mean = dist[:, 1:params.outlier_neighbours + 1].mean(axis=1)
+        keep = mean <= mean.mean() + params.outlier_std * mean.std()
+    near = dist[:, :params.normal_neighbours + 1] <= params.normal_radius * unit
+    near[:, :4] = True  # at least the 3 nearest, however far: a plane needs them
+    hood = points[nbr[:, :near.shape[1]]]
+    weight = near[..., None].astype(np.float64)
+    centre = (hood * weight).sum(axis=1) / weight.sum(axis=1)
+    hood = (hood - centre[:, None]) * weight
+    normals = np.linalg.eigh(np.matmul(hood.transpose(0, 2, 1), hood))[1][:, :, 0]
+    return keep, np.ascontiguousarray(normals)
 
 
 def orient_normals(points: np.ndarray, normals: np.ndarray, *, coarse: float, neighbours: int = 8) -> np.ndarray:

@@ -77,7 +77,9 @@ def mesh_scan(world: WorldScan, *, method: str = "poisson", params: MeshParams =
     if len(faces) == 0:
         raise InputError(f"{world.source}: meshing produced no faces")
     step("cleaning the mesh")
-    return cleanup_mesh(vertices, faces, colors, params)
+    mesh = cleanup_mesh(vertices, faces, colors, params)
+    mesh.input_to_world = world.input_to_world.copy()
+    return mesh
 
 
 def _point_cloud(world: WorldScan, voxel: float):
@@ -151,14 +153,14 @@ def cleanup_mesh(vertices: np.ndarray, faces: np.ndarray, colors: np.ndarray | N
     ms.meshing_remove_connected_component_by_face_number(mincomponentsize=min_faces)
     ms.meshing_repair_non_manifold_edges(method="Remove Faces")
     ms.meshing_repair_non_manifold_vertices()
-    if params.target_faces and ms.current_mesh().face_number() > params.target_faces:
-        ms.meshing_decimation_quadric_edge_collapse(targetfacenum=params.target_faces, preservenormal=True,
-                                                    planarquadric=True, autoclean=True)
-        ms.meshing_repair_non_manifold_edges(method="Remove Faces")
     try:  # hole closing needs a manifold mesh; a failure here only leaves holes open
         ms.meshing_close_holes(maxholesize=params.max_hole_edges, selfintersection=False)
     except pymeshlab.PyMeshLabException as exc:
         _log.info("hole closing skipped: %s", exc)
+    if params.target_faces and ms.current_mesh().face_number() > params.target_faces:
+        ms.meshing_decimation_quadric_edge_collapse(targetfacenum=params.target_faces, preservenormal=True,
+                                                    planarquadric=True, autoclean=True)
+        ms.meshing_repair_non_manifold_edges(method="Remove Faces")
     ms.meshing_remove_unreferenced_vertices()
     m = ms.current_mesh()
     out_colors = None

@@ -86,15 +86,20 @@ def reconstruct(path: str | os.PathLike, out: str | os.PathLike, *, method: str 
 
 @contextlib.contextmanager
 def _steps(show: bool) -> Iterator[Progress]:
-    """A step callback: a rich spinner with the current step and elapsed time, or a no-op."""
-    if not show:
+    """A step callback: a rich spinner with the current step and elapsed time, or a no-op.
+
+    Only on a terminal: redirected stderr stays clean (errors there are exactly one line).
+    """
+    from rich.console import Console
+
+    console = Console(stderr=True)
+    if not (show and console.is_terminal):
         yield lambda name: None
         return
-    from rich.console import Console
     from rich.progress import Progress as RichProgress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
     start = time.perf_counter()
     with RichProgress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
-                      console=Console(stderr=True), transient=True) as bar:
+                      console=console, transient=True) as bar:
         task = bar.add_task("reconstruct", total=None)
         yield lambda name: bar.update(task, description=f"reconstruct: {name} [{time.perf_counter() - start:.1f} s]")

@@ -62,11 +62,14 @@ class RoomMesh:
         vertices: (v, 3) float64, world frame, metres.
         faces: (f, 3) int64 indices into ``vertices``.
         vertex_colors: (v, 3) float64 in [0, 1], or None.
+        input_to_world: (4, 4) float64 affine map from the scan's input frame (input units)
+            to the world frame (metres), when the mesh came from a scan; else None.
     """
 
     vertices: np.ndarray
     faces: np.ndarray
     vertex_colors: np.ndarray | None = None
+    input_to_world: np.ndarray | None = None
 
     def to_trimesh(self):
         """The mesh as a ``trimesh.Trimesh`` (vertex colours as RGBA uint8 when known)."""

@@ -80,7 +80,7 @@ class FramingParams:
     person_height: float = 1.8  # metres: the action box reaches this high
     min_distance: float = 2.5  # metres
     follow_distance: float = 4.0  # metres from the pelvis in follow mode
-    follow_smoothing: float = 0.5  # seconds: time constant of the follow target's low-pass
+    follow_smoothing: float = 0.25  # seconds: time constant of the follow target's low-pass
     orbit_turns: float = 1.0  # full turns over the video in orbit mode
 
 

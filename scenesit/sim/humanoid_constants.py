@@ -247,12 +247,11 @@ STANDING_ANGLES: dict[str, float] = {
     "right_elbow": -0.3, "left_elbow": -0.3,
 }
 """Non-zero joint angles of the standing pose (every other joint is 0), radians."""
-STANDING_PELVIS_HEIGHT = (
-    HIP_DROP + 2 * THIGH_LENGTH * math.cos(STANDING_LEAN) * math.cos(KNEE_BEND / 2) + ANKLE_HEIGHT)
-"""Pelvis origin above the floor when the soles rest flat on it in the standing pose, metres
-(thigh and shin are equally long, so the knee bend and the lean enter as cosines)."""
+STANDING_PELVIS_HEIGHT = (HIP_DROP + THIGH_LENGTH * math.cos(_HIP_PITCH)
+                          + SHIN_LENGTH * math.cos(_HIP_PITCH + KNEE_BEND) + ANKLE_HEIGHT)
+"""Pelvis origin above the floor when the soles rest flat on it in the standing pose, metres (0.958)."""
 HEIGHT = STANDING_PELVIS_HEIGHT + WAIST_HEIGHT + HEAD_HEIGHT + HEAD_RADIUS
-"""Sole to top of head in the standing pose, metres (about 1.69)."""
+"""Sole to top of head in the standing pose, metres (1.698)."""
 
 # ---------------------------------------------------------------- sitting reference pose
 SITTING_ANGLES: dict[str, float] = {

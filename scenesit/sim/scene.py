@@ -2,8 +2,9 @@
 
 Names (others look them up): the floor plane ``floor`` (z = 0); walls ``wall_<k>``; one
 body per object ``object_<id>`` with geoms ``object_<id>_hull_<k>`` (mesh assets of the same
-name, files ``<name>.stl``); the visual room mesh asset and geom ``room_visual`` (file
-``room_visual.ply``, group 2, no contacts). Mesh files live in the spec's ``assets`` until
+name, files ``<name>.stl``); the visual room mesh asset and geom ``room_visual`` (group 2, no
+contacts; MuJoCo loads ``room_visual.obj``, and ``room_visual.ply`` beside it keeps the input
+PLY with its vertex colours for renderers; vertices in the world frame, the geom at the origin). Mesh files live in the spec's ``assets`` until
 ``scene_io.write_scene`` puts them in ``DIR/meshes/``, so a spec compiles before it is
 written. Every geom's (contype, conaffinity) is one of ``conventions.CONTACT_*``.
 
@@ -26,7 +27,7 @@ from scenesit.errors import InputError
 from scenesit.sim.walls import Wall
 
 ROOM_VISUAL = "room_visual"
-"""Name of the visual room mesh asset and geom; its file is ``meshes/room_visual.ply``."""
+"""Name of the visual room mesh asset and geom; files ``meshes/room_visual.{obj,ply}``."""
 VISUAL_GROUP = 2
 """Geom group of visual-only geoms."""
 FURNITURE_DENSITY = {"sofa": 150.0, "default": 500.0}
@@ -104,17 +105,27 @@ def build_scene_spec(bodies: Sequence[SceneBody], *, room_visual: str | Path | N
         free = not body.static or (dynamic_furniture and body.is_seating())
         _add_body(spec, body, free, assets)
     if room_visual is not None:
-        path = Path(room_visual)
-        if not path.is_file():
-            raise InputError(f"visual room mesh not found: {path}")
-        assets[f"{ROOM_VISUAL}.ply"] = path.read_bytes()
-        mesh = spec.add_mesh(name=ROOM_VISUAL, file=f"{ROOM_VISUAL}.ply", content_type="model/ply")
-        mesh.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL  # an open surface has no volume
-        geom = spec.worldbody.add_geom(name=ROOM_VISUAL, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=ROOM_VISUAL,
-                                       group=VISUAL_GROUP, rgba=[0.8, 0.8, 0.8, 1.0])
-        geom.contype, geom.conaffinity = CONTACT_NONE
+        _add_room_visual(spec, Path(room_visual), assets)
     spec.assets = assets
     return spec
+
+
+def _add_room_visual(spec: mujoco.MjSpec, path: Path, assets: dict[str, bytes]) -> None:
+    """The visual room mesh: MuJoCo (4.0.1) has no PLY decoder, so it loads an OBJ copy
+    (vertex colours kept as ``v x y z r g b``); the PLY itself is kept beside it for renderers."""
+    if not path.is_file():
+        raise InputError(f"visual room mesh not found: {path}")
+    room = trimesh.load(path, force="mesh", process=False)
+    if len(room.faces) == 0:
+        raise InputError(f"visual room mesh {path} has no faces")
+    assets[f"{ROOM_VISUAL}.ply"] = path.read_bytes()
+    obj = trimesh.exchange.obj.export_obj(room, include_color=True, include_normals=False, include_texture=False)
+    assets[f"{ROOM_VISUAL}.obj"] = obj.encode()
+    mesh = spec.add_mesh(name=ROOM_VISUAL, file=f"{ROOM_VISUAL}.obj")
+    mesh.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL  # an open surface has no volume
+    geom = spec.worldbody.add_geom(name=ROOM_VISUAL, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=ROOM_VISUAL,
+                                   group=VISUAL_GROUP, rgba=[0.8, 0.8, 0.8, 1.0])
+    geom.contype, geom.conaffinity = CONTACT_NONE
 
 
 def _set_visual(spec) -> None:

@@ -4,6 +4,8 @@
 ``scan_room`` ray-casts it into a noisy point cloud; ``make_room`` writes both and
 ``truth.json``. Seat conventions: see ``scenesit.synth.furniture``.
 """
+from scenesit.synth.export import make_room
+from scenesit.synth.export import write_scan_ply
 from scenesit.synth.furniture import CHAIR_STYLES_HELDOUT
 from scenesit.synth.furniture import CHAIR_STYLES_TRAIN
 from scenesit.synth.furniture import PIECE_KINDS
@@ -15,10 +17,8 @@ from scenesit.synth.rooms import Room
 from scenesit.synth.rooms import generate_room
 from scenesit.synth.scanner import ScannerParams
 from scenesit.synth.scanner import ScanPoints
-from scenesit.synth.scanner import make_room
 from scenesit.synth.scanner import perturb_frame
 from scenesit.synth.scanner import scan_room
-from scenesit.synth.scanner import write_scan_ply
 
 __all__ = [
     "CHAIR_STYLES_HELDOUT",

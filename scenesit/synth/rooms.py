@@ -86,8 +86,10 @@ class Room:
             labels: (n,) int, piece id per scan point (``ScanPoints.labels``); fills each
                 object's ``points``; None leaves them 0.
         """
-        counts = np.bincount(labels[labels >= 0], minlength=len(self.pieces)) if labels is not None \
-            else np.zeros(len(self.pieces), dtype=np.int64)
+        counts = np.zeros(len(self.pieces), dtype=np.int64)
+        if labels is not None:
+            labels = np.asarray(labels, dtype=np.int64).reshape(-1)
+            counts = np.bincount(labels[labels >= 0], minlength=len(self.pieces))
         seats = [replace(s, center_input=s.center.copy()) for s in self.seats]
         objects = [SceneObject(id=p.id, kind=p.kind, bbox_min=p.mesh.bounds[0], bbox_max=p.mesh.bounds[1],
                                points=int(counts[p.id])) for p in self.pieces]
@@ -160,7 +162,7 @@ def _layout(rng: np.random.Generator, size: np.ndarray, n: int, params: LayoutPa
     return placed
 
 
-def _place_seating(rng, piece: FurniturePiece, pid: int, half: np.ndarray, footprints: list, approaches: list,
+def _place_seating(rng: np.random.Generator, piece: FurniturePiece, pid: int, half: np.ndarray, footprints: list, approaches: list,
                    params: LayoutParams) -> FurniturePiece | None:
     for _ in range(params.tries_per_piece):
         yaw = float(rng.uniform(-np.pi, np.pi))
@@ -184,7 +186,7 @@ def _place_seating(rng, piece: FurniturePiece, pid: int, half: np.ndarray, footp
     return None
 
 
-def _place_other(rng, piece: FurniturePiece, pid: int, half: np.ndarray, footprints: list, approaches: list,
+def _place_other(rng: np.random.Generator, piece: FurniturePiece, pid: int, half: np.ndarray, footprints: list, approaches: list,
                  params: LayoutParams) -> FurniturePiece | None:
     """Shelves stand with their back to a wall; tables anywhere, mostly axis-aligned."""
     depth = piece.footprint[1, 0] - piece.footprint[0, 0]

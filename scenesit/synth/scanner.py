@@ -1,4 +1,4 @@
-"""A virtual scanner for procedural rooms, the scan's file form, and sensor-frame perturbation.
+"""A virtual scanner for procedural rooms, and sensor-frame perturbation.
 
 ``scan_room`` ray-casts the room (open3d ``RaycastingScene``) from 3-6 panoramic viewpoints
 at 1.2-1.7 m height in free floor space: occlusion is real (first hit), range noise is
@@ -10,15 +10,11 @@ may deliver it (Y-up or Z-up, m / cm / mm, tilted, translated).
 """
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from scenesit.atomic import atomic_dir, atomic_path
-from scenesit.errors import InputError
-from scenesit.synth.rooms import Room, generate_room
+from scenesit.synth.rooms import Room
 
 _UNIT_SCALE = {"m": 1.0, "cm": 100.0, "mm": 1000.0}
 
@@ -94,33 +90,46 @@ def scan_room(room: Room, rng: np.random.Generator, *, n_points: int = 300_000, 
     chunks, have, yield_rate = [], 0, 0.5
     while have < n_points:
         n_rays = int((n_points - have) / max(yield_rate, 0.05) * 1.1) + 1000
-        origins = views[np.arange(n_rays) % len(views)]
-        dirs = rng.normal(size=(n_rays, 3))
-        dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
-        ans = scene.cast_rays(o3d.core.Tensor(np.hstack([origins, dirs]).astype(np.float32)))
-        t = ans["t_hit"].numpy().astype(np.float64)
-        hit = np.isfinite(t)
-        cos = np.abs(np.sum(ans["primitive_normals"].numpy() * dirs, axis=1))
-        keep_p = (1.0 - dropout) * np.clip(cos / params.grazing_cos, 0.0, 1.0)
-        keep = hit & (rng.random(n_rays) < keep_p)
-        r = t[keep] + rng.normal(size=int(keep.sum())) * (noise_m + noise_per_m * t[keep])
-        mesh_index = index_of[ans["geometry_ids"].numpy()[keep].astype(np.int64)]
-        floor = (mesh_index == 0) & (ans["primitive_normals"].numpy()[keep, 2] > 0.9)
-        chunks.append((origins[keep] + dirs[keep] * r[:, None], mesh_index, cos[keep], floor))
-        have += int(keep.sum())
-        yield_rate = max(have, 1) / max(n_rays, 1) if len(chunks) == 1 else yield_rate
+        chunk = _cast(scene, views[np.arange(n_rays) % len(views)], rng, noise_m, noise_per_m, dropout, params)
+        chunk[1][:] = index_of[chunk[1]]
+        chunks.append(chunk)
+        have += len(chunk[0])
+        yield_rate = max(len(chunk[0]), 1) / n_rays  # returns per ray in this room, for the next round
     points, mesh_index, cos, floor = (np.concatenate(c) for c in zip(*chunks))
     pick = np.sort(rng.choice(len(points), int(n_points), replace=False))
     points, mesh_index, cos, floor = points[pick], mesh_index[pick], cos[pick], floor[pick]
     colors = None
     if colour:
         base = base_colors[mesh_index]
-        base[floor] = room.floor_color
+        base[floor & (mesh_index == 0)] = room.floor_color
         shade = (0.7 + 0.3 * cos)[:, None]  # a little darker where surfaces turn away
         noisy = base * shade + rng.normal(0.0, params.color_noise, (len(points), 3))
         colors = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
     return ScanPoints(points=np.ascontiguousarray(points), colors=colors, labels=label_of[mesh_index],
                       viewpoints=views)
+
+
+def _cast(scene, origins: np.ndarray, rng: np.random.Generator, noise_m: float, noise_per_m: float,
+          dropout: float, params: ScannerParams):
+    """One round of rays in uniform random directions from ``origins`` (m, 3).
+
+    Returns:
+        points (k, 3) float64 of the kept returns, their open3d geometry ids (k,) int64,
+        incidence cosines (k,) and whether each hit an upward face (k,) bool.
+    """
+    import open3d as o3d
+
+    dirs = rng.normal(size=origins.shape)
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    ans = scene.cast_rays(o3d.core.Tensor(np.hstack([origins, dirs]).astype(np.float32)))
+    t = ans["t_hit"].numpy().astype(np.float64)
+    normals = ans["primitive_normals"].numpy()
+    cos = np.abs(np.sum(normals * dirs, axis=1))
+    keep_p = (1.0 - dropout) * np.clip(cos / params.grazing_cos, 0.0, 1.0)  # grazing returns fade out
+    keep = np.isfinite(t) & (rng.random(len(t)) < keep_p)
+    r = t[keep] + rng.normal(size=int(keep.sum())) * (noise_m + noise_per_m * t[keep])
+    return (origins[keep] + dirs[keep] * r[:, None], ans["geometry_ids"].numpy()[keep].astype(np.int64),
+            cos[keep], normals[keep, 2] > 0.9)
 
 
 def _viewpoints(room: Room, rng: np.random.Generator, n_views: int | None, params: ScannerParams) -> np.ndarray:
@@ -145,7 +154,7 @@ def _viewpoints(room: Room, rng: np.random.Generator, n_views: int | None, param
 
 
 def perturb_frame(points: np.ndarray, rng: np.random.Generator, *, up: str = "z", units: str = "m",
-                  tilt_deg: float = 0.0, yaw_deg: float | None = None,
+                  tilt_deg: float = 0.0, yaw_deg: float | None = 0.0,
                   offset_m: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
     """Map world points into an "input frame" as a sensor might deliver them.
 
@@ -155,11 +164,11 @@ def perturb_frame(points: np.ndarray, rng: np.random.Generator, *, up: str = "z"
 
     Args:
         points: (n, 3) float, world frame, metres.
-        rng: random source of the tilt axis, yaw (if None) and offset.
+        rng: random source of the tilt axis, the yaw (if None) and the offset.
         up: "z" or "y", the input frame's up axis.
         units: "m", "cm" or "mm", the input frame's length unit.
         tilt_deg: tilt of the sensor's up axis away from gravity, degrees.
-        yaw_deg: turn about up, degrees; None draws one uniformly.
+        yaw_deg: turn about up, degrees; None draws one uniformly (as a real sensor's yaw).
         offset_m: the offset is uniform in [-offset_m, offset_m]^3, metres.
 
     Returns:
@@ -187,70 +196,3 @@ def perturb_frame(points: np.ndarray, rng: np.random.Generator, *, up: str = "z"
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     points_input = pts @ world_to_input[:3, :3].T + world_to_input[:3, 3]
     return points_input, np.linalg.inv(world_to_input)
-
-
-def write_scan_ply(path: str | os.PathLike, points: np.ndarray, colors: np.ndarray | None = None) -> None:
-    """Write points (and colours) to a binary little-endian PLY file, atomically.
-
-    Args:
-        path: output file.
-        points: (n, 3) float, any frame; stored as float32.
-        colors: (n, 3) uint8 RGB, or None.
-    """
-    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    fields = [("x", "<f4"), ("y", "<f4"), ("z", "<f4")]
-    if colors is not None:
-        colors = np.asarray(colors).reshape(-1, 3)
-        if len(colors) != len(points):
-            raise ValueError(f"`colors` should have one row per point: got {len(colors)} for {len(points)}")
-        fields += [("red", "u1"), ("green", "u1"), ("blue", "u1")]
-    data = np.empty(len(points), dtype=fields)
-    for i, name in enumerate("xyz"):
-        data[name] = points[:, i]
-    if colors is not None:
-        for i, name in enumerate(("red", "green", "blue")):
-            data[name] = colors[:, i]
-    props = "".join(f"property {'float' if t == '<f4' else 'uchar'} {n}\n" for n, t in fields)
-    header = f"ply\nformat binary_little_endian 1.0\nelement vertex {len(points)}\n{props}end_header\n"
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as f:
-            f.write(header.encode("ascii"))
-            f.write(data.tobytes())
-
-
-def make_room(seed: int, out: str | os.PathLike, *, n_points: int = 300_000) -> Path:
-    """Generate a room, scan it, and write ``out/scan.ply``, ``out/room.ply``, ``out/truth.json``.
-
-    The folder is written whole or not at all (``atomic_dir``); an existing one is replaced.
-    The scan uses ``np.random.default_rng(seed)`` after the room, so a seed gives the same files.
-
-    Args:
-        seed: room and scan seed.
-        out: output folder.
-        n_points: scan points.
-
-    Returns:
-        The output folder.
-
-    Raises:
-        InputError: ``out`` cannot be created (e.g. a parent is a file), a negative seed, or
-            ``n_points`` out of range.
-    """
-    out = Path(out)
-    if int(seed) < 0:
-        raise InputError(f"the room seed should be >= 0: got {seed}")
-    if not 1_000 <= int(n_points) <= 5_000_000:
-        raise InputError(f"the number of scan points should be 1,000-5,000,000: got {n_points}")
-    blocking = [p for p in (out, *out.parents) if p.exists() and not p.is_dir()]
-    if blocking:
-        raise InputError(f"cannot write the room folder {out}: {blocking[-1]} is a file, not a folder")
-    room = generate_room(seed)
-    scan = scan_room(room, np.random.default_rng([int(seed), 1]), n_points=n_points)
-    try:
-        with atomic_dir(out) as tmp:
-            write_scan_ply(tmp / "scan.ply", scan.points, scan.colors)
-            room.mesh().export(tmp / "room.ply", file_type="ply", encoding="binary")
-            room.truth("scan.ply", labels=scan.labels).save(tmp / "truth.json")
-    except OSError as exc:
-        raise InputError(f"cannot write the room folder {out}: {exc.strerror or exc}") from exc
-    return out

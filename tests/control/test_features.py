@@ -168,3 +168,22 @@ def test_unnormalised_root_quaternion_reads_the_same(world):
     np.testing.assert_allclose(proprioception(model, data, idx), before, atol=1e-12)
     np.testing.assert_allclose(before[[46, 47]], [-0.2, 0.1], atol=1e-12)
     assert heading_frame(model, data, idx)[0] == pytest.approx(0.4)
+
+
+def test_root_velocity_matches_finite_differences_while_falling(world):
+    """qvel of the free joint is read as world-frame linear velocity: check against positions."""
+    model, data, (idx, _) = world
+    _set_root_rotation(model, data, idx, _quat("z", math.pi / 2), _quat("x", 0.3))  # tipped: it falls
+    data.qvel[idx.root_dof + 3:idx.root_dof + 6] = [0.5, 1.0, -2.0]  # spinning, in the body frame
+    for _ in range(40):
+        mujoco.mj_step(model, data)
+    before = data.qpos[idx.root_qpos:idx.root_qpos + 3].copy()
+    obs = proprioception(model, data, idx)
+    yaw, _ = heading_frame(model, data, idx)
+    mujoco.mj_step(model, data)
+    velocity_world = (data.qpos[idx.root_qpos:idx.root_qpos + 3] - before) / model.opt.timestep
+    c, s = math.cos(yaw), math.sin(yaw)
+    expected = [c * velocity_world[0] + s * velocity_world[1], -s * velocity_world[0] + c * velocity_world[1],
+                velocity_world[2]]
+    assert np.linalg.norm(expected) > 0.1  # it does move
+    np.testing.assert_allclose(obs[S["root_linear_velocity"]], expected, atol=0.05 * np.linalg.norm(expected))

@@ -19,8 +19,9 @@ CAMERA = Camera(eye=(0.0, -5.0, 1.0), target=(0.0, 0.0, 1.0), fovy=FOVY)
 
 
 def _red(image: np.ndarray) -> np.ndarray:
+    """Pixels where red dominates (lit or in shade)."""
     r, g, b = (image[..., i].astype(int) for i in range(3))
-    return (r > 90) & (g < 60) & (b < 60)
+    return (r > 40) & (r > 2 * g + 20) & (r > 2 * b + 20)
 
 
 def _pinhole_bbox(center: np.ndarray, half: float) -> tuple[float, float, float, float]:

@@ -49,7 +49,8 @@ def test_spec_compiles_alone_with_21_actuators_in_table_order():
     np.testing.assert_array_equal(idx.dof, np.arange(6, 27))
     # Each actuator drives the joint of the same name, with the table's gains and limits.
     for i, joint in enumerate(hc.JOINTS):
-        assert model.actuator_trnid[idx.actuators[i], 0] == mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint.name)
+        joint_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, joint.name)
+        assert model.actuator_trnid[idx.actuators[i], 0] == joint_id
         np.testing.assert_allclose(model.actuator_gainprm[idx.actuators[i], 0], joint.kp)
         np.testing.assert_allclose(model.actuator_biasprm[idx.actuators[i], :3], [0.0, -joint.kp, -joint.kd])
         np.testing.assert_allclose(model.actuator_ctrlrange[idx.actuators[i]], joint.range)
@@ -157,6 +158,27 @@ def test_sits_on_a_box_seat_with_the_pelvis_geom(seat_height):
         assert on_seat or step < conventions.PHYSICS_HZ
     assert data.qpos[2] == pytest.approx(rest_z, abs=0.01)
     np.testing.assert_allclose(data.qpos[:2], [1.0, 0.5], atol=0.05)
+    assert _warnings(data) == {}
+
+
+def test_added_to_a_pipeline_scene_it_keeps_radians_and_sits_on_the_object():
+    """A humanoid attached to a ``scene.build_scene_spec`` scene (degree-default compiler) on a box seat."""
+    from scenesit.sim.scene import SceneBody, build_scene_spec
+
+    corners = np.array([[x, y, z] for x in (-0.22, 0.22) for y in (-0.22, 0.22) for z in (0.0, 0.44)])
+    spec = build_scene_spec([SceneBody("object_0", "stool", [corners + [2.0, 0.0, 0.0]])])
+    (prefix,) = add_humanoids(spec, 1, prefix="person{}/")
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    idx = HumanoidIndex.from_model(model, prefix)
+    np.testing.assert_allclose(model.jnt_range[model.dof_jntid[idx.dof]], [j.range for j in hc.JOINTS])
+    set_pose(model, data, idx, sitting_qpos((2.0, 0.0, 0.44), math.pi))
+    for _ in range(conventions.PHYSICS_HZ):
+        mujoco.mj_step(model, data)
+    stool = model.body("object_0").id
+    pairs = data.contact.geom[:data.ncon]
+    touching = pairs[np.isin(pairs, idx.pelvis_geoms).any(axis=1)]
+    assert (model.geom_bodyid[touching] == stool).any()
     assert _warnings(data) == {}
 
 

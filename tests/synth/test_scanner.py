@@ -1,11 +1,11 @@
-"""Virtual scanner: counts, noise, labels, occlusion, colour, speed; frames; PLY files."""
+"""Virtual scanner: counts, noise, labels, occlusion, colour, speed; sensor frames."""
 import time
 
 import numpy as np
 import pytest
 
 from scenesit.conventions import apply_transform
-from scenesit.synth import generate_room, perturb_frame, scan_room, write_scan_ply
+from scenesit.synth import generate_room, perturb_frame, scan_room
 
 
 def _distances(o3d_scene, meshes, points):
@@ -96,7 +96,8 @@ def test_scan_is_seeded_and_fast(room):
 @pytest.mark.parametrize("units", ["m", "cm", "mm"])
 def test_perturb_frame_round_trip(up, units, scan):
     pts = scan.points[:1000]
-    inp, input_to_world = perturb_frame(pts, np.random.default_rng(5), up=up, units=units, tilt_deg=4.0)
+    inp, input_to_world = perturb_frame(pts, np.random.default_rng(5), up=up, units=units, tilt_deg=4.0,
+                                        yaw_deg=None)
     scale = {"m": 1.0, "cm": 100.0, "mm": 1000.0}[units]
     np.testing.assert_allclose(apply_transform(inp, input_to_world), pts, atol=1e-9)
     np.testing.assert_allclose(np.linalg.norm(inp[1] - inp[0]), scale * np.linalg.norm(pts[1] - pts[0]))
@@ -105,21 +106,8 @@ def test_perturb_frame_round_trip(up, units, scan):
     axis = [0.0, 1.0, 0.0] if up == "y" else [0.0, 0.0, 1.0]
     angle = np.degrees(np.arccos(np.clip(np.dot(up_in_input, axis), -1, 1)))
     assert angle == pytest.approx(4.0, abs=1e-6)
+    level, level_to_world = perturb_frame(pts, np.random.default_rng(5), up=up, units=units)
+    np.testing.assert_allclose(level_to_world[:3, :3] * scale,
+                               np.eye(3) if up == "z" else [[1, 0, 0], [0, 0, -1], [0, 1, 0]], atol=1e-12)
     with pytest.raises(ValueError, match="up"):
         perturb_frame(pts, np.random.default_rng(0), up="x")
-
-
-def test_write_scan_ply_round_trip(tmp_path, scan):
-    import open3d as o3d
-
-    path = tmp_path / "scan.ply"
-    write_scan_ply(path, scan.points[:500], scan.colors[:500])
-    assert b"format binary_little_endian 1.0" in path.read_bytes()[:200]
-    cloud = o3d.io.read_point_cloud(str(path))
-    np.testing.assert_allclose(np.asarray(cloud.points), scan.points[:500], atol=1e-5)
-    np.testing.assert_allclose(np.asarray(cloud.colors) * 255, scan.colors[:500], atol=0.6)
-    write_scan_ply(tmp_path / "plain.ply", scan.points[:10])
-    assert len(np.asarray(o3d.io.read_point_cloud(str(tmp_path / "plain.ply")).points)) == 10
-    with pytest.raises(ValueError, match="colors"):
-        write_scan_ply(tmp_path / "bad.ply", scan.points[:10], scan.colors[:5])
-    assert not (tmp_path / "bad.ply").exists()

@@ -1,11 +1,12 @@
-"""make_room / `scenesit make-room`: the three files, determinism, one-line errors."""
+"""Room files: scan PLY round trip; make_room / `scenesit make-room` folders, determinism, one-line errors."""
 import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from scenesit.schema import SeatsDocument
-from scenesit.synth import make_room
+from scenesit.synth import make_room, write_scan_ply
 
 
 def _cli(*args):
@@ -52,3 +53,19 @@ def test_cli_bad_out_is_one_line(tmp_path):
     run = _cli("--seed", "1", "--out", str(tmp_path / "x"), "--points", "3")
     assert run.returncode != 0 and "Traceback" not in run.stderr and "points" in run.stderr
     assert not (tmp_path / "x").exists()
+
+
+def test_write_scan_ply_round_trip(tmp_path, scan):
+    import open3d as o3d
+
+    path = tmp_path / "scan.ply"
+    write_scan_ply(path, scan.points[:500], scan.colors[:500])
+    assert b"format binary_little_endian 1.0" in path.read_bytes()[:200]
+    cloud = o3d.io.read_point_cloud(str(path))
+    np.testing.assert_allclose(np.asarray(cloud.points), scan.points[:500], atol=1e-5)
+    np.testing.assert_allclose(np.asarray(cloud.colors) * 255, scan.colors[:500], atol=0.6)
+    write_scan_ply(tmp_path / "plain.ply", scan.points[:10])
+    assert len(np.asarray(o3d.io.read_point_cloud(str(tmp_path / "plain.ply")).points)) == 10
+    with pytest.raises(ValueError, match="colors"):
+        write_scan_ply(tmp_path / "bad.ply", scan.points[:10], scan.colors[:5])
+    assert not (tmp_path / "bad.ply").exists()

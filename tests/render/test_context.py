@@ -1,0 +1,40 @@
+"""Headless GL: EGL starts here; failures name the missing library and its package."""
+from __future__ import annotations
+
+import ctypes.util
+
+import pytest
+
+from scenesit.errors import BackendError
+from scenesit.render.context import create_context
+
+
+def test_egl_context_starts():
+    ctx = create_context("egl")
+    try:
+        assert ctx.version_code >= 330
+        assert ctx.info["GL_RENDERER"]
+    finally:
+        ctx.release()
+
+
+def test_unknown_backend_names_the_choices(monkeypatch):
+    monkeypatch.setenv("SCENESIT_GL_BACKEND", "nonexistent")
+    with pytest.raises(BackendError, match=r"'nonexistent'.*auto, egl, osmesa"):
+        create_context()
+
+
+def test_missing_libegl_names_library_and_package(monkeypatch):
+    monkeypatch.setenv("GLCONTEXT_LINUX_LIBEGL", "/nonexistent/libEGL.so.1")
+    with pytest.raises(BackendError, match=r"/nonexistent/libEGL.so.1 is missing.*apt-get install libegl1"):
+        create_context("egl")
+
+
+@pytest.mark.skipif(ctypes.util.find_library("OSMesa") is not None, reason="OSMesa is installed here")
+def test_auto_without_egl_or_osmesa_names_both(monkeypatch):
+    monkeypatch.setenv("GLCONTEXT_LINUX_LIBEGL", "/nonexistent/libEGL.so.1")
+    with pytest.raises(BackendError) as err:
+        create_context("auto")
+    message = str(err.value)
+    assert "\n" not in message
+    assert "apt-get install libegl1" in message and "apt-get install libosmesa6" in message
