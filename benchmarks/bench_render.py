@@ -29,14 +29,19 @@ COMMAND = ".venv/bin/python -m benchmarks.bench_render"
 
 def _procedural_scene(folder: Path) -> tuple[Path, list]:
     """scene.xml with room 0 as a vertex-coloured room_visual mesh, wall boxes and a humanoid."""
+    import trimesh
+
     from scenesit.sim import add_humanoids, floor_spec
     from scenesit.synth import generate_room
 
     room = generate_room(0)
     (folder / "meshes").mkdir(parents=True)
     mesh = room.mesh()
-    while len(mesh.faces) < _ROOM_FACES:  # as many triangles as a reconstructed room mesh
-        mesh = mesh.subdivide()
+    verts, faces, colors = mesh.vertices, mesh.faces, mesh.visual.vertex_colors
+    while len(faces) < _ROOM_FACES:  # as many triangles as a reconstructed room mesh
+        verts, faces, attrs = trimesh.remesh.subdivide(verts, faces, vertex_attributes={"color": colors})
+        colors = np.round(attrs["color"]).astype(np.uint8)  # subdivide averages into floats
+    mesh = trimesh.Trimesh(verts, faces, vertex_colors=colors, process=False)
     mesh.export(folder / "meshes" / "room_visual.obj")  # OBJ: MuJoCo 4 has no PLY decoder
     spec = floor_spec()
     spec.meshdir = str(folder / "meshes")

@@ -2,6 +2,7 @@
 import pytest
 
 from scenesit.atomic import atomic_dir, atomic_path, write_text
+from scenesit.errors import InputError
 
 
 def test_atomic_path_leaves_nothing_on_failure(tmp_path):
@@ -35,3 +36,21 @@ def test_atomic_dir_keeps_old_contents_until_success(tmp_path):
         (tmp / "z").write_text("3")
     assert sorted(p.name for p in out.iterdir()) == ["z"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_outputs_get_ordinary_permissions(tmp_path):
+    write_text(tmp_path / "f.txt", "x")
+    with atomic_dir(tmp_path / "d") as tmp:
+        (tmp / "g").write_text("y")
+    assert (tmp_path / "f.txt").stat().st_mode & 0o044 == 0o044
+    assert (tmp_path / "d").stat().st_mode & 0o055 == 0o055
+
+
+def test_a_file_in_the_way_is_a_clear_error(tmp_path):
+    (tmp_path / "blocker").write_text("")
+    with pytest.raises(InputError, match="is a file"):
+        with atomic_path(tmp_path / "blocker" / "out.ply"):
+            pass
+    with pytest.raises(InputError, match="is a file"):
+        with atomic_dir(tmp_path / "blocker"):
+            pass

@@ -19,7 +19,6 @@ import hashlib
 import json
 import logging
 import os
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
@@ -146,19 +145,7 @@ def decompose_many(meshes: Sequence[trimesh.Trimesh], params: DecomposeParams = 
         for key, i in jobs:
             store(key, _run_coacd(canon[i].vertices, canon[i].faces, params))
     elif jobs:
-        import multiprocessing
-        from concurrent.futures.process import BrokenProcessPool
-
-        # spawn, not fork: CoACD's OpenMP runtime does not survive a fork.
-        workers = min(processes, _MAX_PROCESSES, len(jobs))
-        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = {key: pool.submit(_run_coacd, canon[i].vertices, canon[i].faces, params) for key, i in jobs}
-            for key, future in futures.items():
-                try:
-                    store(key, future.result())
-                except BrokenProcessPool as exc:
-                    raise InputError(f"convex decomposition (CoACD) crashed on object {missing[key][0]} "
-                                     f"({len(canon[missing[key][0]].faces)} faces)") from exc
+        _run_workers([(key, canon[i]) for key, i in jobs], params, min(processes, _MAX_PROCESSES), store)
     return [[_apply(h, pose) for h in local[i]] for i, pose in enumerate(poses)]
 
 
@@ -193,6 +180,51 @@ def hull_volume(hulls: Sequence[np.ndarray]) -> float:
     union = m3.Manifold.batch_boolean([m3.Manifold.hull_points(np.asarray(h, dtype=np.float32))
                                        for h in hulls], m3.OpType.Add)
     return float(union.volume())
+
+
+def _run_workers(jobs: list[tuple[str, trimesh.Trimesh]], params: DecomposeParams, workers: int,
+                 store: Callable[[str, list[np.ndarray]], None]) -> None:
+    """Run CoACD jobs in up to ``workers`` child processes (``python -m`` this module).
+
+    Plain subprocesses rather than multiprocessing: nothing of the caller's ``__main__`` is
+    re-run, and a CoACD abort ends only its child, which is reported as an InputError.
+    """
+    import subprocess
+    import sys
+    import tempfile
+
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    with tempfile.TemporaryDirectory(prefix="scenesit-coacd-") as tmp:
+        pending = list(jobs)
+        running: list[tuple[str, trimesh.Trimesh, Path, subprocess.Popen]] = []
+        while pending or running:
+            while pending and len(running) < workers:
+                key, mesh = pending.pop(0)
+                job, out = Path(tmp) / f"{key}.in.npz", Path(tmp) / f"{key}.out.npz"
+                np.savez(job, vertices=mesh.vertices, faces=mesh.faces,
+                         params=json.dumps(dataclasses.asdict(params)))
+                proc = subprocess.Popen([sys.executable, "-m", __name__, str(job), str(out)], env=env,
+                                        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                running.append((key, mesh, out, proc))
+            key, mesh, out, proc = running.pop(0)
+            _, err = proc.communicate()
+            hulls = _cache_read(out) if proc.returncode == 0 else None
+            if hulls is None:
+                for *_, other in running:
+                    other.kill()
+                detail = err.decode(errors="replace").strip().splitlines()[-1:] or ["no message"]
+                raise InputError(f"convex decomposition (CoACD) failed on a mesh of {len(mesh.faces)} faces "
+                                 f"(exit status {proc.returncode}: {detail[0]})")
+            store(key, hulls)
+
+
+def _worker_main(argv: list[str]) -> None:
+    """Child process: ``python -m scenesit.affordance.decompose JOB.npz OUT.npz``."""
+    with np.load(argv[0]) as z:
+        params = DecomposeParams(**json.loads(str(z["params"])))
+        hulls = _run_coacd(z["vertices"], z["faces"], params)
+    with open(argv[1], "wb") as f:
+        np.savez(f, count=np.int64(len(hulls)), **{f"hull_{k}": h for k, h in enumerate(hulls)})
 
 
 def _run_coacd(vertices: np.ndarray, faces: np.ndarray, params: DecomposeParams) -> list[np.ndarray]:
@@ -268,3 +300,9 @@ def _cache_write(path: Path, hulls: list[np.ndarray]) -> None:
                 np.savez(f, count=np.int64(len(hulls)), **{f"hull_{k}": h for k, h in enumerate(hulls)})
     except OSError as exc:  # a read-only cache must not stop a build
         _log.warning("decompose: could not write cache entry %s: %s", path, exc)
+
+
+if __name__ == "__main__":
+    import sys
+
+    _worker_main(sys.argv[1:])

@@ -233,7 +233,7 @@ def retarget(bvh: Bvh, *, name: str = "bvh", fix_contacts: bool | None = None) -
         local = np.swapaxes(world[parent], 1, 2) @ world[body]
         joints = [(k, j) for k, j in enumerate(hc.JOINTS) if j.body == body]
         if joints:
-            vals = decompose(local, [np.array(j.axis) for _, j in joints])
+            vals = decompose(local, [np.array(j.axis) for _, j in joints], [j.range for _, j in joints])
             for c, (k, j) in enumerate(joints):
                 angles[:, k] = np.clip(vals[:, c], *j.range)
     # The file's floor is its up = 0 plane (CMU, Mixamo); contact fixing corrects a floor elsewhere.
@@ -264,7 +264,7 @@ class ContactParams:
     """Foot-contact detection and pinning."""
 
     height: float = 0.03     # m, lowest sole point at most this high
-    speed: float = 0.5       # m/s, horizontal speed of that point at most this
+    speed: float = 0.5       # m/s, horizontal speed of the sole centre at most this
     min_frames: int = 3      # shorter contacts are ignored
     blend: float = 0.15      # s, to fade the correction out after a contact
     touching: float = 0.005  # m, sole corners this close to the lowest one carry the weight
@@ -294,8 +294,7 @@ def fix_foot_contacts(clip: MotionClip, params: ContactParams = ContactParams())
     qpos[:, 2] -= floor
     corners[..., 2] -= floor
     low = corners[..., 2].min(axis=2)                                  # (T, 2)
-    low_xy = np.take_along_axis(corners[..., :2], corners[..., 2].argmin(axis=2)[..., None, None], axis=2)[:, :, 0]
-    speed = np.linalg.norm(np.gradient(low_xy, axis=0), axis=-1) * clip.fps
+    speed = np.linalg.norm(np.gradient(corners[..., :2].mean(axis=2), axis=0), axis=-1) * clip.fps  # sole centre
     contact = (low < params.height) & (speed < params.speed)
     n_blend = max(1, int(round(params.blend * clip.fps)))
     offset = np.zeros((clip.n_frames, 2, 3))

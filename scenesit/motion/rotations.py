@@ -93,19 +93,23 @@ def axis_rotation(axis: np.ndarray, angle: np.ndarray | float) -> np.ndarray:
     return Rotation.from_rotvec(rv.reshape(-1, 3)).as_matrix().reshape(rv.shape[:-1] + (3, 3))
 
 
-def decompose(m: np.ndarray, axes: list[np.ndarray]) -> np.ndarray:
+def decompose(m: np.ndarray, axes: list[np.ndarray], ranges: list[tuple[float, float]] | None = None) -> np.ndarray:
     """Angles of ``m = R(a1, t1) R(a2, t2) ...`` for 1-3 signed unit coordinate axes (intrinsic).
 
     Axes not given are completed to a full Euler sequence and their angles dropped, so a
-    rotation the joint cannot make is projected onto the ones it can.
+    rotation the joint cannot make is projected onto the ones it can. Of the two Euler
+    solutions, each frame takes the one with the smaller dropped angles and the smaller
+    excursion outside ``ranges`` (so a hip flexed past 90 degrees stays a flexed hip).
 
     Args:
         m: (..., 3, 3) rotation matrices, in the joint's parent-side frame.
         axes: 1-3 (3,) unit vectors along +-x, +-y or +-z, in application order.
+        ranges: per axis (lo, hi) radians, preferred limits of the signed angles.
 
     Returns:
         (..., len(axes)) float64 angles, radians.
     """
+    import warnings
     idx, signs = [], []
     for a in axes:
         k = int(np.argmax(np.abs(a)))
@@ -113,9 +117,24 @@ def decompose(m: np.ndarray, axes: list[np.ndarray]) -> np.ndarray:
         signs.append(float(np.sign(a[k])))
     if len(set(idx)) != len(idx):
         raise ValueError(f"`axes` should be distinct coordinate axes: got {axes!r}")
-    seq = idx + [k for k in range(3) if k not in idx]
+    seq = "".join(_AXES[k].upper() for k in idx + [k for k in range(3) if k not in idx])
     m = np.asarray(m, dtype=np.float64)
     flat = m.reshape(-1, 3, 3)
-    angles = Rotation.from_matrix(flat).as_euler("".join(_AXES[k].upper() for k in seq[:3]))
-    out = angles[:, : len(axes)] * np.array(signs)
-    return out.reshape(m.shape[:-2] + (len(axes),))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # gimbal lock: scipy still returns a valid solution
+        first = Rotation.from_matrix(flat).as_euler(seq)
+    # The other Tait-Bryan solution: (a + pi, pi - b, c + pi).
+    second = np.angle(np.exp(1j * (np.array([np.pi, np.pi, np.pi]) + first * np.array([1.0, -1.0, 1.0]))))
+    n = len(axes)
+    lo = np.array([r[0] for r in ranges]) if ranges is not None else np.full(n, -np.inf)
+    hi = np.array([r[1] for r in ranges]) if ranges is not None else np.full(n, np.inf)
+
+    def cost(sol: np.ndarray) -> np.ndarray:
+        used = sol[:, :n] * np.array(signs)
+        outside = np.clip(lo - used, 0, None) + np.clip(used - hi, 0, None)
+        return np.abs(sol[:, n:]).sum(axis=1) + outside.sum(axis=1) + 1e-9 * np.abs(sol).sum(axis=1)
+
+    pick = cost(second) < cost(first)
+    angles = np.where(pick[:, None], second, first)
+    out = angles[:, :n] * np.array(signs)
+    return out.reshape(m.shape[:-2] + (n,))

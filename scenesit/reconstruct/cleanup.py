@@ -28,7 +28,7 @@ class CleanParams:
     outlier_neighbours: int = 16  # statistical outlier removal: neighbours per point
     outlier_std: float = 3.0  # ... and the distance threshold, in standard deviations
     normal_radius: float = 0.05  # metres: PCA normal neighbourhood radius
-    normal_neighbours: int = 20  # ... at most this many neighbours
+    normal_neighbours: int = 16  # ... at most this many neighbours
     orient_voxel: float = 0.04  # metres: coarse grid the orientation propagates on
     orient_neighbours: int = 8  # neighbours per node of the orientation graph
     max_mesh_samples: int = 300_000  # points sampled from a mesh input's surface, at most
@@ -63,10 +63,14 @@ def clean_scan(scan: _S, params: CleanParams = CleanParams(), *, scale: float | 
         pcd.normals = o3d.utility.Vector3dVector(normals)
     if params.voxel > 0:
         pcd = pcd.voxel_down_sample(params.voxel * unit)
-    points = np.asarray(pcd.points).copy()
-    colors = np.asarray(pcd.colors).copy() if pcd.has_colors() else None
+    points = np.asarray(pcd.points)
+    # spatial order (10 cm columns): neighbour queries and gathers then hit the cache
+    cell = np.floor((points[:, :2] - points[:, :2].min(axis=0)) / (0.1 * unit))
+    order = np.lexsort((points[:, 2], cell[:, 1], cell[:, 0]))
+    points = points[order]
+    colors = np.asarray(pcd.colors)[order] if pcd.has_colors() else None
     keep, estimated = _outliers_and_normals(points, params, unit)
-    normals = estimated if normals is None else np.asarray(pcd.normals).copy()
+    normals = estimated if normals is None else np.asarray(pcd.normals)[order]
     points, normals = points[keep], normals[keep]
     normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)  # voxel means shrink them
     colors = None if colors is None else colors[keep]

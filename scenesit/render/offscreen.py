@@ -32,6 +32,7 @@ ROOM_VISUAL = "room_visual"
 """Name of the vertex-coloured visual room mesh geom of a scene."""
 _WALL_PREFIX = "wall_"
 _MAX_CUTS = 8  # size of the shader's cut-plane array
+_PLANE_DROP = 0.005  # metres: planes drawn this far below a room_visual mesh's floor
 _VISIBLE_GROUPS = 3  # groups 0, 1, 2 are drawn, as in MuJoCo's viewer by default
 _VERTEX_FORMAT = ("3f 3f 3f 1f", "in_pos", "in_normal", "in_color", "in_aux")
 _MAX_SIZE = 8192  # pixels per side
@@ -114,12 +115,16 @@ class Renderer:
         ctx, p = self._ctx, self.params
         files = geometry.mesh_files(model_path) if model_path else {}
         static, self._dynamic_ids, self._cuts = self._classify()
+        has_room = any(self.model.geom(g).name == ROOM_VISUAL for g in static)
         static_meshes = []
         for g in static:
             mesh = geometry.geom_mesh(self.model, g, files, p.tessellation)
             if mesh is not None:
                 rot = self._data.geom_xmat[g].reshape(3, 3)
-                static_meshes.append(mesh.transformed(rot, self._data.geom_xpos[g]))
+                pos = self._data.geom_xpos[g].copy()
+                if has_room and self.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
+                    pos -= rot[:, 2] * _PLANE_DROP  # under the room mesh's own floor: no z-fighting
+                static_meshes.append(mesh.transformed(rot, pos))
         static_meshes += [_seat_marker(s, p.seat_radius) for s in seats]
         world = geometry.concatenate(static_meshes)
         dyn = []
@@ -193,9 +198,11 @@ class Renderer:
                 continue
             if is_static and names[g].startswith(_WALL_PREFIX) and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
                 walls.append(g)
+                if has_room and self.params.hide_hulls:
+                    continue  # the room mesh shows the walls; the box only gives the cut plane
             (static if is_static else moving).append(g)
         # The room's middle: centre of the static geoms other than planes (walls included).
-        solid = [g for g in static if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE]
+        solid = [g for g in static + walls if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_PLANE]
         middle = (d.geom_xpos[solid].min(0) + d.geom_xpos[solid].max(0)) / 2 if solid else np.zeros(3)
         cuts = []
         for g in walls[:_MAX_CUTS]:

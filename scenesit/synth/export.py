@@ -64,9 +64,6 @@ def make_room(seed: int, out: str | os.PathLike, *, n_points: int = 300_000) -> 
         raise InputError(f"the room seed should be >= 0: got {seed}")
     if not 1_000 <= int(n_points) <= 5_000_000:
         raise InputError(f"the number of scan points should be 1,000-5,000,000: got {n_points}")
-    blocking = [p for p in (out, *out.parents) if p.exists() and not p.is_dir()]
-    if blocking:
-        raise InputError(f"cannot write the room folder {out}: {blocking[-1]} is a file, not a folder")
     room = generate_room(seed)
     scan = scan_room(room, np.random.default_rng([int(seed), 1]), n_points=n_points)
     try:
@@ -74,16 +71,7 @@ def make_room(seed: int, out: str | os.PathLike, *, n_points: int = 300_000) -> 
             write_scan_ply(tmp / "scan.ply", scan.points, scan.colors)
             room.mesh().export(tmp / "room.ply", file_type="ply", encoding="binary")
             room.truth("scan.ply", labels=scan.labels).save(tmp / "truth.json")
-            _share(tmp)
     except OSError as exc:
         raise InputError(f"cannot write the room folder {out}: {exc.strerror or exc}") from exc
     return out
 
-
-def _share(folder: Path) -> None:
-    """Give a finished output folder ordinary permissions (temporaries are created private)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    folder.chmod(0o777 & ~umask)
-    for f in folder.iterdir():
-        f.chmod(0o666 & ~umask)

@@ -155,7 +155,7 @@ def make_piece(kind: str, rng: np.random.Generator, *, style: str | None = None,
     raise ValueError(f"`kind` should be one of {PIECE_KINDS}: got {kind!r}")
 
 
-# --- geometry helpers --------------------------------------------------------------------
+# --- helpers ------------------------------------------------------------------------------
 
 def _centered(mesh: trimesh.Trimesh, seats: list[Seat]) -> tuple[trimesh.Trimesh, list[Seat]]:
     """Shift mesh and seats so the xy footprint is centred on the origin."""

@@ -1,0 +1,75 @@
+"""Segmentation of synth room scans into floor, walls and furniture instances."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scenesit.affordance import SegmentParams, segment_objects
+
+_SEEDS = (710, 711)  # rooms no other test module uses
+
+
+@pytest.mark.parametrize("seed", _SEEDS)
+def test_each_piece_is_one_instance(seed, synth_room, make_world):
+    room, scan = synth_room(seed)
+    segments, floor_idx, wall_idx = segment_objects(make_world(scan.points))
+    owner = np.full(len(scan.points), -1)
+    for seg in segments:
+        owner[seg.point_indices] = seg.id
+    for piece in room.pieces:
+        mine = scan.labels == piece.id
+        if mine.sum() < 300:  # barely seen: nothing to hold it to
+            continue
+        ids, counts = np.unique(owner[mine], return_counts=True)
+        main = ids[np.argmax(counts)]
+        assert main >= 0, f"piece {piece.id} ({piece.kind}) lost in structure"
+        assert counts.max() / mine.sum() >= 0.8, f"piece {piece.id} ({piece.kind}) split"
+        held = scan.labels[owner == main]
+        assert np.mean(held == piece.id) >= 0.9, f"piece {piece.id} ({piece.kind}) merged with others"
+
+
+@pytest.mark.parametrize("seed", _SEEDS)
+def test_floor_and_walls_are_structure(seed, synth_room, make_world):
+    _, scan = synth_room(seed)
+    segments, floor_idx, wall_idx = segment_objects(make_world(scan.points))
+    structure = scan.labels == -1
+    assert np.mean(structure[floor_idx]) > 0.97
+    assert np.mean(structure[wall_idx]) > 0.97
+    assert (len(floor_idx) + len(wall_idx)) / structure.sum() > 0.9
+    assert len(np.intersect1d(floor_idx, wall_idx)) == 0
+
+
+def test_segments_are_disjoint_bounded_and_reproducible(synth_room, make_world):
+    _, scan = synth_room(_SEEDS[0])
+    world = make_world(scan.points)
+    first, _, _ = segment_objects(world)
+    again, _, _ = segment_objects(world)
+    assert [s.point_indices.tolist() for s in first] == [s.point_indices.tolist() for s in again]
+    all_idx = np.concatenate([s.point_indices for s in first])
+    assert len(all_idx) == len(np.unique(all_idx))
+    for seg in first:
+        pts = scan.points[seg.point_indices]
+        assert seg.point_indices.dtype == np.int64
+        assert np.all(pts >= seg.bbox_min - 1e-9) and np.all(pts <= seg.bbox_max + 1e-9)
+        assert seg.kind in ("chair", "stool", "sofa", "bench", "table", "shelf", "other")
+
+
+def test_sofa_against_a_wall_keeps_its_back(make_world, rng):
+    """A sofa 3 cm from a wall: the wall goes, the sofa stays whole."""
+    import trimesh
+
+    from scenesit.synth import make_piece
+
+    sofa = make_piece("sofa", rng, places=3)
+    depth = sofa.mesh.bounds[1, 0] - sofa.mesh.bounds[0, 0]
+    sofa = sofa.moved((-2.0 + depth / 2 + 0.03, 0.0), 0.0)
+    on_sofa, _ = trimesh.sample.sample_surface(sofa.mesh, 30_000, seed=1)
+    wall = np.column_stack([np.full(40_000, -2.0), rng.uniform(-2, 2, 40_000), rng.uniform(0, 2.5, 40_000)])
+    floor = np.column_stack([rng.uniform(-2, 2, (40_000, 2)), np.zeros(40_000)])
+    pts = np.vstack([on_sofa, wall, floor]) + rng.normal(0.0, 0.004, (110_000, 3))
+    segments, floor_idx, wall_idx = segment_objects(make_world(pts))
+    assert np.all(wall_idx >= 30_000), "no sofa point is taken for the wall"
+    assert len(wall_idx) > 0.9 * 40_000
+    sofa_seg = max(segments, key=lambda s: np.count_nonzero(s.point_indices < 30_000))
+    assert sofa_seg.kind == "sofa"
+    assert np.count_nonzero(sofa_seg.point_indices < 30_000) > 0.95 * np.count_nonzero(on_sofa[:, 2] > 0.05)
