@@ -1,9 +1,10 @@
 """Render speed at 640x480: scenesit's moderngl renderer vs MuJoCo's ``mujoco.Renderer``.
 
-Same scene in the same run: the bundled default room (``scenes/default/scene.xml`` when it
-exists, else procedural room 0 from ``scenesit.synth.generate_room`` as a vertex-coloured
-``room_visual`` mesh with ``wall_*`` boxes), one humanoid playing the walk clip, the auto
-camera. Each renderer is timed rendering alone and rendering plus H.264 encoding.
+Same scene in the same run: the bundled default room (``scenes/default/room.ply``, its
+vertex-coloured mesh, subdivided to as many triangles as a reconstructed room mesh has) as
+the ``room_visual`` geom, ``wall_*`` boxes along its walls, its seats (``truth.json``), and
+one humanoid playing the walk clip; the auto camera. Each renderer is timed rendering alone
+and rendering plus H.264 encoding.
 
     .venv/bin/python -m benchmarks.bench_render
 """
@@ -20,59 +21,44 @@ from pathlib import Path  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-_ROOT = Path(__file__).resolve().parents[1]
-_DEFAULT_SCENE = _ROOT / "scenes" / "default" / "scene.xml"
+_ROOM = Path(__file__).resolve().parents[1] / "scenes" / "default"
 W, H, FPS, SECONDS = 640, 480, 30, 5.0
 _ROOM_FACES = 50_000  # a reconstructed room mesh has about this many triangles
+_WALL_THICKNESS = 0.1  # metres, the procedural rooms' walls (synth.LayoutParams)
 COMMAND = ".venv/bin/python -m benchmarks.bench_render"
 
 
-def _procedural_scene(folder: Path) -> tuple[Path, list]:
-    """scene.xml with room 0 as a vertex-coloured room_visual mesh, wall boxes and a humanoid."""
+def _scene(folder: Path) -> tuple[Path, list, int]:
+    """(scene.xml, seats, room faces): the default room as room_visual, walls, one humanoid."""
     import trimesh
 
+    from scenesit.schema import SeatsDocument
     from scenesit.sim import add_humanoids, floor_spec
-    from scenesit.synth import generate_room
 
-    room = generate_room(0)
-    (folder / "meshes").mkdir(parents=True)
-    mesh = room.mesh()
+    mesh = trimesh.load(_ROOM / "room.ply", process=False, force="mesh")
     verts, faces, colors = mesh.vertices, mesh.faces, mesh.visual.vertex_colors
-    while len(faces) < _ROOM_FACES:  # as many triangles as a reconstructed room mesh
+    while len(faces) < _ROOM_FACES:
         verts, faces, attrs = trimesh.remesh.subdivide(verts, faces, vertex_attributes={"color": colors})
         colors = np.round(attrs["color"]).astype(np.uint8)  # subdivide averages into floats
-    mesh = trimesh.Trimesh(verts, faces, vertex_colors=colors, process=False)
-    mesh.export(folder / "meshes" / "room_visual.obj")  # OBJ: MuJoCo 4 has no PLY decoder
+    (folder / "meshes").mkdir(parents=True)
+    trimesh.Trimesh(verts, faces, vertex_colors=colors, process=False).export(folder / "meshes" / "room_visual.obj")
     spec = floor_spec()
     spec.meshdir = str(folder / "meshes")
-    spec.add_mesh(name="room_visual", file="room_visual.obj")
-    g = spec.worldbody.add_geom(name="room_visual", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="room_visual",
-                                group=2, contype=0, conaffinity=0)
-    g.rgba = [1, 1, 1, 1]
-    hx, hy, h, t = room.size[0] / 2, room.size[1] / 2, room.wall_height, 0.05
-    walls = [([hx + t, 0, h / 2], [t, hy, h / 2]), ([-hx - t, 0, h / 2], [t, hy, h / 2]),
-             ([0, hy + t, h / 2], [hx, t, h / 2]), ([0, -hy - t, h / 2], [hx, t, h / 2])]
+    spec.add_mesh(name="room_visual", file="room_visual.obj")  # OBJ: MuJoCo 4 has no PLY decoder
+    spec.worldbody.add_geom(name="room_visual", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="room_visual",
+                            group=2, contype=0, conaffinity=0, rgba=[1, 1, 1, 1])
+    (x0, y0, _), (x1, y1, h) = mesh.bounds  # outer faces of the walls
+    t = _WALL_THICKNESS / 2
+    cx, cy, hx, hy = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 2, (y1 - y0) / 2
+    walls = [([x1 - t, cy, h / 2], [t, hy, h / 2]), ([x0 + t, cy, h / 2], [t, hy, h / 2]),
+             ([cx, y1 - t, h / 2], [hx, t, h / 2]), ([cx, y0 + t, h / 2], [hx, t, h / 2])]
     for k, (pos, size) in enumerate(walls):
-        spec.worldbody.add_geom(name=f"wall_{k}", type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos, size=size,
-                                rgba=[0.85, 0.83, 0.8, 1])
+        spec.worldbody.add_geom(name=f"wall_{k}", type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos, size=size)
     add_humanoids(spec, 1)
     spec.compile()
     path = folder / "scene.xml"
     path.write_text(spec.to_xml())
-    return path, room.seats
-
-
-def _scene(folder: Path) -> tuple[Path, list, str]:
-    """(scene.xml, seats, description): the default room if bundled, else the procedural one."""
-    if _DEFAULT_SCENE.is_file():
-        from scenesit.schema import SeatsDocument
-
-        seats_file = _DEFAULT_SCENE.parent / "seats.json"
-        seats = SeatsDocument.load(seats_file).seats if seats_file.is_file() else []
-        return _DEFAULT_SCENE, seats, "scenes/default"
-    path, seats = _procedural_scene(folder)
-    return path, seats, ("procedural room 0 (scenesit.synth.generate_room(0), subdivided to "
-                         f">= {_ROOM_FACES} faces; scenes/default not built yet)")
+    return path, SeatsDocument.load(_ROOM / "truth.json").seats, len(faces)
 
 
 def _walk(model: mujoco.MjModel) -> np.ndarray:
@@ -115,7 +101,7 @@ def main() -> str:
     load0 = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        scene, seats, scene_name = _scene(tmp)
+        scene, seats, room_faces = _scene(tmp)
         model = mujoco.MjModel.from_xml_path(str(scene))
         qpos = _walk(model)
         extent = action_extent(model, qpos, seats)
@@ -127,10 +113,10 @@ def main() -> str:
             triangles = r.triangles
             frame = np.empty((H, W, 3), np.uint8)
             r.render(qpos[0], cams[0], out=frame)  # warm-up (shader compile)
-            t = time.perf_counter()
+            t, cpu = time.perf_counter(), time.process_time()
             for q, c in zip(qpos, cams):
                 r.render(q, c, out=frame)
-            ours_render = n / (time.perf_counter() - t)
+            ours_render, ours_cpu = n / (time.perf_counter() - t), (time.process_time() - cpu) / n
         result = render_video(model, qpos, cams, tmp / "ours.mp4", fps=FPS, size=(W, H), model_path=scene,
                               seats=seats, shadow_points=extent.points, progress=False)
         ours_video = result.render_fps
@@ -146,10 +132,10 @@ def main() -> str:
                 return mj.render()
 
             mj_frame(qpos[0])
-            t = time.perf_counter()
+            t, cpu = time.perf_counter(), time.process_time()
             for q in qpos:
                 mj_frame(q)
-            mj_render = n / (time.perf_counter() - t)
+            mj_render, mj_cpu = n / (time.perf_counter() - t), (time.process_time() - cpu) / n
             t = time.perf_counter()
             with video_writer(tmp / "mujoco.mp4", W, H, FPS) as sink:
                 for q in qpos:
@@ -165,13 +151,17 @@ def main() -> str:
     return "\n".join([
         "## Render speed (640x480)", "",
         f"Command: `{COMMAND}`", "",
-        f"Scene: {scene_name}; {triangles} triangles drawn by scenesit; one humanoid walking "
+        f"Scene: the default room (scenes/default/room.ply subdivided to {room_faces} faces, about a "
+        f"reconstructed room's size; scenesit decimates it on load and draws {triangles} triangles in all), "
+        f"its {len(seats)} seats marked, one humanoid walking "
         f"(walk clip), {n} frames ({SECONDS:g} s at {FPS} fps), auto camera. GL: {gl}. "
         f"Load average before/after: {load0:.2f}/{load1:.2f} (the machine is shared).", "",
-        "| renderer | render only (frames/s) | render + H.264 encode (frames/s) |",
-        "|---|---|---|",
-        f"| scenesit.render (moderngl, shadows, grid) | {ours_render:.1f} | {ours_video:.1f} |",
-        f"| mujoco.Renderer (MUJOCO_GL=egl) | {mj_render:.1f} | {mj_video:.1f} |", "",
+        "| renderer | render only (frames/s) | render + H.264 encode (frames/s) | CPU per rendered frame (ms) |",
+        "|---|---|---|---|",
+        f"| scenesit.render (moderngl, shadows, grid) | {ours_render:.1f} | {ours_video:.1f} | {1000 * ours_cpu:.1f} |",
+        f"| mujoco.Renderer (MUJOCO_GL=egl) | {mj_render:.1f} | {mj_video:.1f} | {1000 * mj_cpu:.1f} |", "",
+        "CPU per frame: process CPU time (all threads, llvmpipe's included) of the render-only loop, "
+        "divided by frames; it depends less on other jobs sharing the cores than frames/s does.", "",
         f"Target: >= 30 frames/s with encoding: scenesit {verdict} it in this run "
         f"({ours_video:.1f} frames/s).", ""])
 

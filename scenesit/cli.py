@@ -141,6 +141,8 @@ def _add_play_clip(sub) -> None:
 def _cmd_play_clip(args: argparse.Namespace) -> int:
     from scenesit.motion.playback import play_clip
     res = play_clip(args.clip, args.out, scene=args.scene)
+    if res.note:
+        print(f"scenesit play-clip: note: {res.note}", file=sys.stderr)
     seat = "" if res.seat is None else f", ends on seat {res.seat} (min dist {res.min_dist:.3f} m)"
     print(f"{res.run}: {res.clip}, {res.frames} frames, {res.duration:.2f} s, kinematic{seat}")
     return 0

@@ -53,7 +53,7 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
     from scenesit.affordance.decompose import DecomposeParams, decompose_many
     from scenesit.affordance.repair import mesh_from_points, repair_mesh
     from scenesit.affordance.seats import detect, seats_document
-    from scenesit.reconstruct import mesh_scan, prepare
+    from scenesit.reconstruct import MeshParams, mesh_scan, prepare
     from scenesit.sim.scene import SceneBody, build_scene_spec, furniture_mass
     from scenesit.sim.scene_io import write_scene
     from scenesit.sim.walls import WallParams, fit_boundary, walls_from_boundary
@@ -86,7 +86,8 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
         walls = walls_from_boundary(boundary) if boundary is not None else []
         done()
         done = stage("visual mesh", None)
-        room = mesh_scan(world, method="poisson")
+        # The room mesh is only drawn: coarser than reconstruct's defaults, and much faster.
+        room = mesh_scan(world, method="poisson", params=MeshParams(voxel=0.03, max_depth=8, target_faces=100_000))
         done()
         done = stage("assemble", None)
         bodies = [SceneBody(name=f"object_{seg.id}", kind=seg.kind, hulls=h, mass=furniture_mass(seg.kind, s.volume))
@@ -96,7 +97,6 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
             room.to_trimesh().export(room_ply)
             spec = build_scene_spec(bodies, room_visual=room_ply, walls=walls, dynamic_furniture=dynamic_furniture)
         done()
-        done = stage("write", None)
         manifest = {
             "input": str(input_path),
             "input_to_world": np.asarray(world.input_to_world).round(8).tolist(),
@@ -115,7 +115,6 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
             "versions": _versions(__version__, mujoco.__version__, trimesh.__version__),
         }
         write_scene(spec, out_dir, seats_document(detection, input_path.name), manifest)
-        done()
     if not detection.seats and note:
         note("no seats found: the scene was built without any (seats.json lists none)")
     return out_dir

@@ -6,15 +6,16 @@ Two ways in:
   loose or intersecting parts becomes one closed 2-manifold solid (the union of its parts).
   Parts that are closed already go straight to manifold3d; open ones are patched with
   pymeshlab (non-manifold edges, holes, orientation) first, and those that cannot be closed
-  are rebuilt from samples of their surface with ``mesh_from_points``.
-- ``mesh_from_points``: the points of one scanned, partial object become a solid of voxel
-  columns. Each occupied voxel grows sideways and one voxel *down* (never up), and the top
-  of every column sits at the highest scan point near it, so a seat surface keeps its
-  measured height (to the scan's noise), which the drop test and sitting depend on.
+  are replaced by their convex hull.
+- ``mesh_from_points``: the points of one scanned, partial object become a solid of
+  columns standing on the floor, each as high as the highest scan point in it, so a seat
+  surface keeps its measured height (to the scan's noise), which the drop test and
+  sitting depend on.
 """
 from __future__ import annotations
 
 import logging
+import warnings
 
 import numpy as np
 import trimesh
@@ -25,6 +26,8 @@ _log = logging.getLogger(__name__)
 
 _MIN_POINTS = 20
 """Fewer scan points than this cannot describe a solid."""
+_LEVEL_SPAN = 0.015
+"""Metres: column heights within this span snap to one level (scan noise is ~5 mm)."""
 _OVERLAP = 1e-4
 """Metres by which neighbouring voxel boxes overlap, so that their union fuses them (exactly
 touching boxes stay apart, and slivers much thinner than this upset CoACD)."""
@@ -63,22 +66,31 @@ def repair_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
     return _union(solids)
 
 
-def mesh_from_points(points: np.ndarray, *, voxel: float = 0.02) -> trimesh.Trimesh:
-    """A watertight solid around the scan points of one (partial) object.
+def mesh_from_points(points: np.ndarray, *, voxel: float = 0.02, max_cells: int = 48) -> trimesh.Trimesh:
+    """A watertight solid under the scan points of one (partial) object: a 2.5-D height field.
 
-    Points are binned into voxels of edge ``voxel``, aligned so that voxel layers start at
-    the floor (z = 0). A morphological closing fills gaps of up to two voxels, each voxel
-    grows one voxel down (a single scanned surface becomes a slab), enclosed cavities are
-    filled, and every vertical run of voxels becomes a box whose top is the highest point in
-    (or beside) its top voxel rather than the voxel's upper face. The boxes, grown by a
-    tenth of a millimetre so that neighbours overlap, are unioned with manifold3d.
+    A scan sees an object's tops and sides but rarely its underside, so the solid is built
+    as columns standing on the floor: points are binned into square cells of edge
+    ``voxel``; each cell's column rises from z = 0 to the highest point in it (so seat, arm
+    and table tops keep their measured height, to the scan's noise);
+    gaps of up to two cells between sparse points are closed, enclosed holes of the
+    footprint filled, and a filled cell takes the median height of its measured neighbours.
+    Heights then snap to levels (``_level_heights``), so a surface is one flat face.
+    The columns, grown by a tenth of a millimetre so that neighbours overlap, are unioned
+    with manifold3d. The space under seats and table tops is solid: what a person stands
+    on, sits on or bumps into is kept, legroom under a table is not.
+
+    Heights come from the points, not the grid, so large objects use coarser cells (fewer
+    faces, much faster convex decomposition) without moving their seat surfaces: the cell
+    grows to ``largest horizontal extent / max_cells`` where that is larger than ``voxel``.
 
     Args:
         points: (n, 3) float, world frame, metres, Z up, floor at z = 0.
-        voxel: voxel edge, metres.
+        voxel: smallest cell edge, metres.
+        max_cells: most cells along the object's largest horizontal extent.
 
     Returns:
-        Watertight, manifold mesh, world frame, metres; nothing below z = 0.
+        Watertight, manifold mesh, world frame, metres; its bottom is the floor, z = 0.
 
     Raises:
         InputError: too few or non-finite points, or a non-positive voxel size.
@@ -90,28 +102,23 @@ def mesh_from_points(points: np.ndarray, *, voxel: float = 0.02) -> trimesh.Trim
         raise InputError(f"`voxel` should be a positive size in metres: got {voxel!r}")
     if len(points) < _MIN_POINTS or not np.all(np.isfinite(points)):
         raise InputError(f"an object needs at least {_MIN_POINTS} finite points to be meshed: got {len(points)}")
-    points = points.copy()
-    points[:, 2] = np.maximum(points[:, 2], 0.0)
-    origin = np.array([points[:, 0].min() - 2 * voxel, points[:, 1].min() - 2 * voxel, 0.0])
-    idx = np.floor((points - origin) / voxel).astype(np.int64)
-    shape = idx.max(axis=0) + 3  # room for the sideways growth and an empty layer above
-    occupied = np.zeros(shape, dtype=bool)
-    occupied[idx[:, 0], idx[:, 1], idx[:, 2]] = True
-    top = np.full(shape, -np.inf)
-    np.maximum.at(top, (idx[:, 0], idx[:, 1], idx[:, 2]), points[:, 2])
-
-    # Closing fills gaps of up to two voxels between sparse scan points without growing the
-    # object outward (it never removes an occupied voxel, and never raises a flat top); one
-    # voxel of downward growth then turns a surface seen only from above into a slab.
-    closed = ndimage.binary_closing(occupied, structure=np.ones((3, 3, 3), dtype=bool))
-    down = np.zeros((1, 1, 3), dtype=bool)
-    down[0, 0, :2] = True  # this voxel and the one below it, never above
-    solid = ndimage.binary_fill_holes(ndimage.binary_dilation(closed, structure=down))
-    # A run's top voxel without points of its own was filled from point voxels of the same
-    # layer at most two voxels away: its top is the highest of their points.
-    top_near = ndimage.maximum_filter(top, size=(5, 5, 1), mode="constant", cval=-np.inf)
-    top_near = np.where(np.isfinite(top), top, top_near)
-    return _union(_column_boxes(solid, top_near, origin, voxel))
+    cell = max(voxel, float(np.max(np.ptp(points[:, :2], axis=0))) / max(1, max_cells))
+    origin = points[:, :2].min(axis=0) - 2 * cell
+    idx = np.floor((points[:, :2] - origin) / cell).astype(np.int64)
+    top = np.full(tuple(idx.max(axis=0) + 3), np.nan)  # two empty cells of margin on each side
+    np.fmax.at(top, (idx[:, 0], idx[:, 1]), points[:, 2])
+    measured = np.isfinite(top)
+    footprint = ndimage.binary_fill_holes(ndimage.binary_closing(measured, structure=np.ones((3, 3), dtype=bool)))
+    for size in (3, 5):  # a filled cell: median of its measured neighbours (a gap is <= 2 cells)
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN windows far from the object
+            near = ndimage.generic_filter(top, np.nanmedian, size=size, mode="constant", cval=np.nan)
+        top = np.where(footprint & ~np.isfinite(top), near, top)
+    top = _level_heights(top)
+    cells = np.argwhere(footprint & np.isfinite(top) & (top > 0.25 * cell))
+    if len(cells) == 0:
+        raise InputError("the object's points all lie on the floor: nothing stands there to collide with")
+    return _union(_column_boxes(cells, top, origin, cell))
 
 
 def _part_solid(part: trimesh.Trimesh, scale: float):
@@ -125,13 +132,11 @@ def _part_solid(part: trimesh.Trimesh, scale: float):
             return solid
     if part.area <= (1e-3 * scale) ** 2:
         return None
-    _log.info("repair: rebuilding an open part of %d faces from surface samples", len(part.faces))
-    voxel = max(0.005, 0.01 * scale)
-    samples = part.sample(max(_MIN_POINTS, int(4 * part.area / voxel**2)), seed=0)
-    try:
-        return _to_manifold(mesh_from_points(samples, voxel=voxel))
-    except InputError:
-        return None
+    # Still open (a surface patch, a shell pymeshlab could not close): its convex hull is
+    # the closed solid that keeps its extent, which is what collision needs.
+    _log.info("repair: replacing an open part of %d faces by its convex hull", len(part.faces))
+    hull = part.convex_hull
+    return _to_manifold(hull) if hull.volume > (1e-4 * scale) ** 3 else None
 
 
 def _pymeshlab_close(part: trimesh.Trimesh) -> trimesh.Trimesh:
@@ -165,6 +170,9 @@ def _union(solids: list) -> trimesh.Trimesh:
     import manifold3d as m3
 
     solid = solids[0] if len(solids) == 1 else m3.Manifold.batch_boolean(solids, m3.OpType.Add)
+    # Collapse edges that move the surface by under 10 micrometres: merges the coplanar
+    # triangles booleans leave behind (a column field drops to about a quarter of its faces).
+    solid = solid.as_original().simplify(1e-5)
     out = solid.to_mesh()
     # No vertex merging: manifold3d keeps coincident vertices of parts that touch along an
     # edge apart, and merging them would make that edge non-manifold.
@@ -175,32 +183,41 @@ def _union(solids: list) -> trimesh.Trimesh:
     return mesh
 
 
-def _column_boxes(solid: np.ndarray, top: np.ndarray, origin: np.ndarray, voxel: float) -> list:
-    """One manifold3d box per vertical run of ``solid`` voxels.
+def _level_heights(top: np.ndarray) -> np.ndarray:
+    """Snap column heights (metres, NaN: no column) to levels at most ``_LEVEL_SPAN`` wide.
+
+    Heights are sorted and grouped greedily, each group no wider than ``_LEVEL_SPAN``;
+    every height becomes its group's median. A flat surface's cells, spread by scan noise,
+    then share one height and one face; a CoACD cut sees one plane, not a rough field.
+    """
+    flat = top.reshape(-1)
+    valid = np.flatnonzero(np.isfinite(flat))
+    order = valid[np.argsort(flat[valid])]
+    values = flat[order]
+    out = flat.copy()
+    start = 0
+    for k in range(1, len(values) + 1):
+        if k == len(values) or values[k] - values[start] > _LEVEL_SPAN:
+            out[order[start:k]] = np.median(values[start:k])
+            start = k
+    return out.reshape(top.shape)
+
+
+def _column_boxes(cells: np.ndarray, top: np.ndarray, origin: np.ndarray, cell: float) -> list:
+    """One manifold3d box per footprint cell, from the floor to the cell's top.
 
     Args:
-        solid: (nx, ny, nz) bool occupancy, voxel (i, j, k) spans origin + [i, i+1] * voxel.
-        top: (nx, ny, nz) float, metres: the height a run ending in that voxel should reach
-            (-inf: the voxel's upper face).
-        origin: (3,) float, world frame, metres: corner of voxel (0, 0, 0).
-        voxel: voxel edge, metres.
+        cells: (k, 2) int, (i, j) indices of the cells; cell (i, j) spans
+            origin + [i, i+1] x [j, j+1] * cell.
+        top: (nx, ny) float, metres: each cell's top height.
+        origin: (2,) float, world frame, metres: corner of cell (0, 0).
+        cell: cell edge, metres.
     """
     import manifold3d as m3
 
-    above = np.zeros_like(solid)
-    above[:, :, :-1] = solid[:, :, 1:]
-    below = np.zeros_like(solid)
-    below[:, :, 1:] = solid[:, :, :-1]
-    starts = np.argwhere(solid & ~below)
-    ends = np.argwhere(solid & ~above)
-    # Both lists are sorted by (i, j, k), and each column alternates start, end: pair them.
     boxes = []
-    for (i, j, k0), (_, _, k1) in zip(starts, ends):
-        z0 = origin[2] + k0 * voxel
-        z_cap = origin[2] + (k1 + 1) * voxel
-        z1 = float(np.clip(top[i, j, k1], z0 + 0.25 * voxel, z_cap)) if np.isfinite(top[i, j, k1]) else z_cap
+    for i, j in cells:
         # Neighbouring boxes overlap by _OVERLAP: exactly touching faces would stay separate.
-        box = m3.Manifold.cube([voxel + 2 * _OVERLAP, voxel + 2 * _OVERLAP, z1 - z0])
-        boxes.append(box.translate([origin[0] + i * voxel - _OVERLAP, origin[1] + j * voxel - _OVERLAP,
-                                    z0]))
+        box = m3.Manifold.cube([cell + 2 * _OVERLAP, cell + 2 * _OVERLAP, float(top[i, j])])
+        boxes.append(box.translate([origin[0] + i * cell - _OVERLAP, origin[1] + j * cell - _OVERLAP, 0.0]))
     return boxes

@@ -29,7 +29,8 @@ class SegmentParams:
     floor_band: float = 0.02  # points below this height are floor (at least)
     floor_band_max: float = 0.05  # the band never grows beyond this, whatever the noise
     plane_voxel: float = 0.05  # downsampling voxel for plane finding
-    plane_dist: float = 0.03  # RANSAC inlier distance, and the structure band around a plane
+    plane_dist: float = 0.03  # RANSAC inlier distance, and the widest structure band around a wall
+    min_band: float = 0.012  # the narrowest one (the band is 3 sigma of the wall's noise)
     max_planes: int = 12  # planes tried (walls and furniture faces alike)
     min_plane_voxels: int = 150  # a plane with fewer downsampled inliers ends the search
     wall_min_length: float = 1.0  # a wall is at least this long ...
@@ -40,6 +41,8 @@ class SegmentParams:
     voxel: float = 0.04  # clustering voxel
     attach_voxels: int = 3  # fragments within this many voxels join the nearest instance
     min_points: int = 80  # smaller instances (after attaching) are dropped as noise
+    stack_gap: float = 0.35  # an instance this close below another's footprint joins it ...
+    stack_overlap: float = 0.7  # ... when this much of its footprint lies under it
     normal_knn: int = 20  # neighbours for normal estimation when the scan has none
     surface: SurfaceParams = field(default_factory=SurfaceParams)
 
@@ -97,6 +100,7 @@ def segment_and_analyze(world, params: SegmentParams = SegmentParams()) -> _Segm
     rest = np.flatnonzero(~floor & ~wall)
     labels, occupancy = _cluster(points[rest], params)
     normals = _normals(world, points, rest, params)
+    labels = _merge_stacked(points[rest], labels, params)
     segments, analyses = [], []
     order = _instance_order(points[rest], labels)
     for new_id, lab in enumerate(order):
@@ -203,7 +207,10 @@ def _is_wall(pool: np.ndarray, inliers: np.ndarray, normal: np.ndarray, offset: 
 def _plane_band(points: np.ndarray, inliers: np.ndarray, normal: np.ndarray, offset: float,
                 p: SegmentParams) -> np.ndarray:
     """(n,) bool: points near the plane and within the inliers' extent on it."""
-    near = np.abs(points @ normal + offset) < p.plane_dist
+    # The band follows the wall's own noise (3 sigma), so furniture a few cm in front stays.
+    resid = inliers @ normal + offset
+    sigma = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
+    near = np.abs(points @ normal + offset) < float(np.clip(3.0 * sigma, p.min_band, p.plane_dist))
     axes = _plane_axes(normal)
     loc_in = inliers @ axes.T
     lo, hi = loc_in.min(axis=0) - p.plane_voxel, loc_in.max(axis=0) + p.plane_voxel
@@ -272,6 +279,30 @@ def _attach_fragments(comp: np.ndarray, big: np.ndarray, max_voxels: int) -> np.
     out = comp.copy()
     nearest = tuple(ix[reach] for ix in idx)
     out[reach] = comp[nearest]
+    return out
+
+
+def _merge_stacked(points: np.ndarray, labels: np.ndarray, p: SegmentParams) -> np.ndarray:
+    """Join instances stacked one above the other: a stool's seat and the base its thin,
+    half-hidden pedestal stands on come out as two components.
+
+    Two instances join when the footprint (xy box) of the lower one lies mostly inside the
+    upper one's and the vertical gap between them is small.
+    """
+    labs = [int(v) for v in np.unique(labels) if v >= 0]
+    boxes = {lab: (points[labels == lab].min(axis=0), points[labels == lab].max(axis=0)) for lab in labs}
+    out = labels.copy()
+    for low in labs:
+        lo_min, lo_max = boxes[low]
+        for up in labs:
+            up_min, up_max = boxes[up]
+            if up == low or up_min[2] <= lo_max[2] - 0.02 or up_min[2] - lo_max[2] > p.stack_gap:
+                continue
+            inter = np.clip(np.minimum(lo_max[:2], up_max[:2]) - np.maximum(lo_min[:2], up_min[:2]), 0, None)
+            area = np.prod(np.maximum(lo_max[:2] - lo_min[:2], 1e-3))
+            if np.prod(inter) >= p.stack_overlap * area:
+                out[out == low] = up
+                break
     return out
 
 

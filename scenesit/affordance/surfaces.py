@@ -38,18 +38,21 @@ class SurfaceParams:
     max_blocked: float = 0.3  # largest fraction of blocked central columns
     support_below: float = 0.10  # an object point this far below the seat is its support
     rise_band: float = 0.15  # backrest / armrest points lie this close to a seat edge
-    snap_deg: float = 12.0  # a backrest direction this close to a seat rectangle axis takes the axis ...
-    min_rectangularity: float = 0.88  # ... when the seat is this rectangular (hull area / rectangle area)
+    back_reach: float = 0.3  # a backrest stands within this beyond the seen seat's edge (seats seen in part)
+    snap_deg: float = 25.0  # a backrest direction this close to a seat rectangle axis takes the axis ...
+    min_rectangularity: float = 0.9  # ... when the seat is this rectangular (hull area / rectangle area)
     backrest_z: tuple[float, float] = (0.10, 0.55)  # backrest band above the seat
     backrest_min_fraction: float = 0.15  # raised points behind the seat, per point of the seat itself
     backrest_min_rise: float = 0.18  # a backrest rises at least this high above the seat
     armrest_z: tuple[float, float] = (0.08, 0.35)  # armrest band above the seat
     armrest_min_fraction: float = 0.08  # raised points at one lateral side, per point of the seat
+    arm_search: float = 0.9  # armrests are looked for this far beyond the seen seat's side
     table_z: float = 0.65  # a large top above this is a table
     table_min_area: float = 0.2  # square metres
     low_table_depth: float = 0.58  # backless tops deeper than this and ...
     low_table_width: float = 0.85  # ... longer than this are (coffee) tables
     shelf_height: float = 1.2  # objects taller than this with several boards are shelves
+    max_rise_above_seat: float = 0.9  # a seat's object never rises higher above it (high backs: 0.75)
     shelf_boards: int = 3  # ... at this many heights, each at least ...
     shelf_board_area: float = 0.08  # ... this large (square metres)
 
@@ -286,9 +289,9 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
     """The seat region of a surface, or None when it is not sittable."""
     if not p.seat_z[0] <= s.height <= p.seat_z[1] or 2 * s.half.min() < p.min_side:
         return None
-    if np.count_nonzero(points[:, 2] < s.height - p.support_below) < 5:
+    if np.count_nonzero(points[:, 2] < s.height - p.support_below) < 5 and not _support_seen(s, occ, p):
         return None  # nothing holds it up
-    near = _near_points(s, points, p.rise_band + 0.05)
+    near = _near_points(s, points, p.back_reach + 0.05)
     rel, dz = near[:, :2] - s.center, near[:, 2] - s.height
     slab = s.xy - s.center
     back_dir = _backrest_direction(s, slab, rel, dz, p)
@@ -303,11 +306,14 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
     if back_dir is not None:
         # The sittable part ends at the backrest's front face (the seat board may run under it).
         d_hi = _backrest_face(loc, dz, l_lo, l_hi, d_hi, p)
-        beside = (loc[:, 1] > d_lo) & (loc[:, 1] < d_hi - p.rise_band / 2)
-        arm_lo, arm_hi = _armrest_faces(loc[beside, 0], dz[beside], l_lo, l_hi, len(s.xy), p)
+        # Armrests bound the place, also where the scan missed part of the seat between them.
+        above = points[points[:, 2] > s.height + p.armrest_z[0]]
+        aloc, adz = (above[:, :2] - s.center) @ frame.T, above[:, 2] - s.height
+        beside = (aloc[:, 1] > d_lo) & (aloc[:, 1] < d_hi - p.rise_band / 2)
+        arm_lo, arm_hi = _armrest_faces(aloc[beside, 0], adz[beside], l_lo, l_hi, len(s.xy), p)
         armrests = arm_lo is not None and arm_hi is not None
-        if armrests:
-            l_lo, l_hi = max(l_lo, arm_lo), min(l_hi, arm_hi)
+        l_lo = l_lo if arm_lo is None else arm_lo
+        l_hi = l_hi if arm_hi is None else arm_hi
     width, depth = l_hi - l_lo, d_hi - d_lo
     if min(width, depth) < p.min_side:
         return None
@@ -317,6 +323,19 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
     return SeatRegion(surface=s, width_axis=frame[0].copy(), width=float(width), depth=float(depth),
                       center=np.array([xy[0], xy[1], s.height]), backrest_dir=back_dir,
                       armrests=armrests, confidence=float(np.clip(0.5 + 0.5 * s.fill, 0.0, 1.0)))
+
+
+def _support_seen(s: Surface, occ: Occupancy, p: SurfaceParams) -> bool:
+    """Whether any furniture voxel lies under the surface (a pedestal split off by occlusion)."""
+    a = np.arange(-s.half[0], s.half[0] + 1e-9, occ.voxel / 2)
+    b = np.arange(-s.half[1], s.half[1] + 1e-9, occ.voxel / 2)
+    aa, bb = np.meshgrid(a, b, indexing="ij")
+    xy = s.center + np.column_stack([aa.ravel(), bb.ravel()]) @ s.axes
+    zs = np.arange(0.05, s.height - p.support_below, occ.voxel / 2)
+    if len(zs) == 0:
+        return False
+    xyz = np.column_stack([np.tile(xy, (len(zs), 1)), np.repeat(zs, len(xy))])
+    return bool(occ.occupied(xyz).any())
 
 
 def _near_points(s: Surface, points: np.ndarray, margin: float) -> np.ndarray:
@@ -331,10 +350,10 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
                         p: SurfaceParams) -> np.ndarray | None:
     """(2,) unit xy from the seat toward its backrest, or None when there is none.
 
-    Sweeps directions; for each, counts the raised points just beyond the seat's edge in
-    that direction (within the seat's lateral extent). The best direction is refined to the
-    mean direction of its band's points (a curved tub back is symmetric about it), then
-    snapped to the seat rectangle's axis when close (straight backs). A backrest needs
+    Sweeps directions; for each, sums the heights of the raised points just beyond the
+    seat's edge in that direction (within the seat's lateral extent). On a rectangular seat
+    the best direction snaps to the rectangle's axis when close (straight backs); a round
+    seat takes the direction opposite the opening of the raised points (tub backs). A backrest needs
     enough points, compared with the seat's own, rising high enough.
 
     Args:
@@ -354,9 +373,10 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
     edge = np.percentile(slab @ dirs.T, 99.5, axis=0)  # (a,) the seat's extent per direction
     side = np.percentile(np.abs(slab @ perps.T), 99.5, axis=0)  # (a,) its half width across
     along, across = rel @ dirs.T, np.abs(rel @ perps.T)
-    band = (along >= edge - 0.05) & (along <= edge + p.rise_band) & (across <= side + 0.02)
+    band = (along >= edge - 0.05) & (along <= edge + p.back_reach) & (across <= side + 0.02)
     counts = band.sum(axis=0)
-    best = int(np.argmax(counts))
+    # Height-weighted: a backrest rises higher than the armrests beside the seat.
+    best = int(np.argmax((band * dz[:, None]).sum(axis=0)))
     pts = band[:, best]
     if counts[best] < max(8, p.backrest_min_fraction * len(slab)) or \
             np.percentile(dz[pts], 90) <= p.backrest_min_rise:
@@ -425,10 +445,12 @@ def _armrest_faces(lateral: np.ndarray, dz: np.ndarray, l_lo: float, l_hi: float
     """
     raised = (dz > p.armrest_z[0]) & (dz < p.armrest_z[1])
     need = max(5, p.armrest_min_fraction * n_seat)
-    lo_side = raised & (lateral < l_lo + p.rise_band) & (lateral > l_lo - p.rise_band)
-    hi_side = raised & (lateral > l_hi - p.rise_band) & (lateral < l_hi + p.rise_band)
-    lo = float(max(np.percentile(lateral[lo_side], 95), l_lo)) if np.count_nonzero(lo_side) >= need else None
-    hi = float(min(np.percentile(lateral[hi_side], 5), l_hi)) if np.count_nonzero(hi_side) >= need else None
+    mid = 0.5 * (l_lo + l_hi)
+    # From the seat's edge outward (as far as a missed part of a sofa seat may reach).
+    lo_side = raised & (lateral < l_lo + p.rise_band) & (lateral > l_lo - p.arm_search) & (lateral < mid)
+    hi_side = raised & (lateral > l_hi - p.rise_band) & (lateral < l_hi + p.arm_search) & (lateral > mid)
+    lo = float(np.percentile(lateral[lo_side], 95)) if np.count_nonzero(lo_side) >= need else None
+    hi = float(np.percentile(lateral[hi_side], 5)) if np.count_nonzero(hi_side) >= need else None
     return lo, hi
 
 
@@ -448,12 +470,11 @@ def _clear_above(s: Surface, xy: np.ndarray, width_axis: np.ndarray, width: floa
 
 
 def _drop_armrest_tops(regions: list[SeatRegion]) -> list[SeatRegion]:
-    """Drop regions that sit well above a larger region close beside them (armrest tops)."""
+    """Drop regions that sit well above another region close beside them (armrest tops)."""
     keep = []
     for r in regions:
-        higher = any(o is not r and o.surface.area > r.surface.area
-                     and r.center[2] - o.center[2] > 0.08
-                     and np.linalg.norm(r.center[:2] - o.center[:2]) < 0.5 * (o.width + r.width) + 0.3
+        higher = any(o is not r and r.center[2] - o.center[2] > 0.08
+                     and np.linalg.norm(r.center[:2] - o.center[:2]) < 0.5 * (o.width + r.width) + 0.1
                      for o in regions)
         if not higher:
             keep.append(r)
@@ -467,7 +488,11 @@ def _object_kind(points: np.ndarray, surfaces: list[Surface], regions: list[Seat
     boards = {round(s.height / 0.05) for s in surfaces if s.area * s.fill >= p.shelf_board_area}
     if top > p.shelf_height and len(boards) >= p.shelf_boards:
         return "shelf"
+    if not any(top - r.center[2] <= p.max_rise_above_seat for r in regions) and top > p.shelf_height:
+        return "shelf"
     big_high = [s for s in surfaces if s.height > p.table_z and s.area * s.fill >= p.table_min_area]
+    # Nothing one sits on rises this far above its seat: a board of a shelf or cabinet.
+    regions[:] = [r for r in regions if top - r.center[2] <= p.max_rise_above_seat]
     for r in regions:
         if r.backrest_dir is not None:
             r.kind = "sofa" if n_places(r.width) >= 2 else "chair"

@@ -62,7 +62,7 @@ class TurnParams:
     foot_y: float = 0.09          # m
     lift: float = 0.06            # m
     pelvis_z: float = 0.93        # m
-    shift: float = 0.045          # m, weight shift toward the stance foot
+    shift: float = 0.07           # m, weight shift toward the stance foot
 
 
 @dataclass(frozen=True)
@@ -154,6 +154,10 @@ def _foot_at(plants: list[_Plant], t: float, lift: float) -> FootTarget:
     raise AssertionError("unreachable")
 
 
+_IK_TOL = 1e-3
+"""Largest foot position error an authored frame may keep, metres."""
+
+
 def _solve_frames(times: np.ndarray, root: Callable[[float], np.ndarray], posture: Callable[[float], np.ndarray],
                   feet: Callable[[float], dict[int, FootTarget]], kin: HumanoidKinematics,
                   com_box: Callable[[float], np.ndarray | None] | None = None) -> np.ndarray:
@@ -183,10 +187,6 @@ def _solve_frames(times: np.ndarray, root: Callable[[float], np.ndarray], postur
         q = best
         frames.append(q.copy())
     return np.array(frames)
-
-
-_IK_TOL = 1e-3
-"""Largest foot position error an authored frame may keep, metres."""
 
 
 def _foot_error(kin: HumanoidKinematics, qpos: np.ndarray, feet: dict[int, FootTarget]) -> float:

@@ -135,78 +135,86 @@ def read_bvh(path: str | os.PathLike) -> Bvh:
     return parse_bvh(text, source=path.name)
 
 
+class _Tokens:
+    """Whitespace tokens of a BVH file with a cursor; errors name the file."""
+
+    def __init__(self, text: str, source: str) -> None:
+        self.items, self.pos, self.source = text.split(), 0, source
+
+    def fail(self, msg: str) -> InputError:
+        return InputError(f"{self.source}: {msg}")
+
+    def take(self) -> str:
+        if self.pos >= len(self.items):
+            raise self.fail("unexpected end of file in HIERARCHY")
+        self.pos += 1
+        return self.items[self.pos - 1]
+
+    def expect(self, word: str, what: str) -> None:
+        if self.take().upper() != word.upper():
+            raise self.fail(what)
+
+    def floats(self, n: int, what: str) -> np.ndarray:
+        try:
+            return np.array([float(self.take()) for _ in range(n)])
+        except ValueError:
+            raise self.fail(f"{what} should be {n} numbers") from None
+
+
 def parse_bvh(text: str, *, source: str = "<bvh>") -> Bvh:
     """Parse BVH text (see ``read_bvh``)."""
-    tokens = text.split()
-    pos = 0
-
-    def fail(msg: str) -> InputError:
-        return InputError(f"{source}: {msg}")
-
-    def take() -> str:
-        nonlocal pos
-        if pos >= len(tokens):
-            raise fail("unexpected end of file in HIERARCHY")
-        pos += 1
-        return tokens[pos - 1]
-
-    def floats(n: int, what: str) -> np.ndarray:
-        try:
-            return np.array([float(take()) for _ in range(n)])
-        except ValueError:
-            raise fail(f"{what} should be {n} numbers") from None
-
-    if not tokens or tokens[0].upper() != "HIERARCHY":
-        raise fail("not a BVH file (it should start with HIERARCHY)")
-    pos = 1
+    tok = _Tokens(text, source)
+    if not tok.items or tok.items[0].upper() != "HIERARCHY":
+        raise tok.fail("not a BVH file (it should start with HIERARCHY)")
+    tok.pos = 1
     joints: list[BvhJoint] = []
     stack: list[int] = []
     while True:
-        tok = take()
-        up = tok.upper()
+        word = tok.take()
+        up = word.upper()
         if up in ("ROOT", "JOINT"):
             if (up == "ROOT") != (not stack):
-                raise fail(f"{tok} at the wrong level")
-            name = take()
-            if take() != "{":
-                raise fail(f"joint {name!r}: expected '{{'")
-            if take().upper() != "OFFSET":
-                raise fail(f"joint {name!r} has no OFFSET")
-            offset = floats(3, f"OFFSET of {name!r}")
-            if take().upper() != "CHANNELS":
-                raise fail(f"joint {name!r} has no CHANNELS line (missing channels)")
-            try:
-                n_ch = int(take())
-            except ValueError:
-                raise fail(f"joint {name!r}: CHANNELS should start with a count") from None
-            channels = tuple(take() for _ in range(n_ch))
-            bad = [c for c in channels if c.lower() not in _CANON]
-            if bad or n_ch == 0:
-                raise fail(f"joint {name!r}: unknown or missing channels {bad or channels}")
-            joints.append(BvhJoint(name, stack[-1] if stack else -1, offset,
-                                   tuple(_CANON[c.lower()] for c in channels)))
+                raise tok.fail(f"{word} at the wrong level")
+            joints.append(_parse_joint(tok, stack[-1] if stack else -1))
             stack.append(len(joints) - 1)
         elif up == "END":
-            take()  # "Site"
-            if take() != "{" or take().upper() != "OFFSET":
-                raise fail("End Site should hold an OFFSET")
-            end = floats(3, "End Site OFFSET")
-            if take() != "}":
-                raise fail("End Site: expected '}'")
+            tok.take()  # "Site"
+            tok.expect("{", "End Site should hold an OFFSET")
+            tok.expect("OFFSET", "End Site should hold an OFFSET")
+            end = tok.floats(3, "End Site OFFSET")
+            tok.expect("}", "End Site: expected '}'")
             if stack:
                 joints[stack[-1]].end_site = end
-        elif tok == "}":
+        elif word == "}":
             if not stack:
-                raise fail("unbalanced '}'")
+                raise tok.fail("unbalanced '}'")
             stack.pop()
         elif up == "MOTION":
             break
         else:
-            raise fail(f"unexpected {tok!r} in HIERARCHY")
+            raise tok.fail(f"unexpected {word!r} in HIERARCHY")
     if stack or not joints:
-        raise fail("HIERARCHY is incomplete")
-    frames, frame_time = _parse_motion(tokens[pos:], sum(len(j.channels) for j in joints), fail)
+        raise tok.fail("HIERARCHY is incomplete")
+    frames, frame_time = _parse_motion(tok.items[tok.pos:], sum(len(j.channels) for j in joints), tok.fail)
     return Bvh(joints, frame_time, frames)
+
+
+def _parse_joint(tok: _Tokens, parent: int) -> BvhJoint:
+    """The name, OFFSET and CHANNELS of a ROOT or JOINT (after its keyword)."""
+    name = tok.take()
+    tok.expect("{", f"joint {name!r}: expected '{{'")
+    tok.expect("OFFSET", f"joint {name!r} has no OFFSET")
+    offset = tok.floats(3, f"OFFSET of {name!r}")
+    tok.expect("CHANNELS", f"joint {name!r} has no CHANNELS line (missing channels)")
+    try:
+        n_ch = int(tok.take())
+    except ValueError:
+        raise tok.fail(f"joint {name!r}: CHANNELS should start with a count") from None
+    channels = tuple(tok.take() for _ in range(n_ch))
+    bad = [c for c in channels if c.lower() not in _CANON]
+    if bad or n_ch == 0:
+        raise tok.fail(f"joint {name!r}: unknown or missing channels {bad or channels}")
+    return BvhJoint(name, parent, offset, tuple(_CANON[c.lower()] for c in channels))
 
 
 def _parse_motion(tokens: list[str], n_channels: int, fail) -> tuple[np.ndarray, float]:

@@ -57,10 +57,10 @@ class HumanoidKinematics:
         self.index = HumanoidIndex.from_model(self.model, prefix)
         if self.index.root_qpos != 0 or self.model.nq != 7 + hc.N_JOINTS:
             raise RuntimeError("the kinematics model should hold one humanoid and nothing else")
-        body = lambda name: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, prefix + name)  # noqa: E731
-        self.foot_bodies = np.array([body(f"{s}_foot") for s in FEET])
+        self.foot_bodies = np.array([mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"{prefix}{s}_foot")
+                                     for s in FEET])
         self.pelvis = self.index.pelvis_body
-        self._geoms = self.index.geoms
+        self._geoms = self.index.geoms  # sorted geom ids of the humanoid
         self._lo = self.model.jnt_range[1:, 0].copy()
         self._hi = self.model.jnt_range[1:, 1].copy()
 

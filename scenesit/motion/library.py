@@ -1,6 +1,6 @@
 """The shipped reference clips (package data in ``scenesit/motion/clips/``) and how to rebuild them.
 
-``python -m scenesit.motion.library`` regenerates every clip from ``authored`` (a few seconds).
+``python -m scenesit.motion`` regenerates every clip from ``authored`` (a few seconds).
 """
 from __future__ import annotations
 
@@ -34,13 +34,13 @@ def load_clip(name: str) -> MotionClip:
 
     Raises:
         InputError: unknown name, or the clip file is missing (rebuild with
-            ``python -m scenesit.motion.library``).
+            ``python -m scenesit.motion``).
     """
     if name not in CLIP_NAMES:
         raise InputError(f"unknown clip {name!r}: expected one of {', '.join(CLIP_NAMES)} or a .bvh file")
     path = CLIPS_DIR / f"{name}.npz"
     if not path.is_file():
-        raise InputError(f"shipped clip {path} is missing: rebuild it with `python -m scenesit.motion.library`")
+        raise InputError(f"shipped clip {path} is missing: rebuild it with `python -m scenesit.motion`")
     return MotionClip.load(path)
 
 
@@ -56,8 +56,3 @@ def regenerate_clips(out_dir: str | Path = CLIPS_DIR) -> list[Path]:
         build_clip(name, kin).save(path)
         paths.append(path)
     return paths
-
-
-if __name__ == "__main__":
-    for p in regenerate_clips():
-        print(p)

@@ -29,6 +29,8 @@ _SEAT_HEIGHT_TOL = 0.01
 """Seats whose height differs from the shipped sit clip's by more than this (m) get a re-authored clip."""
 _GRID_STEP = 0.25
 """Spacing of candidate start positions in a scene, metres."""
+_OPEN_MARGIN = 2.5
+"""In a scene without walls, how far past the furniture to look for free space, metres."""
 
 
 @dataclass(frozen=True)
@@ -42,6 +44,7 @@ class PlayResult:
         duration: seconds.
         seat: the seat id the clip was placed on (sit in a scene), else None.
         min_dist: smallest pelvis-to-seat-centre distance, metres (None without a seat).
+        note: how an imported BVH was mapped (which joints were ignored), or None.
     """
 
     run: Path
@@ -50,19 +53,25 @@ class PlayResult:
     duration: float
     seat: int | None
     min_dist: float | None
+    note: str | None = None
 
 
-def resolve_clip(clip: str) -> MotionClip:
+def resolve_clip(clip: str) -> tuple[MotionClip, str | None]:
     """A shipped clip by name, or a BVH file retargeted to our humanoid.
+
+    Returns:
+        (clip, a note on how a BVH was mapped, or None).
 
     Raises:
         InputError: neither a clip name nor a readable .bvh file.
     """
     if clip in CLIP_NAMES:
-        return load_clip(clip)
+        return load_clip(clip), None
     if clip.lower().endswith(".bvh"):
-        from scenesit.motion.retarget import import_bvh
-        return import_bvh(clip)
+        from scenesit.motion.bvh import read_bvh
+        from scenesit.motion.retarget import retarget
+        motion, report = retarget(read_bvh(clip), name=Path(clip).stem)
+        return motion, report.note()
     raise InputError(f"unknown clip {clip!r}: expected one of {', '.join(CLIP_NAMES)} or a .bvh file")
 
 
@@ -105,6 +114,9 @@ def _free_placement(model: mujoco.MjModel, idx: HumanoidIndex, clip: MotionClip)
     mujoco.mj_kinematics(model, data)
     lo = data.geom_xpos[others, :2].min(axis=0)
     hi = data.geom_xpos[others, :2].max(axis=0)
+    walled = any((mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or "").startswith("wall_") for g in others)
+    if not walled:  # open scene: search around the furniture too
+        lo, hi = lo - _OPEN_MARGIN, hi + _OPEN_MARGIN
     xs, ys = np.arange(lo[0], hi[0], _GRID_STEP), np.arange(lo[1], hi[1], _GRID_STEP)
     center = (lo + hi) / 2
     candidates = sorted(((x, y) for x in xs for y in ys), key=lambda p: np.hypot(p[0] - center[0], p[1] - center[1]))
@@ -146,7 +158,7 @@ def play_clip(clip: str | MotionClip, out: str | os.PathLike, *, scene: str | os
         InputError: unknown clip, bad BVH, bad scene folder.
         NoSeatsError: ``sit`` in a scene without seats.
     """
-    motion = resolve_clip(clip) if isinstance(clip, str) else clip
+    motion, note = resolve_clip(clip) if isinstance(clip, str) else (clip, None)
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out} is an existing file, not a folder")
@@ -187,7 +199,8 @@ def play_clip(clip: str | MotionClip, out: str | os.PathLike, *, scene: str | os
             mujoco.MjModel.from_xml_path(str(tmp / "scene.xml"))
         except ValueError as exc:
             raise ScenesitError(f"the run's scene.xml does not load on its own: {exc}") from exc
-    return PlayResult(out, motion.name, motion.n_frames, motion.duration, None if seat is None else seat.id, min_dist)
+    return PlayResult(out, motion.name, motion.n_frames, motion.duration, None if seat is None else seat.id, min_dist,
+                      note)
 
 
 def _result(motion: MotionClip, seat: Seat | None, min_dist: float | None) -> dict:

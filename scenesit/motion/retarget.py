@@ -187,6 +187,48 @@ def _bone(bvh: Bvh, rest: np.ndarray, mapping: dict[str, int], body: str) -> np.
     return end if end is not None and np.linalg.norm(end) > 1e-9 else None
 
 
+def _scale(bvh: Bvh, mapping: dict[str, int], rest: np.ndarray, conv: np.ndarray) -> float:
+    """Metres per file unit, from the rest pose's hip height above its lowest foot point."""
+    feet = [mapping[k] for k in ("left_foot", "right_foot", "left_toe", "right_toe") if k in mapping]
+    low = [rest[j] + (bvh.joints[j].end_site if bvh.joints[j].end_site is not None else 0.0) for j in feet]
+    low += [rest[mapping[k]] for k in ("left_shin", "right_shin")]
+    hip_height = float(conv[2] @ rest[mapping["pelvis"]]) - min(float(conv[2] @ p) for p in low)
+    if hip_height <= 1e-9:
+        raise InputError("BVH rest pose has its hips at or below its feet: cannot find its scale")
+    return _ZERO_POSE_PELVIS_HEIGHT / hip_height
+
+
+def _world_rotations(bvh: Bvh, mapping: dict[str, int], rest: np.ndarray, conv: np.ndarray,
+                     rot_g: np.ndarray) -> dict[str, np.ndarray]:
+    """Our body -> (F, 3, 3) world rotation, our frame, for every mapped body (rest-pose bones aligned)."""
+    world = {}
+    for body in ["pelvis"] + [b.name for b in hc.BODIES[1:] if b.name in mapping]:
+        fix = np.eye(3)
+        d0 = _bone(bvh, rest, mapping, body) if body not in ("pelvis", "head") else None
+        if d0 is not None:
+            part = body if body == "torso" else body.split("_", 1)[1]
+            fix = _min_rotation(conv @ d0, np.array(_OUR_BONE[part], dtype=float)).T
+        world[body] = conv @ rot_g[:, mapping[body]] @ conv.T @ fix
+    return world
+
+
+def _joint_angles(world: dict[str, np.ndarray], n_frames: int) -> np.ndarray:
+    """(F, 21) joint angles from body world rotations (unmapped bodies keep the standing pose), radians."""
+    angles = np.tile(standing_angles(), (n_frames, 1))
+    for body in world:
+        joints = [(k, j) for k, j in enumerate(hc.JOINTS) if j.body == body]
+        if body == "pelvis" or not joints:
+            continue
+        parent = _PARENT[body]
+        while parent not in world:   # an unmapped parent turns with its own parent
+            parent = _PARENT[parent]
+        local = np.swapaxes(world[parent], 1, 2) @ world[body]
+        vals = decompose(local, [np.array(j.axis) for _, j in joints], [j.range for _, j in joints])
+        for c, (k, j) in enumerate(joints):
+            angles[:, k] = np.clip(vals[:, c], *j.range)
+    return angles
+
+
 def retarget(bvh: Bvh, *, name: str = "bvh", fix_contacts: bool | None = None) -> tuple[MotionClip, RetargetReport]:
     """Retarget a parsed BVH to our humanoid.
 
@@ -199,48 +241,19 @@ def retarget(bvh: Bvh, *, name: str = "bvh", fix_contacts: bool | None = None) -
         (clip at the file's frame rate, report).
 
     Raises:
-        InputError: no mappable legs.
+        InputError: no mappable legs, or a rest pose without hip height.
     """
     mapping = map_joints(bvh)
     rest = bvh.rest_positions()
     conv = _file_axes(bvh, mapping, rest)
+    scale = _scale(bvh, mapping, rest, conv)
     rot_g, pos_g = bvh.global_transforms()                        # (F, J, 3, 3), (F, J, 3)
-    feet_pts = [mapping[k] for k in ("left_foot", "right_foot", "left_toe", "right_toe") if k in mapping]
-    low = [rest[j] + (bvh.joints[j].end_site if bvh.joints[j].end_site is not None else 0.0) for j in feet_pts]
-    low += [rest[mapping[k]] for k in ("left_shin", "right_shin")]
-    floor_up = min(float(conv[2] @ p) for p in low)
-    hip_height = float(conv[2] @ rest[mapping["pelvis"]]) - floor_up
-    if hip_height <= 1e-9:
-        raise InputError("BVH rest pose has its hips at or below its feet: cannot find its scale")
-    scale = _ZERO_POSE_PELVIS_HEIGHT / hip_height
-    world = {}                                                     # our body -> (F, 3, 3) world rotation
-    for body in ["pelvis"] + [b.name for b in hc.BODIES[1:] if b.name in mapping]:
-        fix = np.eye(3)
-        if body != "pelvis" and body != "head":
-            d0 = _bone(bvh, rest, mapping, body)
-            part = body if body == "torso" else body.split("_", 1)[1]
-            if d0 is not None:
-                fix = _min_rotation(conv @ d0, np.array(_OUR_BONE[part], dtype=float)).T
-        world[body] = conv @ rot_g[:, mapping[body]] @ conv.T @ fix
-    n_frames = bvh.frames.shape[0]
-    angles = np.tile(standing_angles(), (n_frames, 1))
-    for body in world:
-        if body == "pelvis":
-            continue
-        parent = _PARENT[body]
-        while parent not in world:
-            parent = _PARENT[parent]
-        local = np.swapaxes(world[parent], 1, 2) @ world[body]
-        joints = [(k, j) for k, j in enumerate(hc.JOINTS) if j.body == body]
-        if joints:
-            vals = decompose(local, [np.array(j.axis) for _, j in joints], [j.range for _, j in joints])
-            for c, (k, j) in enumerate(joints):
-                angles[:, k] = np.clip(vals[:, c], *j.range)
+    world = _world_rotations(bvh, mapping, rest, conv, rot_g)
     # The file's floor is its up = 0 plane (CMU, Mixamo); contact fixing corrects a floor elsewhere.
     root_pos = scale * pos_g[:, mapping["pelvis"]] @ conv.T
-    qpos = np.hstack([root_pos, mat_to_quat(world["pelvis"]), angles])
+    qpos = np.hstack([root_pos, mat_to_quat(world["pelvis"]), _joint_angles(world, bvh.frames.shape[0])])
     own = all(b.name in {j.name for j in bvh.joints} for b in hc.BODIES)
-    clip = MotionClip(name, bvh.fps, hc.JOINT_NAMES, qpos if n_frames > 1 else np.vstack([qpos, qpos]))
+    clip = MotionClip(name, bvh.fps, hc.JOINT_NAMES, qpos if len(qpos) > 1 else np.vstack([qpos, qpos]))
     pinned = 0
     if fix_contacts if fix_contacts is not None else not own:
         clip, pinned = fix_foot_contacts(clip)

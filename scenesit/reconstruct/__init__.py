@@ -10,6 +10,7 @@ from scenesit.reconstruct.mesh import cleanup_mesh
 from scenesit.reconstruct.mesh import mesh_scan
 from scenesit.reconstruct.pipeline import prepare
 from scenesit.reconstruct.pipeline import reconstruct
+from scenesit.reconstruct.pipeline import write_mesh
 from scenesit.reconstruct.types import RoomMesh
 from scenesit.reconstruct.types import Scan
 from scenesit.reconstruct.types import WorldScan
@@ -29,4 +30,5 @@ __all__ = [
     "prepare",
     "reconstruct",
     "to_world",
+    "write_mesh",
 ]

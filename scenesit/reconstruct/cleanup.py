@@ -25,10 +25,10 @@ class CleanParams:
     """Cleaning settings; lengths in metres (converted with the scan's scale)."""
 
     voxel: float = 0.01  # metres: voxel downsampling cell (0 keeps every point)
-    outlier_neighbours: int = 16  # statistical outlier removal: neighbours per point
+    outlier_neighbours: int = 12  # statistical outlier removal: neighbours per point
     outlier_std: float = 3.0  # ... and the distance threshold, in standard deviations
     normal_radius: float = 0.05  # metres: PCA normal neighbourhood radius
-    normal_neighbours: int = 16  # ... at most this many neighbours
+    normal_neighbours: int = 12  # ... at most this many neighbours
     orient_voxel: float = 0.04  # metres: coarse grid the orientation propagates on
     orient_neighbours: int = 8  # neighbours per node of the orientation graph
     max_mesh_samples: int = 300_000  # points sampled from a mesh input's surface, at most
@@ -98,12 +98,42 @@ def _outliers_and_normals(points: np.ndarray, params: CleanParams, unit: float) 
         keep = mean <= mean.mean() + params.outlier_std * mean.std()
     near = dist[:, :params.normal_neighbours + 1] <= params.normal_radius * unit
     near[:, :4] = True  # at least the 3 nearest, however far: a plane needs them
-    hood = points[nbr[:, :near.shape[1]]]
     weight = near[..., None].astype(np.float64)
-    centre = (hood * weight).sum(axis=1) / weight.sum(axis=1)
-    hood = (hood - centre[:, None]) * weight
-    normals = np.linalg.eigh(np.matmul(hood.transpose(0, 2, 1), hood))[1][:, :, 0]
-    return keep, np.ascontiguousarray(normals)
+    hood = points[nbr[:, :near.shape[1]]]
+    hood *= weight
+    hood -= hood.sum(axis=1, keepdims=True) / weight.sum(axis=1, keepdims=True)
+    hood *= weight  # points beyond the radius count for nothing
+    return keep, _least_eigenvector(np.matmul(hood.transpose(0, 2, 1), hood))
+
+
+def _least_eigenvector(cov: np.ndarray) -> np.ndarray:
+    """(n, 3) unit eigenvectors of the smallest eigenvalue of (n, 3, 3) symmetric matrices.
+
+    Closed form (the trigonometric solution of the characteristic cubic, then the widest
+    cross product of two rows of ``cov - lambda I``): ~3x faster than batched ``eigh``.
+    Isotropic or degenerate neighbourhoods get +Z.
+    """
+    a, b, c = cov[:, 0, 0], cov[:, 1, 1], cov[:, 2, 2]
+    d, e, f = cov[:, 0, 1], cov[:, 0, 2], cov[:, 1, 2]
+    q = (a + b + c) / 3.0
+    p = np.sqrt(((a - q) ** 2 + (b - q) ** 2 + (c - q) ** 2 + 2.0 * (d * d + e * e + f * f)) / 6.0)
+    ps = np.where(p > 0, p, 1.0)
+    ba, bb, bc = (a - q) / ps, (b - q) / ps, (c - q) / ps
+    det = ba * (bb * bc - (f / ps) ** 2) - (d / ps) * ((d / ps) * bc - (f / ps) * (e / ps)) \
+        + (e / ps) * ((d / ps) * (f / ps) - bb * (e / ps))
+    lam = q + 2.0 * p * np.cos(np.arccos(np.clip(det / 2.0, -1.0, 1.0)) / 3.0 + 2.0 * np.pi / 3.0)
+    r0 = np.stack([a - lam, d, e], axis=1)
+    r1 = np.stack([d, b - lam, f], axis=1)
+    r2 = np.stack([e, f, c - lam], axis=1)
+    cands = np.stack([np.cross(r0, r1), np.cross(r0, r2), np.cross(r1, r2)], axis=1)
+    norms = np.linalg.norm(cands, axis=2)
+    best = np.argmax(norms, axis=1)
+    rows = np.arange(len(cov))
+    vec, norm = cands[rows, best], norms[rows, best]
+    ok = norm > 1e-300
+    out = np.tile([0.0, 0.0, 1.0], (len(cov), 1))
+    out[ok] = vec[ok] / norm[ok, None]
+    return out
 
 
 def orient_normals(points: np.ndarray, normals: np.ndarray, *, coarse: float, neighbours: int = 8) -> np.ndarray:
@@ -128,15 +158,14 @@ def orient_normals(points: np.ndarray, normals: np.ndarray, *, coarse: float, ne
         return normals.copy()
     keys = np.floor((points - points.min(axis=0)) / coarse).astype(np.int64)
     keys = (keys[:, 0] * 1_000_003 + keys[:, 1]) * 1_000_033 + keys[:, 2]
-    node_of = np.unique(keys, return_index=True)[1]
+    _, node_of, cell_of = np.unique(keys, return_index=True, return_inverse=True)
     cp, cn = points[node_of], normals[node_of].copy()
     k = min(neighbours + 1, len(cp))
     nbr = cKDTree(cp).query(cp, k=k)[1]
     rows, cols = np.repeat(np.arange(len(cp)), k - 1), nbr[:, 1:].ravel()
     region = _orient_regions(cp, cn, rows, cols)
     cn *= _region_signs(cp, cn, rows, cols, region)[region][:, None]
-    nearest = cKDTree(cp).query(points, k=1)[1]
-    same = np.einsum("ij,ij->i", normals, cn[nearest]) >= 0
+    same = np.einsum("ij,ij->i", normals, cn[cell_of]) >= 0  # each point follows its cell's node
     return np.where(same[:, None], normals, -normals)
 
 

@@ -34,7 +34,7 @@ class GravityParams:
     planes_per_axis: int = 6  # RANSAC planes tried per axis
     min_floor_fraction: float = 0.005  # floor inliers, fraction of the sampled points
     max_below_fraction: float = 0.02  # sampled points allowed below the floor (noise, reflections)
-    min_floor_span_frac: float = 0.25  # floor inliers span this fraction of the scene's width
+    min_floor_span_frac: float = 0.5  # floor inliers span this fraction of the scene's width
     typical_height: float = 2.2  # metres: height of a typical scene above its floor, for the units
 
 
@@ -69,9 +69,7 @@ def to_world(scan: Scan, *, up: str | None = None, units: str | None = None,
     up = _choice(up, ("auto", "z", "y"), "up")
     units = _choice(units, ("auto", *UNIT_SCALES), "units")
     rng = np.random.default_rng(0)  # fixed: the same scan always aligns the same way
-    pts = scan.points
-    if len(pts) > params.sample_points:
-        pts = pts[rng.choice(len(pts), params.sample_points, replace=False)]
+    pts = _search_points(scan, params.sample_points, rng)
     if len(pts) < 50:
         raise NoFloorError(f"{scan.source}: {len(pts)} points are too few to find a floor")
     lo, hi = np.percentile(pts, [1, 99], axis=0)
@@ -99,6 +97,23 @@ def to_world(scan: Scan, *, up: str | None = None, units: str | None = None,
         floor_inlier_fraction=floor.inliers / len(pts), source=scan.source)
 
 
+def _search_points(scan: Scan, n: int, rng: np.random.Generator) -> np.ndarray:
+    """(<= n, 3) points to search: a random subset, or area-uniform samples of a mesh.
+
+    A mesh's vertices say little about its area (a floor may be two triangles), so planes
+    are found on points sampled over its surface.
+    """
+    if scan.faces is not None and len(scan.faces):
+        import trimesh
+
+        mesh = trimesh.Trimesh(scan.points, scan.faces, process=False)
+        if mesh.area > 0:
+            return np.asarray(trimesh.sample.sample_surface(mesh, n, seed=int(rng.integers(1 << 30)))[0])
+    if len(scan.points) > n:
+        return scan.points[rng.choice(len(scan.points), n, replace=False)]
+    return scan.points
+
+
 def _choice(value: str | None, allowed: tuple[str, ...], name: str) -> str:
     value = "auto" if value is None else str(value).lower()
     if value not in allowed:
@@ -114,19 +129,19 @@ def _find_floor(pts: np.ndarray, threshold: float, axes: tuple[str, ...], rng: n
     pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
     pcd.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(16))
     normals = np.asarray(pcd.normals)
-    best: _Floor | None = None
+    cos_tilt = np.cos(np.radians(params.max_tilt_deg))
+    facing: dict[float, list[_Floor]] = {1.0: [], -1.0: []}
     for name in axes:
         axis = _AXES[name]
         near = np.abs(normals @ axis) > np.cos(np.radians(params.normal_cone_deg))
-        planes = _planes(pts, near, threshold, rng, params)
-        for sign in (1.0, -1.0):  # a Y-down (camera) frame only when no +Y floor exists
-            floors = [f for f in planes if f.normal @ (sign * axis) > np.cos(np.radians(params.max_tilt_deg))]
-            if floors:
-                cand = max(floors, key=lambda f: f.inliers)
-                if best is None or cand.score > best.score:
-                    best = cand
-                break
-    return best
+        for floor in _planes(pts, near, threshold, rng, params):
+            for sign in facing:
+                if floor.normal @ (sign * axis) > cos_tilt:
+                    facing[sign].append(floor)
+    # a Y-down (camera) or Z-down frame only when no floor faces +Y or +Z (auto only: a
+    # user's --up means its + direction)
+    floors = facing[1.0] or (facing[-1.0] if len(axes) > 1 else [])
+    return max(floors, key=lambda f: f.score) if floors else None
 
 
 def _planes(pts: np.ndarray, subset: np.ndarray, threshold: float, rng: np.random.Generator,

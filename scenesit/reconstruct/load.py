@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import logging
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -153,7 +154,9 @@ def _read_text(path: Path) -> Scan:
     with open(path) as f:
         first = next((line for line in f if line.strip() and not line.lstrip().startswith("#")), "")
     delimiter = "," if "," in first else None
-    data = np.loadtxt(path, delimiter=delimiter, comments="#", ndmin=2)
+    with warnings.catch_warnings():  # an empty file warns; it is reported as "no points"
+        warnings.simplefilter("ignore", UserWarning)
+        data = np.loadtxt(path, delimiter=delimiter, comments="#", ndmin=2)
     return _split_columns(data, path)
 
 

@@ -28,7 +28,8 @@ class MeshParams:
     """Meshing and cleanup settings; lengths in metres."""
 
     voxel: float = 0.015  # metres: uniform spacing the points are downsampled to before meshing
-    max_depth: int = 9  # Poisson octree depth bound (2^depth cells across the scene, at most)
+    poisson_cell: float = 0.03  # metres: finest Poisson octree cell wanted (sets the depth)
+    max_depth: int = 9  # Poisson octree depth bound (2^depth cells across the scene; memory ~4x per level)
     min_depth: int = 6
     density_quantile: float = 0.02  # Poisson: drop vertices below this density quantile
     max_gap: float = 0.04  # metres: drop Poisson vertices farther than this from any point
@@ -99,8 +100,9 @@ def _poisson(pcd, params: MeshParams):
 
     points = np.asarray(pcd.points)
     extent = float(np.ptp(points, axis=0).max())
-    # finest cell about the point spacing: deeper only adds memory, not detail
-    depth = int(np.clip(np.ceil(np.log2(extent * 1.1 / params.voxel)), params.min_depth, params.max_depth))
+    # finest cell ~2 point spacings: deeper costs ~4x time and memory per level, and on a
+    # noisy scan adds noise rather than detail
+    depth = int(np.clip(np.round(np.log2(extent * 1.1 / params.poisson_cell)), params.min_depth, params.max_depth))
     mesh, density = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(pcd, depth=depth, n_threads=-1)
     vertices = np.asarray(mesh.vertices)
     density = np.asarray(density)
@@ -154,7 +156,7 @@ def cleanup_mesh(vertices: np.ndarray, faces: np.ndarray, colors: np.ndarray | N
     ms.meshing_repair_non_manifold_edges(method="Remove Faces")
     ms.meshing_repair_non_manifold_vertices()
     try:  # hole closing needs a manifold mesh; a failure here only leaves holes open
-        ms.meshing_close_holes(maxholesize=params.max_hole_edges, selfintersection=False)
+        ms.meshing_close_holes(maxholesize=params.max_hole_edges, selfintersection=False, newfaceselected=False)
     except pymeshlab.PyMeshLabException as exc:
         _log.info("hole closing skipped: %s", exc)
     if params.target_faces and ms.current_mesh().face_number() > params.target_faces:

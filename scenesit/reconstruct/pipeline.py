@@ -59,8 +59,6 @@ def reconstruct(path: str | os.PathLike, out: str | os.PathLike, *, method: str 
     Raises:
         InputError: bad input or output path. NoFloorError: no floor in the scan.
     """
-    import open3d as o3d
-
     out = Path(out)
     if out.suffix.lower() != ".ply":
         raise InputError(f"{out}: the output mesh should be a .ply file")
@@ -74,14 +72,25 @@ def reconstruct(path: str | os.PathLike, out: str | os.PathLike, *, method: str 
             world = clean_scan(world, CleanParams(voxel=params.voxel))
         mesh = mesh_scan(world, method=method, params=params, progress=step)
         step("writing")
-        o3d_mesh = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(mesh.vertices),
-                                             o3d.utility.Vector3iVector(mesh.faces))
-        if mesh.vertex_colors is not None:
-            o3d_mesh.vertex_colors = o3d.utility.Vector3dVector(mesh.vertex_colors)
-        with atomic_path(out) as tmp:
-            if not o3d.io.write_triangle_mesh(str(tmp), o3d_mesh, write_ascii=False):
-                raise InputError(f"{out}: could not write the mesh")
+        write_mesh(mesh, out)
     return mesh
+
+
+def write_mesh(mesh: RoomMesh, out: str | os.PathLike) -> None:
+    """Write a mesh as binary .ply (vertex colours when known), whole or not at all.
+
+    Raises:
+        InputError: the file could not be written.
+    """
+    import open3d as o3d
+
+    o3d_mesh = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(mesh.vertices),
+                                         o3d.utility.Vector3iVector(mesh.faces))
+    if mesh.vertex_colors is not None:
+        o3d_mesh.vertex_colors = o3d.utility.Vector3dVector(mesh.vertex_colors)
+    with atomic_path(out) as tmp:
+        if not o3d.io.write_triangle_mesh(str(tmp), o3d_mesh, write_ascii=False):
+            raise InputError(f"{out}: could not write the mesh")
 
 
 @contextlib.contextmanager

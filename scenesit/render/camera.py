@@ -81,7 +81,7 @@ class FramingParams:
     min_distance: float = 2.5  # metres
     follow_distance: float = 4.0  # metres from the pelvis in follow mode
     follow_smoothing: float = 0.25  # seconds: time constant of the follow target's low-pass
-    orbit_turns: float = 1.0  # full turns over the video in orbit mode
+    orbit_period: float = 24.0  # seconds per full turn in orbit mode (15 degrees per second)
 
 
 @dataclass
@@ -147,8 +147,8 @@ def camera_path(mode: str, n_frames: int, extent: ActionExtent, aspect: float, f
         aspect: image width / height.
         fps: video frames per second (follow smoothing is in seconds).
         eye, target: (3,) world frame, metres: override the framed camera's eye / target
-            (fixed and auto: both; orbit: the centre is ``target`` and the radius and height
-            come from ``eye``; follow: ``eye`` gives the offset from the pelvis).
+            (fixed and auto: the camera itself; orbit: circle ``target`` at ``eye``'s radius
+            and height; follow: keep ``eye - target`` as the offset from the smoothed pelvis).
         params: framing settings.
 
     Raises:
@@ -163,7 +163,7 @@ def camera_path(mode: str, n_frames: int, extent: ActionExtent, aspect: float, f
     if mode in ("auto", "fixed"):
         return [base] * n_frames
     if mode == "orbit":
-        return _orbit(base, n_frames, params.orbit_turns)
+        return _orbit(base, n_frames, 2 * np.pi / (params.orbit_period * fps))
     return _follow(base, extent, fps, params, eye_given=eye is not None)
 
 
@@ -172,12 +172,13 @@ def _direction(azimuth: float, elevation_deg: float) -> np.ndarray:
     return np.array([np.cos(azimuth) * np.cos(el), np.sin(azimuth) * np.cos(el), np.sin(el)])
 
 
-def _orbit(base: Camera, n_frames: int, turns: float) -> list[Camera]:
+def _orbit(base: Camera, n_frames: int, step: float) -> list[Camera]:
+    """Circle the target at constant height, ``step`` radians per frame."""
     center, eye = np.asarray(base.target), np.asarray(base.eye)
     offset = eye - center
     radius, height = np.linalg.norm(offset[:2]), offset[2]
     start = np.arctan2(offset[1], offset[0])
-    angles = start + 2 * np.pi * turns * np.arange(n_frames) / max(n_frames, 1)
+    angles = start + step * np.arange(n_frames)
     return [replace(base, eye=(center[0] + radius * np.cos(a), center[1] + radius * np.sin(a), center[2] + height))
             for a in angles]
 

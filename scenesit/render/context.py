@@ -26,6 +26,7 @@ _GL_VERSION = 330
 # (library short name for find_library, environment override used by glcontext, apt package).
 _EGL_LIBS = (("EGL", "GLCONTEXT_LINUX_LIBEGL", "libegl1"), ("GL", "GLCONTEXT_LINUX_LIBGL", "libgl1"))
 _OSMESA_LIB = ("OSMesa", "libosmesa6")
+_SONAME_VERSIONS = {"EGL": ("1",), "GL": ("1",), "OSMesa": ("8", "6")}
 _EGL_DRIVER_HINT = ("libEGL loaded but no EGL display started: install Mesa's drivers "
                     "(apt-get install libegl-mesa0 libgl1-mesa-dri) or the NVIDIA driver")
 
@@ -64,12 +65,16 @@ def create_context(backend: str | None = None):
 
 
 def _find(short: str, env: str | None = None) -> str | None:
-    """Path or soname of a system library, honouring glcontext's override variable."""
+    """Path or soname of a system library that loads, honouring glcontext's override variable.
+
+    ``find_library`` only reads the linker cache, so the usual sonames are also tried
+    directly (they honour ``LD_LIBRARY_PATH``).
+    """
     override = os.environ.get(env) if env else None
     if override:
         return override if _loads(override) else None
-    found = ctypes.util.find_library(short)
-    return found if found and _loads(found) else None
+    candidates = [ctypes.util.find_library(short)] + [f"lib{short}.so.{v}" for v in _SONAME_VERSIONS[short]]
+    return next((c for c in candidates if c and _loads(c)), None)
 
 
 def _loads(lib: str) -> bool:
@@ -98,11 +103,10 @@ def _create_egl():
 class _OSMesaLoader:
     """moderngl loader for a current OSMesa context (an off-screen RGBA buffer in memory)."""
 
-    _OSMESA_RGBA = 0x1908
-    _ATTRIBS = (0x33, 0x1908,  # OSMESA_FORMAT, RGBA
-                0x31, 24,  # OSMESA_DEPTH_BITS
-                0x36, 0x32,  # OSMESA_PROFILE, OSMESA_CORE_PROFILE
-                0x37, 3, 0x38, 3,  # OSMESA_CONTEXT_MAJOR/MINOR_VERSION
+    _ATTRIBS = (0x22, 0x1908,  # OSMESA_FORMAT: GL_RGBA (values from Mesa's GL/osmesa.h)
+                0x30, 24,  # OSMESA_DEPTH_BITS
+                0x33, 0x34,  # OSMESA_PROFILE: OSMESA_CORE_PROFILE
+                0x36, 3, 0x37, 3,  # OSMESA_CONTEXT_MAJOR_VERSION, _MINOR_VERSION: 3.3
                 0)
 
     def __init__(self, libpath: str) -> None:

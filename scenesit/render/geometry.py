@@ -33,7 +33,7 @@ class TessellationParams:
     slices: int = 16  # segments around the axis of round geoms
     stacks: int = 8  # segments along a half circle
     infinite_plane: float = 30.0  # metres: half size used for a plane of size 0 (infinite)
-    max_mesh_faces: int = 200_000  # coloured meshes with more faces are decimated to this
+    max_mesh_faces: int = 60_000  # coloured meshes with more faces are decimated to this (CPU GL)
 
 
 @dataclass
@@ -284,8 +284,43 @@ def _load_colored(path: str, max_faces: int):
     if len(faces) > max_faces:
         verts, faces, colors = _decimate(verts, faces, colors, max_faces)
         _LOG.info("decimated %s to %d faces for rendering", path, len(faces))
-    normals = trimesh.Trimesh(verts, faces, process=False).vertex_normals
-    return verts, np.asarray(normals), colors, faces
+    return crease_shaded(verts, faces, colors)
+
+
+def crease_shaded(verts: np.ndarray, faces: np.ndarray, colors: np.ndarray, crease_deg: float = 35.0):
+    """Smooth normals that stay sharp at creases (a wall meeting the floor, a table's edge).
+
+    Each corner's normal averages the area-weighted normals of the faces around its vertex
+    that bend less than ``crease_deg`` from its own face; corners that end up with the same
+    position, normal and colour are merged again.
+
+    Args:
+        verts: (n, 3) float64 positions. faces: (m, 3) int. colors: (n, 3) float in [0, 1].
+
+    Returns:
+        (verts (k, 3), normals (k, 3), colors (k, 3), faces (m, 3)).
+    """
+    tri = verts[faces]
+    area_normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    unit = area_normal / np.maximum(np.linalg.norm(area_normal, axis=1, keepdims=True), 1e-20)
+    corner_vertex = faces.reshape(-1)
+    corner_face = np.repeat(np.arange(len(faces)), 3)
+    order = np.argsort(corner_vertex, kind="stable")
+    starts = np.searchsorted(corner_vertex[order], corner_vertex[order], side="left")
+    sizes = np.bincount(corner_vertex, minlength=len(verts))[corner_vertex[order]]
+    # All (corner, neighbour corner) pairs that share a vertex: sum of k^2 over vertices.
+    a = np.repeat(np.arange(len(order)), sizes)
+    b = starts[a] + (np.arange(len(a)) - np.repeat(np.cumsum(sizes) - sizes, sizes))
+    fa, fb = corner_face[order[a]], corner_face[order[b]]
+    keep = np.einsum("ij,ij->i", unit[fa], unit[fb]) > np.cos(np.radians(crease_deg))
+    normals = np.zeros((len(order), 3))
+    np.add.at(normals, a[keep], area_normal[fb[keep]])
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-20)
+    corner_normals = np.empty_like(normals)
+    corner_normals[order] = normals
+    rows = np.hstack([verts[corner_vertex], np.round(corner_normals, 3), colors[corner_vertex]])
+    unique, inverse = np.unique(rows, axis=0, return_inverse=True)
+    return unique[:, :3], unique[:, 3:6], unique[:, 6:9], inverse.reshape(-1, 3)
 
 
 def _decimate(verts, faces, colors, target: int):

@@ -43,10 +43,11 @@ class RenderParams:
     """Look and cost of the renderer."""
 
     samples: int = 0  # MSAA samples (0: none; 4 doubles the fragment cost on llvmpipe)
-    shadow_size: int = 1024  # pixels per side of each shadow map
+    shadow_size: int = 1024  # pixels per side of the static shadow map (rendered once)
+    moving_shadow_size: int = 512  # pixels per side of the moving geoms' map (every frame, tight box)
     light_dir: tuple[float, float, float] = (0.45, 0.3, -1.0)  # direction light travels, world frame
-    ambient: float = 0.45
-    diffuse: float = 0.7
+    ambient: float = 0.55
+    diffuse: float = 0.6
     background: tuple[float, float, float] = (0.82, 0.86, 0.91)  # linear RGB in [0, 1]
     hide_hulls: bool = True  # hide static furniture hulls when a room_visual mesh exists
     seat_radius: float = 0.12  # metres, the disc marking a seat
@@ -110,13 +111,24 @@ class Renderer:
     # --- set-up -------------------------------------------------------------------------
 
     def _build(self, model_path, seats: list[Seat]) -> None:
-        import moderngl
-
-        ctx, p = self._ctx, self.params
         files = geometry.mesh_files(model_path) if model_path else {}
+        world, moving = self._bake(files, seats)
+        self.triangles = len(world.faces) + len(moving.faces)
+        _LOG.info("renderer: %d static, %d moving triangles", len(world.faces), len(moving.faces))
+        self._upload(world, moving)
+        self._make_targets()
+        self._world_bounds = _bounds(world.positions[world.kind != geometry.GRID])
+        self._set_uniforms()
+        self.fit_shadow(np.zeros((0, 3)))
+
+    def _bake(self, files: dict, seats: list[Seat]) -> tuple[geometry.TriMesh, geometry.TriMesh]:
+        """(static geoms and seat marks in the world frame, moving geoms in geom frames)."""
+        p = self.params
         static, self._dynamic_ids, self._cuts = self._classify()
         has_room = any(self.model.geom(g).name == ROOM_VISUAL for g in static)
         static_meshes = []
+        # Planes last: where the room and furniture already cover them, early depth tests skip them.
+        static.sort(key=lambda g: self.model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE)
         for g in static:
             mesh = geometry.geom_mesh(self.model, g, files, p.tessellation)
             if mesh is not None:
@@ -133,10 +145,11 @@ class Renderer:
             if mesh is not None:
                 mesh.kind[:] = slot  # the vertex's pose slot
                 dyn.append(mesh)
-        moving = geometry.concatenate(dyn)
-        self.triangles = len(world.faces) + len(moving.faces)
-        _LOG.info("renderer: %d static, %d moving triangles", len(world.faces), len(moving.faces))
+        return world, geometry.concatenate(dyn)
 
+    def _upload(self, world: geometry.TriMesh, moving: geometry.TriMesh) -> None:
+        """Compile the programs; vertex arrays of both meshes for each program that draws them."""
+        ctx = self._ctx
         programs = {}
         for name, defines in {"static": (), "static_cut": ("CUT",), "dynamic": ("DYNAMIC",),
                               "static_shadow": ("SHADOW", "CUT"), "dynamic_shadow": ("DYNAMIC", "SHADOW")}.items():
@@ -157,12 +170,18 @@ class Renderer:
                 fmt = " ".join(f if a in prog else f[0] + "x4" for f, a in
                                zip(_VERTEX_FORMAT[0].split(), _VERTEX_FORMAT[1:]))
                 self._vaos[kind + suffix] = ctx.vertex_array(prog, [(vbo, fmt, *attrs)], index_buffer=ibo)
+
+    def _make_targets(self) -> None:
+        """The pose texture, the two shadow maps and the colour framebuffer(s)."""
+        import moderngl
+
+        ctx, p = self._ctx, self.params
         n_slots = max(len(self._dynamic_ids), 1)
         self._poses = ctx.texture((3, n_slots), 4, dtype="f4")
         self._poses.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self._shadow_tex, self._shadow_fbo = {}, {}
-        for kind in ("static", "dynamic"):
-            tex = ctx.depth_texture((p.shadow_size, p.shadow_size))
+        for kind, side in (("static", p.shadow_size), ("dynamic", p.moving_shadow_size)):
+            tex = ctx.depth_texture((side, side))
             tex.compare_func = "<="
             tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
             tex.repeat_x = tex.repeat_y = False
@@ -174,9 +193,6 @@ class Renderer:
         if p.samples > 0:
             self._msaa = ctx.framebuffer(color_attachments=[ctx.renderbuffer(size, 3, samples=p.samples)],
                                          depth_attachment=ctx.depth_renderbuffer(size, samples=p.samples))
-        self._world_bounds = _bounds(world.positions[world.kind != geometry.GRID])
-        self._set_uniforms()
-        self.fit_shadow(np.zeros((0, 3)))
 
     def _classify(self) -> tuple[list[int], list[int], np.ndarray]:
         """Split drawn geoms into static and moving ones; the walls' cut planes.
@@ -247,13 +263,27 @@ class Renderer:
         # Orthographic box: the light camera stands 2r back, depth 0..4r maps to NDC -1..1.
         ortho = np.diag([1 / radius, 1 / radius, -1 / (2 * radius), 1.0])
         ortho[2, 3] = -1.0
-        self._light_vp = ortho @ light_cam.view_matrix()
-        self._normal_offset = 2.5 * (2 * radius) / self.params.shadow_size
+        self._light_view, self._light_radius = light_cam.view_matrix(), radius
+        light_vp = ortho @ self._light_view
         with self._ctx:
-            for prog in self._programs.values():
-                _set(prog, "u_light_vp", _mat(self._light_vp))
-                _set(prog, "u_normal_offset", self._normal_offset)
+            for prog in (self._programs["static"], self._programs["static_cut"], self._programs["dynamic"]):
+                _set(prog, "u_light_vp", _mat(light_vp))
+                _set(prog, "u_normal_offset", 2.5 * (2 * radius) / self.params.shadow_size)
+            _set(self._programs["static_shadow"], "u_shadow_vp", _mat(light_vp))
             self._draw_shadow("static")
+
+    def _fit_moving_shadow(self, data: mujoco.MjData) -> np.ndarray:
+        """(4, 4) light view-projection whose window just holds the moving geoms (depth as static)."""
+        ids = self._dynamic_ids
+        pts = np.c_[data.geom_xpos[ids], np.ones(len(ids))] @ self._light_view[:3].T if ids else np.zeros((1, 3))
+        reach = self.model.geom_rbound[ids] if ids else np.zeros(1)
+        lo, hi = (pts[:, :2] - reach[:, None]).min(0), (pts[:, :2] + reach[:, None]).max(0)
+        center, half = (lo + hi) / 2, max(float(np.max(hi - lo)) / 2, 0.1) + 0.05
+        r = self._light_radius
+        ortho = np.diag([1 / half, 1 / half, -1 / (2 * r), 1.0])
+        ortho[:2, 3] = -center / half
+        ortho[2, 3] = -1.0
+        return ortho @ self._light_view
 
     def _draw_shadow(self, kind: str) -> None:
         import moderngl
@@ -304,6 +334,8 @@ class Renderer:
 
         ctx = self._ctx
         self._upload_poses(data)
+        moving_vp = self._fit_moving_shadow(data)
+        _set(self._programs["dynamic_shadow"], "u_shadow_vp", _mat(moving_vp))
         self._draw_shadow("dynamic")
         ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         target = self._msaa or self._fbo
@@ -316,6 +348,8 @@ class Renderer:
         static = "static_cut" if len(active) else "static"
         _set_cuts(self._programs[static], active)
         for prog in (self._programs[static], self._programs["dynamic"]):
+            _set(prog, "u_light_vp_dyn", _mat(moving_vp))
+            _set(prog, "u_normal_offset_dyn", 2.5 * 2 / (moving_vp[0, 0] * self.params.moving_shadow_size))
             _set(prog, "u_view_proj", _mat(view_proj))
             _set(prog, "u_eye", tuple(float(v) for v in camera.eye))
             _set(prog, "u_fade_start", fade[0])
@@ -360,13 +394,6 @@ class Renderer:
         reach = float(np.max(np.linalg.norm(corners - eye, axis=1)))
         fade = (reach + 1.0, reach + 10.0)
         return 0.03, fade[1] + 1.0, fade
-
-    @property
-    def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """((3,), (3,)) world-frame bounds of the static geometry except planes, or None."""
-        if self._world_bounds is None:
-            return None
-        return self._world_bounds[0].copy(), self._world_bounds[1].copy()
 
     # --- lifecycle ----------------------------------------------------------------------
 

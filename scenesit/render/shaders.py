@@ -31,8 +31,11 @@ in vec3 in_normal;
 in vec3 in_color;
 in float in_aux;  // static: surface kind (0 plain, 1 floor grid); dynamic: pose slot
 uniform mat4 u_view_proj;
-uniform mat4 u_light_vp;
-uniform float u_normal_offset;  // metres: shadow lookup pushed along the normal (acne)
+uniform mat4 u_shadow_vp;  // shadow passes: the light's view-projection of this map
+uniform mat4 u_light_vp;  // lit pass: static shadow map's light view-projection
+uniform mat4 u_light_vp_dyn;  // lit pass: moving geoms' shadow map (a tight box around them)
+uniform float u_normal_offset;  // metres: static lookups pushed along the normal (acne)
+uniform float u_normal_offset_dyn;
 #ifdef DYNAMIC
 uniform sampler2D u_poses;
 #endif
@@ -41,6 +44,7 @@ out vec3 v_normal;
 out vec3 v_color;
 out float v_kind;
 out vec3 v_light;
+out vec3 v_light_dyn;
 void main() {
     vec3 p = in_pos;
     vec3 n = in_normal;
@@ -60,10 +64,11 @@ void main() {
     v_color = in_color;
     v_kind = kind;
 #ifdef SHADOW
-    gl_Position = u_light_vp * vec4(p, 1.0);
+    gl_Position = u_shadow_vp * vec4(p, 1.0);
 #else
-    vec4 lp = u_light_vp * vec4(p + n * u_normal_offset, 1.0);
-    v_light = lp.xyz * 0.5 + 0.5;  // orthographic light: w == 1
+    // Orthographic light: w == 1, so the lookups interpolate linearly.
+    v_light = (u_light_vp * vec4(p + n * u_normal_offset, 1.0)).xyz * 0.5 + 0.5;
+    v_light_dyn = (u_light_vp_dyn * vec4(p + n * u_normal_offset_dyn, 1.0)).xyz * 0.5 + 0.5;
     gl_Position = u_view_proj * vec4(p, 1.0);
 #endif
 }
@@ -75,6 +80,7 @@ in vec3 v_normal;
 in vec3 v_color;
 in float v_kind;
 in vec3 v_light;
+in vec3 v_light_dyn;
 uniform sampler2DShadow u_shadow_static;
 uniform sampler2DShadow u_shadow_dynamic;
 uniform vec3 u_light_dir;  // unit, the direction light travels
@@ -86,32 +92,35 @@ uniform float u_fade_start;  // metres from the eye where far surfaces start fad
 uniform float u_fade_end;
 out vec4 f_color;
 """ + _CUT + """
-float lit_fraction(vec3 c) {
-    if (any(lessThan(c, vec3(0.0))) || any(greaterThan(c, vec3(1.0)))) return 1.0;
-    return min(texture(u_shadow_static, c), texture(u_shadow_dynamic, c));
+float inside(vec3 c) {
+    return float(all(greaterThanEqual(c, vec3(0.0))) && all(lessThanEqual(c, vec3(1.0))));
+}
+
+float lit_fraction(vec3 c, vec3 d) {
+    float s = inside(c) > 0.5 ? texture(u_shadow_static, c) : 1.0;
+    float m = inside(d) > 0.5 ? texture(u_shadow_dynamic, d) : 1.0;
+    return min(s, m);
 }
 
 void main() {
     cut_away(v_world, v_kind);
+    // Kept cheap on purpose: on llvmpipe every instruction here costs ~300k times a frame.
     vec3 n = normalize(gl_FrontFacing ? v_normal : -v_normal);
-    vec3 to_light = -u_light_dir;
-    vec3 to_eye = normalize(u_eye - v_world);
-    float ndl = max(dot(n, to_light), 0.0);
-    float shade = ndl > 0.0 ? lit_fraction(v_light) : 0.0;
+    float ndl = max(dot(n, -u_light_dir), 0.0);
+    float shade = ndl > 0.0 ? lit_fraction(v_light, v_light_dyn) : 0.0;
     vec3 base = v_color;
+    float fade = 0.0;
     if (v_kind > 0.5) {
         // 1 m grid lines, anti-aliased by the screen-space derivative of the position.
         vec2 w = fwidth(v_world.xy);
         vec2 g = abs(fract(v_world.xy + 0.5) - 0.5) / max(w * 1.2, vec2(1e-5));
         float line = 1.0 - clamp(min(g.x, g.y), 0.0, 1.0);
         base = mix(base, base * 0.55, line);
+        // Only planes reach far: fade them into the background before the far clip.
+        fade = smoothstep(u_fade_start, u_fade_end, distance(u_eye, v_world));
     }
-    float sky = 0.5 + 0.5 * n.z;  // hemisphere ambient: surfaces facing up get more
-    float fill = 0.15 * max(dot(n, to_eye), 0.0);  // a dim headlight so no side is black
-    vec3 h = normalize(to_light + to_eye);
-    float spec = 0.08 * pow(max(dot(n, h), 0.0), 32.0) * shade;
-    vec3 color = base * (u_ambient * (0.6 + 0.4 * sky) + fill + u_diffuse * ndl * shade) + spec;
-    float fade = smoothstep(u_fade_start, u_fade_end, distance(u_eye, v_world));
+    // Hemisphere ambient (surfaces facing up get more) plus the shadowed directional light.
+    vec3 color = base * (u_ambient * (0.7 + 0.3 * n.z) + u_diffuse * ndl * shade);
     f_color = vec4(mix(color, u_background, fade), 1.0);
 }
 """

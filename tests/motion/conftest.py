@@ -116,3 +116,42 @@ def kin() -> HumanoidKinematics:
 def clips() -> dict[str, MotionClip]:
     """The shipped clips by name."""
     return {name: load_clip(name) for name in ("walk", "left-turn", "right-turn", "sit")}
+
+
+@pytest.fixture(scope="session")
+def make_foreign_bvh():
+    """``foreign_bvh``: BVH text of a clip on a CMU-style skeleton."""
+    return foreign_bvh
+
+
+def _box(lo, hi) -> np.ndarray:
+    """(8, 3) corners of an axis-aligned box, metres."""
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])], float)
+
+
+@pytest.fixture(scope="session")
+def chair_scene(tmp_path_factory):
+    """A scene folder (build-scene layout) with four walls and one box chair facing -X, seat at 0.45 m.
+
+    Returns:
+        (scene folder, the seat).
+    """
+    from scenesit.schema import Seat, SceneObject, SeatsDocument
+    from scenesit.sim.scene import SceneBody, build_scene_spec
+    from scenesit.sim.scene_io import write_scene
+    from scenesit.sim.walls import Wall
+    cx, cy, h = 1.0, 0.5, 0.45
+    seat_part = _box((cx - 0.22, cy - 0.22, 0.0), (cx + 0.22, cy + 0.22, h))
+    back = _box((cx + 0.22, cy - 0.22, 0.0), (cx + 0.27, cy + 0.22, 0.95))
+    walls = [Wall(np.array([0.0, 3.0, 1.25]), np.array([3.0, 0.05, 1.25]), 0.0),
+             Wall(np.array([0.0, -3.0, 1.25]), np.array([3.0, 0.05, 1.25]), 0.0),
+             Wall(np.array([3.0, 0.0, 1.25]), np.array([3.0, 0.05, 1.25]), np.pi / 2),
+             Wall(np.array([-3.0, 0.0, 1.25]), np.array([3.0, 0.05, 1.25]), np.pi / 2)]
+    spec = build_scene_spec([SceneBody("object_0", "chair", [seat_part, back])], walls=walls)
+    seat = Seat(id=0, object_id=0, kind="chair", center=[cx, cy, h], forward=[-1, 0, 0], size=[0.44, 0.44],
+                height=h, has_backrest=True)
+    doc = SeatsDocument("test", seats=[seat],
+                        objects=[SceneObject(0, "chair", [cx - 0.22, cy - 0.22, 0], [cx + 0.27, cy + 0.22, 0.95])])
+    out = tmp_path_factory.mktemp("scene") / "chair"
+    write_scene(spec, out, doc, {"test": True})
+    return out, seat

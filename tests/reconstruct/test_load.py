@@ -85,7 +85,7 @@ def test_few_nan_points_are_dropped_with_a_note(tmp_path, cloud, caplog):
 
 
 def test_nan_mesh_vertices_drop_their_faces(tmp_path):
-    plane = trimesh.creation.box(extents=[1, 1, 1]).subdivide().subdivide()
+    plane = trimesh.creation.box(extents=[1, 1, 1]).subdivide().subdivide().subdivide()
     vertices = plane.vertices.copy()
     vertices[0] = np.nan
     np.savez(tmp_path / "m.npz", points=vertices, faces=plane.faces)

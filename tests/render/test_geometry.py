@@ -68,3 +68,15 @@ def test_uncoloured_mesh_uses_mujoco_vertices_flat_shaded():
     assert len(mesh.faces) == 4 and len(mesh.positions) == 12
     assert np.allclose(mesh.colors, [0, 1, 0])
     assert _volume(mesh.positions, mesh.faces) == pytest.approx(1 / 6, rel=1e-4)
+
+
+def test_crease_shading_keeps_edges_sharp_and_curves_smooth():
+    cube = trimesh.creation.box(extents=[1, 1, 1])
+    v, n, c, f = geometry.crease_shaded(cube.vertices, cube.faces, np.ones((8, 3)))
+    assert len(v) == 24 and len(np.unique(n.round(3), axis=0)) == 6  # one normal per side
+    assert np.allclose(v[f], cube.vertices[cube.faces])
+    ball = trimesh.creation.icosphere(2)
+    v, n, c, f = geometry.crease_shaded(ball.vertices, ball.faces, np.ones((len(ball.vertices), 3)))
+    assert len(v) == len(ball.vertices)  # nothing split on a smooth surface
+    radial = v / np.linalg.norm(v, axis=1, keepdims=True)
+    assert np.einsum("ij,ij->i", n, radial).min() > 0.99

@@ -10,7 +10,7 @@ import pytest
 from scenesit.errors import InputError
 from scenesit.render import Camera, Renderer
 from scenesit.render.offscreen import RenderParams
-from tests.render.conftest import PERSON_XML, RED_BOX_XML
+from tests.render.conftest import RED_BOX_XML
 
 W, H, FOVY = 320, 240, 40.0
 BACKGROUND = np.round(np.array(RenderParams().background) * 255)
@@ -109,7 +109,7 @@ def test_matches_mujoco_renderer_silhouette(person_model):
     assert theirs.sum() > 500 and iou > 0.9, iou
 
 
-def test_seat_marker_and_shadow(person_model, tmp_path):
+def test_seat_marker_and_shadow(person_model):
     """The seat disc is drawn on the seat; the person casts a shadow on the floor."""
     from scenesit.schema import Seat
 
@@ -139,3 +139,11 @@ def _floor_brightness(r: Renderer, model) -> tuple[float, float]:
     back = -light[:2] / np.linalg.norm(light[:2]) * 1.2
     u, v = int(W / 2 + f * back[0] / 6.0), int(H / 2 - f * back[1] / 6.0)
     return image[v - 3:v + 3, u - 3:u + 3].mean(), image[H // 2 - 3:H // 2 + 3, W // 2 - 3:W // 2 + 3].mean()
+
+
+def test_msaa_keeps_the_geometry():
+    model = mujoco.MjModel.from_xml_string(RED_BOX_XML)
+    with Renderer(model, W, H, params=RenderParams(samples=4)) as r:
+        image = r.render(model.qpos0, CAMERA)
+    assert np.allclose(_mask_bbox(_red(image)), _pinhole_bbox(np.array([0.0, 0.0, 1.0]), 0.2), atol=1.5)
+    assert np.abs(image[5, 5].astype(int) - BACKGROUND).max() <= 1
