@@ -122,12 +122,29 @@ def _cmd_detect_seats(args: argparse.Namespace) -> int:
 def _add_build_scene(sub) -> None:
     p = sub.add_parser("build-scene", help="assemble a MuJoCo scene from a scan or mesh")
     p.add_argument("scan", help="scan or mesh file")
-    p.add_argument("--out", required=True, help="output folder (scene.xml, meshes/, seats.json)")
+    p.add_argument("--out", required=True, help="output folder (scene.xml, meshes/, seats.json, manifest.json)")
+    p.add_argument("--dynamic-furniture", action="store_true",
+                   help="seating objects become free bodies (mass from volume); default: static")
+    p.add_argument("--up", default=None, help="input up axis (z or y; default: detect)")
+    p.add_argument("--units", default=None, help="input length unit (m, cm or mm; default: detect)")
     p.set_defaults(func=_cmd_build_scene)
 
 
 def _cmd_build_scene(args: argparse.Namespace) -> int:
-    raise ScenesitError("build-scene is not built yet")
+    import json
+
+    from scenesit.pipeline import build_scene
+
+    def note(text: str) -> None:
+        print(f"scenesit build-scene: note: {text}", file=sys.stderr)
+
+    out = build_scene(args.scan, args.out, dynamic_furniture=args.dynamic_furniture, up=args.up,
+                      units=args.units, progress=True, note=note)
+    manifest = json.loads((out / "manifest.json").read_text())
+    hulls = sum(o["hulls"] for o in manifest["objects"])
+    print(f"{out / 'scene.xml'}: {len(manifest['objects'])} objects ({hulls} hulls), {manifest['seats']} seats, "
+          f"{manifest['walls']} walls, built in {sum(manifest['timings_s'].values()):.1f} s")
+    return 0
 
 
 def _add_play_clip(sub) -> None:

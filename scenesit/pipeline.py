@@ -50,7 +50,7 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
     import trimesh
 
     from scenesit import __version__
-    from scenesit.affordance.decompose import DecomposeParams, decompose_many
+    from scenesit.affordance.decompose import COARSE_PARAMS, DecomposeParams, decompose_many
     from scenesit.affordance.repair import mesh_from_points, repair_mesh
     from scenesit.affordance.seats import detect, seats_document
     from scenesit.reconstruct import MeshParams, mesh_scan, prepare
@@ -62,7 +62,6 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
     if out_dir.exists() and not out_dir.is_dir():
         raise InputError(f"--out {out_dir} is an existing file, not a folder")
     timings: dict[str, float] = {}
-    params = DecomposeParams()
     with _stages(progress, timings) as stage:
         done = stage("prepare", None)
         world = prepare(input_path, up=up, units=units)
@@ -79,6 +78,8 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
             done(advance=True)
         done()
         done = stage("decompose", len(solids))
+        seating = {seat.object_id for seat in detection.seats}
+        params = [DecomposeParams() if seg.id in seating else COARSE_PARAMS for seg in segments]
         hulls = decompose_many(solids, params, cache_dir=cache_dir, on_done=lambda i: done(advance=True))
         done()
         done = stage("walls", None)
@@ -87,11 +88,11 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
         done()
         done = stage("visual mesh", None)
         # The room mesh is only drawn: coarser than reconstruct's defaults, and much faster.
-        room = mesh_scan(world, method="poisson", params=MeshParams(voxel=0.03, max_depth=8, target_faces=100_000))
+        room = mesh_scan(world, method="poisson", params=MeshParams(voxel=0.04, max_depth=8, target_faces=60_000))
         done()
         done = stage("assemble", None)
-        bodies = [SceneBody(name=f"object_{seg.id}", kind=seg.kind, hulls=h, mass=furniture_mass(seg.kind, s.volume))
-                  for seg, s, h in zip(segments, solids, hulls)]
+        bodies = [SceneBody(name=f"object_{seg.id}", kind=seg.kind, hulls=h, mass=furniture_mass(seg.kind, s.volume),
+                            seating=seg.id in seating) for seg, s, h in zip(segments, solids, hulls)]
         with tempfile.TemporaryDirectory() as tmp:
             room_ply = Path(tmp) / "room_visual.ply"
             room.to_trimesh().export(room_ply)
@@ -102,7 +103,7 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
             "input_to_world": np.asarray(world.input_to_world).round(8).tolist(),
             "dynamic_furniture": bool(dynamic_furniture),
             "objects": [{"id": int(seg.id), "kind": seg.kind, "body": body.name, "points": int(len(seg.point_indices)),
-                         "static": not (dynamic_furniture and body.is_seating()),
+                         "static": not (dynamic_furniture and body.seating), "seating": body.seating,
                          "volume_m3": round(float(solid.volume), 6), "mass_kg": round(float(body.mass), 3),
                          "solid_faces": int(len(solid.faces)), "hulls": len(h),
                          "hull_files": [f"meshes/{body.name}_hull_{k}.stl" for k in range(len(h))]}
@@ -110,7 +111,7 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
             "seats": len(detection.seats),
             "walls": len(walls),
             "room_visual": {"faces": int(len(room.faces)), "files": ["meshes/room_visual.obj", "meshes/room_visual.ply"]},
-            "decompose_params": asdict(params),
+            "decompose_params": {"seating": asdict(DecomposeParams()), "other": asdict(COARSE_PARAMS)},
             "timings_s": timings,
             "versions": _versions(__version__, mujoco.__version__, trimesh.__version__),
         }

@@ -73,6 +73,9 @@ COACD_DEFAULTS = DecomposeParams(threshold=0.05, max_convex_hull=-1, preprocess_
                                  preprocess_resolution=50, resolution=2000, mcts_nodes=20, mcts_iterations=150, mcts_max_depth=3,
                                  max_ch_vertex=256)
 """CoACD's own defaults (coacd 1.0.14), for comparison."""
+COARSE_PARAMS = DecomposeParams(threshold=0.15, max_convex_hull=6, resolution=500, mcts_nodes=10, mcts_iterations=30)
+"""For furniture nobody sits on (tables, shelves): it only has to block the way, so fewer,
+looser hulls at a fraction of the time."""
 
 
 def default_cache_dir() -> Path:
@@ -99,14 +102,15 @@ def decompose(mesh: trimesh.Trimesh, params: DecomposeParams = DecomposeParams()
     return decompose_many([mesh], params, cache_dir=cache_dir, processes=0)[0]
 
 
-def decompose_many(meshes: Sequence[trimesh.Trimesh], params: DecomposeParams = DecomposeParams(), *,
+def decompose_many(meshes: Sequence[trimesh.Trimesh],
+                   params: DecomposeParams | Sequence[DecomposeParams] = DecomposeParams(), *,
                    cache_dir: str | os.PathLike | None = None, processes: int = _MAX_PROCESSES,
                    on_done: Callable[[int], None] | None = None) -> list[list[np.ndarray]]:
     """Decompose several meshes: cached ones at once, the rest in up to ``processes`` workers.
 
     Args:
         meshes: watertight meshes, world frame, metres.
-        params: CoACD settings.
+        params: CoACD settings, one for all or one per mesh.
         cache_dir: cache folder; None: ``default_cache_dir()``.
         processes: worker processes for the uncached meshes (at most 2 are used); 0 runs
             CoACD in this process (no start-up cost, but a CoACD abort ends the process).
@@ -119,9 +123,12 @@ def decompose_many(meshes: Sequence[trimesh.Trimesh], params: DecomposeParams = 
         InputError: a mesh is not watertight, or CoACD failed on it.
     """
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    per_mesh = [params] * len(meshes) if isinstance(params, DecomposeParams) else list(params)
+    if len(per_mesh) != len(meshes):
+        raise ValueError(f"`params` should be one DecomposeParams or one per mesh ({len(meshes)}): got {len(per_mesh)}")
     poses = [_canonical_pose(m) for m in meshes]
     canon = [_transformed(m, np.linalg.inv(pose)) for m, pose in zip(meshes, poses)]
-    keys = [_cache_key(m, params) for m in canon]
+    keys = [_cache_key(m, p) for m, p in zip(canon, per_mesh)]
     local: dict[int, list[np.ndarray]] = {}
     missing: dict[str, list[int]] = {}  # one job per distinct key: identical objects run once
     for i, key in enumerate(keys):
@@ -143,9 +150,9 @@ def decompose_many(meshes: Sequence[trimesh.Trimesh], params: DecomposeParams = 
 
     if processes <= 0:
         for key, i in jobs:
-            store(key, _run_coacd(canon[i].vertices, canon[i].faces, params))
+            store(key, _run_coacd(canon[i].vertices, canon[i].faces, per_mesh[i]))
     elif jobs:
-        _run_workers([(key, canon[i]) for key, i in jobs], params, min(processes, _MAX_PROCESSES), store)
+        _run_workers([(key, canon[i], per_mesh[i]) for key, i in jobs], min(processes, _MAX_PROCESSES), store)
     return [[_apply(h, pose) for h in local[i]] for i, pose in enumerate(poses)]
 
 
@@ -182,7 +189,7 @@ def hull_volume(hulls: Sequence[np.ndarray]) -> float:
     return float(union.volume())
 
 
-def _run_workers(jobs: list[tuple[str, trimesh.Trimesh]], params: DecomposeParams, workers: int,
+def _run_workers(jobs: list[tuple[str, trimesh.Trimesh, DecomposeParams]], workers: int,
                  store: Callable[[str, list[np.ndarray]], None]) -> None:
     """Run CoACD jobs in up to ``workers`` child processes (``python -m`` this module).
 
@@ -199,7 +206,7 @@ def _run_workers(jobs: list[tuple[str, trimesh.Trimesh]], params: DecomposeParam
         running: list[tuple[str, trimesh.Trimesh, Path, subprocess.Popen]] = []
         while pending or running:
             while pending and len(running) < workers:
-                key, mesh = pending.pop(0)
+                key, mesh, params = pending.pop(0)
                 job, out = Path(tmp) / f"{key}.in.npz", Path(tmp) / f"{key}.out.npz"
                 np.savez(job, vertices=mesh.vertices, faces=mesh.faces,
                          params=json.dumps(dataclasses.asdict(params)))

@@ -15,7 +15,6 @@ Two ways in:
 from __future__ import annotations
 
 import logging
-import warnings
 
 import numpy as np
 import trimesh
@@ -109,16 +108,17 @@ def mesh_from_points(points: np.ndarray, *, voxel: float = 0.02, max_cells: int 
     np.fmax.at(top, (idx[:, 0], idx[:, 1]), points[:, 2])
     measured = np.isfinite(top)
     footprint = ndimage.binary_fill_holes(ndimage.binary_closing(measured, structure=np.ones((3, 3), dtype=bool)))
-    for size in (3, 5):  # a filled cell: median of its measured neighbours (a gap is <= 2 cells)
-        with np.errstate(all="ignore"), warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN windows far from the object
-            near = ndimage.generic_filter(top, np.nanmedian, size=size, mode="constant", cval=np.nan)
-        top = np.where(footprint & ~np.isfinite(top), near, top)
-    top = _level_heights(top)
-    cells = np.argwhere(footprint & np.isfinite(top) & (top > 0.25 * cell))
-    if len(cells) == 0:
+    for i, j in np.argwhere(footprint & ~measured):  # median of the measured cells around it
+        for r in (1, 2):  # a closed gap is at most 2 cells from a measured one
+            window = top[max(0, i - r):i + r + 1, max(0, j - r):j + r + 1]
+            if np.isfinite(window).any():
+                top[i, j] = np.nanmedian(window)
+                break
+    top = np.where(footprint, _level_heights(top), np.nan)
+    column = np.isfinite(top) & (top > 0.25 * cell)
+    if not column.any():
         raise InputError("the object's points all lie on the floor: nothing stands there to collide with")
-    return _union(_column_boxes(cells, top, origin, cell))
+    return _union(_column_boxes(np.where(column, top, np.nan), origin, cell))
 
 
 def _part_solid(part: trimesh.Trimesh, scale: float):
@@ -203,21 +203,43 @@ def _level_heights(top: np.ndarray) -> np.ndarray:
     return out.reshape(top.shape)
 
 
-def _column_boxes(cells: np.ndarray, top: np.ndarray, origin: np.ndarray, cell: float) -> list:
-    """One manifold3d box per footprint cell, from the floor to the cell's top.
+def _column_boxes(top: np.ndarray, origin: np.ndarray, cell: float) -> list:
+    """Manifold3d boxes from the floor to the cells' tops, neighbours of one height merged.
+
+    Runs of equal height along j become one box, and equal runs in consecutive rows i merge
+    into one rectangle: a flat seat is one box, not hundreds (the union is then fast).
 
     Args:
-        cells: (k, 2) int, (i, j) indices of the cells; cell (i, j) spans
-            origin + [i, i+1] x [j, j+1] * cell.
-        top: (nx, ny) float, metres: each cell's top height.
+        top: (nx, ny) float, metres: each cell's top height, NaN where there is no column;
+            cell (i, j) spans origin + [i, i+1] x [j, j+1] * cell.
         origin: (2,) float, world frame, metres: corner of cell (0, 0).
         cell: cell edge, metres.
     """
     import manifold3d as m3
 
+    open_runs: dict[tuple[int, int, float], int] = {}  # (j0, j1, height) -> first row i
+    rects = []  # (i0, i1, j0, j1, height), half-open index ranges
+    for i in range(top.shape[0] + 1):
+        row = top[i] if i < top.shape[0] else np.full(top.shape[1], np.nan)
+        runs = set()
+        j = 0
+        while j < len(row):
+            if not np.isfinite(row[j]):
+                j += 1
+                continue
+            j1 = j + 1
+            while j1 < len(row) and row[j1] == row[j]:
+                j1 += 1
+            runs.add((j, j1, float(row[j])))
+            j = j1
+        for run in list(open_runs):
+            if run not in runs:
+                rects.append((open_runs.pop(run), i, *run))
+        for run in runs:
+            open_runs.setdefault(run, i)
     boxes = []
-    for i, j in cells:
+    for i0, i1, j0, j1, height in rects:
         # Neighbouring boxes overlap by _OVERLAP: exactly touching faces would stay separate.
-        box = m3.Manifold.cube([cell + 2 * _OVERLAP, cell + 2 * _OVERLAP, float(top[i, j])])
-        boxes.append(box.translate([origin[0] + i * cell - _OVERLAP, origin[1] + j * cell - _OVERLAP, 0.0]))
+        box = m3.Manifold.cube([(i1 - i0) * cell + 2 * _OVERLAP, (j1 - j0) * cell + 2 * _OVERLAP, height])
+        boxes.append(box.translate([origin[0] + i0 * cell - _OVERLAP, origin[1] + j0 * cell - _OVERLAP, 0.0]))
     return boxes

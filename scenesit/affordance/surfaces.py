@@ -32,7 +32,8 @@ class SurfaceParams:
     cell_per_spacing: float = 3.0  # cell = this x the median point spacing of the object, within limits
     min_peak_points: int = 25  # fewer horizontal points at one height is not a surface
     seat_z: tuple[float, float] = (0.28, 0.67)  # seat heights (0.30-0.65 with noise margin)
-    min_side: float = 0.27  # smallest seat side (0.30 with margin for partial scans)
+    min_side: float = 0.22  # smallest seen seat side (a place is 0.30; scans see seats in part)
+    full_side: float = 0.30  # seats seen smaller than this get a lower confidence
     clear_above: tuple[float, float] = (0.07, 0.25)  # above the seat, this band must be empty
     clear_core: float = 0.6  # fraction of each side of the seat that must be clear (central part)
     max_blocked: float = 0.3  # largest fraction of blocked central columns
@@ -40,7 +41,9 @@ class SurfaceParams:
     rise_band: float = 0.15  # backrest / armrest points lie this close to a seat edge
     back_reach: float = 0.3  # a backrest stands within this beyond the seen seat's edge (seats seen in part)
     snap_deg: float = 25.0  # a backrest direction this close to a seat rectangle axis takes the axis ...
-    min_rectangularity: float = 0.9  # ... when the seat is this rectangular (hull area / rectangle area)
+    min_rectangularity: float = 0.95  # ... when the seat is this rectangular (hull area / rectangle area) ...
+    min_aspect: float = 1.35  # ... or this elongated (long side / short side)
+    snap_round_deg: float = 12.0  # on other seats, the backrest direction snaps only this close
     backrest_z: tuple[float, float] = (0.10, 0.55)  # backrest band above the seat
     backrest_min_fraction: float = 0.15  # raised points behind the seat, per point of the seat itself
     backrest_min_rise: float = 0.18  # a backrest rises at least this high above the seat
@@ -322,7 +325,13 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
         return None
     return SeatRegion(surface=s, width_axis=frame[0].copy(), width=float(width), depth=float(depth),
                       center=np.array([xy[0], xy[1], s.height]), backrest_dir=back_dir,
-                      armrests=armrests, confidence=float(np.clip(0.5 + 0.5 * s.fill, 0.0, 1.0)))
+                      armrests=armrests, confidence=_confidence(s, width, depth, p))
+
+
+def _confidence(s: Surface, width: float, depth: float, p: SurfaceParams) -> float:
+    """In [0, 1]: how completely the seat was seen (patch fill, and size against a full place)."""
+    size = min(1.0, min(width, depth) / p.full_side)
+    return float(np.clip((0.5 + 0.5 * s.fill) * size, 0.0, 1.0))
 
 
 def _support_seen(s: Surface, occ: Occupancy, p: SurfaceParams) -> bool:
@@ -381,13 +390,15 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
     if counts[best] < max(8, p.backrest_min_fraction * len(slab)) or \
             np.percentile(dz[pts], 90) <= p.backrest_min_rise:
         return None
-    direction = dirs[best]
-    if s.rectangularity < p.min_rectangularity:
-        direction = _opposite_of_opening(rel)  # round seat with a curved back
-    if s.rectangularity >= p.min_rectangularity:
-        for axis in np.vstack([s.axes, -s.axes]):
-            if axis @ direction > np.cos(np.radians(p.snap_deg)):
-                return axis.copy()
+    axes = np.vstack([s.axes, -s.axes])
+    aspect = s.half.max() / max(s.half.min(), 1e-9)
+    if s.rectangularity >= p.min_rectangularity or aspect >= p.min_aspect:
+        direction, snap = dirs[best], p.snap_deg  # clearly a rectangle (a sofa, a bench): trust the sweep
+    else:
+        direction, snap = _opposite_of_opening(rel), p.snap_round_deg  # maybe round, maybe a curved back
+    close = axes @ direction
+    if close.max() > np.cos(np.radians(snap)):
+        return axes[int(np.argmax(close))].copy()
     return direction
 
 
@@ -419,7 +430,7 @@ def _opposite_of_opening(rel: np.ndarray, bin_deg: float = 5.0) -> np.ndarray:
 
 def _backrest_face(loc: np.ndarray, dz: np.ndarray, l_lo: float, l_hi: float, d_hi: float,
                    p: SurfaceParams) -> float:
-    """Depth coordinate of the backrest's front face (its middle part), at most ``d_hi``.
+    """Depth coordinate of the backrest's front face (its middle part), near ``d_hi``.
 
     Args:
         loc: (m, 2) raised points in the seat frame (width, depth; depth + toward the back).
@@ -427,10 +438,11 @@ def _backrest_face(loc: np.ndarray, dz: np.ndarray, l_lo: float, l_hi: float, d_
     """
     mid, half = 0.5 * (l_lo + l_hi), 0.5 * (l_hi - l_lo)
     back = (np.abs(loc[:, 0] - mid) <= 0.4 * half) & (dz > p.backrest_z[0]) & (dz < p.backrest_z[1])
-    back &= (loc[:, 1] > d_hi - p.rise_band) & (loc[:, 1] < d_hi + p.rise_band)
+    back &= (loc[:, 1] > d_hi - p.rise_band) & (loc[:, 1] < d_hi + p.back_reach)
     if np.count_nonzero(back) < 5:
         return float(d_hi)
-    return float(min(np.percentile(loc[back, 1], 10), d_hi))
+    # The face may lie beyond the seen seat's edge when the seat's rear part was hidden.
+    return float(np.percentile(loc[back, 1], 10))
 
 
 def _armrest_faces(lateral: np.ndarray, dz: np.ndarray, l_lo: float, l_hi: float, n_seat: int,

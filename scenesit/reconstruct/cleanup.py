@@ -1,11 +1,14 @@
 """Clean a scan: voxel downsample, drop statistical outliers, estimate and orient normals.
 
-Orientation: normals are estimated by local PCA (sign arbitrary), then made consistent by
-propagating signs along a minimum spanning tree of a coarse k-nearest-neighbour graph
-(weights 1 - |n_i . n_j|, so signs cross smooth regions first), and each connected part is
-flipped so that its horizontal surfaces face up (floors, seats, table tops). Across a convex
-crease the PCA normal blends both faces, so the up-facing top of a box carries "outward"
-down its sides; across a floor-wall crease it carries "into the room" up the walls.
+Orientation (PCA normals have arbitrary signs), on a coarse grid of the points:
+1. smooth regions: neighbours whose normals are near-parallel join a region, and signs
+   propagate inside it along a minimum spanning tree (unambiguous: no creases inside);
+2. a region with a fair share of horizontal surface (floor, seat, table top) faces up;
+3. every other region takes the sign its boundary edges vote for, strongest vote first.
+   The vote ``n_i . reflect(n_j)`` (reflection through the plane normal to the edge) reads
+   +1 for consistent normals across a 90-degree crease as well as on a flat patch, so a box
+   top's "up" carries "outward" down its sides and a floor's carries "into the room" up the walls.
+Each point then follows the sign of its grid cell's node.
 """
 from __future__ import annotations
 
@@ -31,6 +34,7 @@ class CleanParams:
     normal_neighbours: int = 12  # ... at most this many neighbours
     orient_voxel: float = 0.04  # metres: coarse grid the orientation propagates on
     orient_neighbours: int = 8  # neighbours per node of the orientation graph
+    low_horizontal: float = 1.6  # metres: level surfaces up to this height face up (higher: a ceiling)
     max_mesh_samples: int = 300_000  # points sampled from a mesh input's surface, at most
 
 
@@ -69,14 +73,15 @@ def clean_scan(scan: _S, params: CleanParams = CleanParams(), *, scale: float | 
     order = np.lexsort((points[:, 2], cell[:, 1], cell[:, 0]))
     points = points[order]
     colors = np.asarray(pcd.colors)[order] if pcd.has_colors() else None
-    keep, estimated = _outliers_and_normals(points, params, unit)
-    normals = estimated if normals is None else np.asarray(pcd.normals)[order]
-    points, normals = points[keep], normals[keep]
-    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)  # voxel means shrink them
-    colors = None if colors is None else colors[keep]
-    if scan.faces is None or not len(scan.faces):
+    if normals is None:
+        keep, normals = _outliers_and_normals(points, params, unit)
+        points, normals = points[keep], normals[keep]
+        colors = None if colors is None else colors[keep]
         normals = orient_normals(points, normals, coarse=params.orient_voxel * unit,
-                                 neighbours=params.orient_neighbours)
+                                 neighbours=params.orient_neighbours, low=params.low_horizontal * unit)
+    else:  # samples of a mesh: no outliers, and the faces' normals are better than PCA's
+        normals = np.asarray(pcd.normals)[order]
+        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)  # voxel means shrink them
     _floor_up(points, normals, 3 * params.voxel * unit if params.voxel > 0 else 0.03 * unit)
     return dataclasses.replace(scan, points=points, normals=normals, faces=None, colors=colors)
 
@@ -136,17 +141,21 @@ def _least_eigenvector(cov: np.ndarray) -> np.ndarray:
     return out
 
 
-def orient_normals(points: np.ndarray, normals: np.ndarray, *, coarse: float, neighbours: int = 8) -> np.ndarray:
+def orient_normals(points: np.ndarray, normals: np.ndarray, *, coarse: float, neighbours: int = 8,
+                   low: float | None = None) -> np.ndarray:
     """Consistently orient unit normals, horizontal surfaces facing +Z.
 
     On a coarse grid: smooth regions (joined by edges whose normals agree confidently) are
-    made consistent inside; mostly-horizontal regions face up; every other region takes the
-    sign its edges to already-oriented regions vote for, strongest vote first.
+    made consistent inside; regions with a fair share of low horizontal surface face it up;
+    every other region (walls, a ceiling) takes the sign its edges to already-oriented
+    regions vote for, strongest vote first.
 
     Args:
         points: (n, 3) float64, +Z up.
         normals: (n, 3) float64 unit normals, any signs.
         coarse: grid cell (same units as ``points``) of the graph the signs propagate on.
+        low: horizontal surfaces up to this height above the lowest points (floors, seats,
+            tables) face up; higher ones (a ceiling) follow their neighbours. Default 40 cells.
         neighbours: neighbours per graph node.
 
     Returns:
@@ -164,22 +173,28 @@ def orient_normals(points: np.ndarray, normals: np.ndarray, *, coarse: float, ne
     nbr = cKDTree(cp).query(cp, k=k)[1]
     rows, cols = np.repeat(np.arange(len(cp)), k - 1), nbr[:, 1:].ravel()
     region = _orient_regions(cp, cn, rows, cols)
-    cn *= _region_signs(cp, cn, rows, cols, region)[region][:, None]
+    z = cp[:, 2] - np.percentile(cp[:, 2], 1)
+    cn *= _region_signs(cp, cn, rows, cols, region, z < (40 * coarse if low is None else low))[region][:, None]
     same = np.einsum("ij,ij->i", normals, cn[cell_of]) >= 0  # each point follows its cell's node
     return np.where(same[:, None], normals, -normals)
 
 
 def _orient_regions(points: np.ndarray, normals: np.ndarray, rows: np.ndarray, cols: np.ndarray,
-                    confident: float = 0.9) -> np.ndarray:
+                    confident: float = 0.9, tangential: float = 0.4) -> np.ndarray:
     """In place: make normals consistent inside smooth regions; returns (m,) region labels."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
 
     m = len(points)
-    # only near-parallel neighbours join a region: their sign agreement is unambiguous, while
-    # across a crease it rests on where the points sit, which noise blurs (voted on later)
+    # only near-parallel neighbours side by side join a region: their sign agreement is
+    # unambiguous. Across a crease it rests on where the points sit, which noise blurs, and
+    # across a thin plate (a table top's two faces) parallel normals should disagree: both
+    # are left to the region vote.
     c = np.einsum("ij,ij->i", normals[rows], normals[cols])
-    keep = np.abs(c) > confident
+    d = points[cols] - points[rows]
+    d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
+    across = np.maximum(np.abs(np.einsum("ij,ij->i", d, normals[rows])), np.abs(np.einsum("ij,ij->i", d, normals[cols])))
+    keep = (np.abs(c) > confident) & (across < tangential)
     r, q, w = rows[keep], cols[keep], 1.0 + 1e-6 - np.abs(c[keep])
     n_regions, region = connected_components(coo_matrix((w, (r, q)), shape=(m, m)), directed=False)
     # one extra node joined to one point of every region, so one traversal reaches them all
@@ -200,15 +215,16 @@ def _orient_regions(points: np.ndarray, normals: np.ndarray, rows: np.ndarray, c
 
 
 def _region_signs(points: np.ndarray, normals: np.ndarray, rows: np.ndarray, cols: np.ndarray,
-                  region: np.ndarray) -> np.ndarray:
-    """(n_regions,) +-1: horizontal regions face up; the rest follow their strongest neighbours."""
+                  region: np.ndarray, low: np.ndarray) -> np.ndarray:
+    """(n_regions,) +-1: regions with low horizontal parts face up; the rest follow their neighbours."""
     import heapq
 
     n = int(region.max()) + 1
     size = np.bincount(region, minlength=n).astype(float)
     nz = normals[:, 2]
-    horizontal = np.bincount(region, weights=(np.abs(nz) > 0.8).astype(float), minlength=n)
-    up_vote = np.bincount(region, weights=np.where(np.abs(nz) > 0.8, nz, 0.0), minlength=n)
+    level = (np.abs(nz) > 0.8) & low  # a ceiling (high) faces down: it gets no say here
+    horizontal = np.bincount(region, weights=level.astype(float), minlength=n)
+    up_vote = np.bincount(region, weights=np.where(level, nz, 0.0), minlength=n)
     a, b = region[rows], region[cols]
     cross = a != b
     vote: dict[int, dict[int, float]] = {}
@@ -219,7 +235,7 @@ def _region_signs(points: np.ndarray, normals: np.ndarray, rows: np.ndarray, col
         vote.setdefault(j, {}).setdefault(i, 0.0)
         vote[j][i] += v
     sign = np.zeros(n)
-    # a region with a fair share of horizontal surface (floor, a seat, a table top) faces it up
+    # a region with a fair share of low horizontal surface (floor, a seat, a table top) faces it up
     anchors = (horizontal >= 0.2 * size) & (horizontal >= 3)
     sign[anchors] = np.where(up_vote[anchors] < 0, -1.0, 1.0)
     if not anchors.any():

@@ -27,7 +27,7 @@ _AXES = {"z": np.array([0.0, 0.0, 1.0]), "y": np.array([0.0, 1.0, 0.0])}
 class GravityParams:
     """Floor search settings (lengths are fractions of the scene size: units are not known yet)."""
 
-    sample_points: int = 60_000  # points the search looks at (a random subset)
+    sample_points: int = 30_000  # points the search looks at (a random subset)
     threshold_frac: float = 0.004  # RANSAC inlier distance, fraction of the robust bbox diagonal
     normal_cone_deg: float = 35.0  # points whose normal is within this of an axis feed its RANSAC
     max_tilt_deg: float = 25.0  # a floor's normal is within this of the up axis
@@ -171,8 +171,9 @@ def _floor_from_plane(pts: np.ndarray, model: np.ndarray, threshold: float,
                       params: GravityParams) -> _Floor | None:
     """Refit a RANSAC plane to its inliers, orient it toward the scene; None unless floor-like."""
     normal, offset = model[:3] / np.linalg.norm(model[:3]), model[3] / np.linalg.norm(model[:3])
-    for _ in range(2):  # least-squares refit: RANSAC's 3-point normal is a degree or so off
-        on = np.abs(pts @ normal + offset) < threshold
+    for band in (threshold, threshold / 3):  # least-squares refit: RANSAC's 3-point normal is a
+        # degree or so off; the tighter second pass drops the feet of walls and furniture
+        on = np.abs(pts @ normal + offset) < band
         if on.sum() < 3:
             return None
         centre = pts[on].mean(axis=0)
@@ -180,7 +181,7 @@ def _floor_from_plane(pts: np.ndarray, model: np.ndarray, threshold: float,
         normal = fit if fit @ normal > 0 else -fit
         offset = -float(normal @ centre)
     dist = pts @ normal + offset
-    if np.median(dist) < 0:
+    if (dist < -threshold).sum() > (dist > threshold).sum():  # face the side the scene is on
         normal, offset, dist = -normal, -offset, -dist
     if np.mean(dist < -3 * threshold) > params.max_below_fraction:
         return None

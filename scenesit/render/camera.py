@@ -8,6 +8,7 @@ facing the seats' front, far enough back for the vertical field of view.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Callable
 
 import numpy as np
 
@@ -74,13 +75,14 @@ class FramingParams:
     """How ``frame_action`` places the camera."""
 
     fovy: float = 45.0  # degrees
-    elevation: float = 32.0  # degrees above the horizon, looking down at the action
+    elevation: float = 36.0  # degrees above the horizon, looking down at the action
     azimuth_offset: float = 35.0  # degrees off the seats' forward axis (a 3/4 view)
     margin: float = 0.5  # metres added around the action box
     person_height: float = 1.8  # metres: the action box reaches this high
     min_distance: float = 2.5  # metres
     follow_distance: float = 4.0  # metres from the pelvis in follow mode
     follow_smoothing: float = 0.25  # seconds: time constant of the follow target's low-pass
+    try_azimuths: tuple[float, ...] = (0, 30, -30, 60, -60, 90, -90, 135, -135, 180)  # degrees, in order
     orbit_period: float = 24.0  # seconds per full turn in orbit mode (15 degrees per second)
 
 
@@ -100,13 +102,21 @@ class ActionExtent:
     seat_forward: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
-def frame_action(extent: ActionExtent, aspect: float, params: FramingParams = FramingParams()) -> Camera:
+Occlusion = Callable[[np.ndarray, np.ndarray], float]
+"""``(eye (3,), points (k, 3)) -> fraction of points hidden`` (see ``occlusion.furniture_occlusion``)."""
+
+
+def frame_action(extent: ActionExtent, aspect: float, params: FramingParams = FramingParams(), *,
+                 occlusion: Occlusion | None = None) -> Camera:
     """A fixed camera that shows the whole action.
 
     Args:
         extent: pelvis track and points of interest, world frame.
         aspect: image width / height.
         params: framing settings.
+        occlusion: when given, the azimuths of ``params.try_azimuths`` (turned from the 3/4
+            view of the seats' front) are tried in order and the first that hides the fewest
+            points of interest wins.
     """
     pts = np.concatenate([extent.pelvis.reshape(-1, 3), extent.points.reshape(-1, 3)])
     if len(pts) == 0:
@@ -123,6 +133,21 @@ def frame_action(extent: ActionExtent, aspect: float, params: FramingParams = Fr
         travel = extent.pelvis[-1] - extent.pelvis[0] if len(extent.pelvis) > 1 else np.zeros(3)
         fwd = np.array([-travel[1], travel[0], 0.0]) if np.linalg.norm(travel[:2]) > 0.3 else np.array([0, -1.0, 0])
     azimuth = np.arctan2(fwd[1], fwd[0]) + np.radians(params.azimuth_offset)
+    if occlusion is None:
+        return _framed(azimuth, lo, hi, target, aspect, params)
+    look_at = np.concatenate([pts, pts + [0.0, 0.0, 0.5]])  # the pelvis and the chest above it
+    best, best_hidden = None, 2.0
+    for turn in params.try_azimuths:
+        cam = _framed(azimuth + np.radians(turn), lo, hi, target, aspect, params)
+        hidden = occlusion(np.asarray(cam.eye), look_at)
+        if hidden < best_hidden - 1e-9:
+            best, best_hidden = cam, hidden
+    return best
+
+
+def _framed(azimuth: float, lo: np.ndarray, hi: np.ndarray, target: np.ndarray, aspect: float,
+            params: FramingParams) -> Camera:
+    """The camera at ``azimuth`` (radians) that fits the box lo..hi around ``target``."""
     back = _direction(azimuth, params.elevation)  # from the target towards the eye
     side = np.cross(-back, [0.0, 0.0, 1.0])
     side /= np.linalg.norm(side)
@@ -137,7 +162,8 @@ def frame_action(extent: ActionExtent, aspect: float, params: FramingParams = Fr
 
 
 def camera_path(mode: str, n_frames: int, extent: ActionExtent, aspect: float, fps: float, *,
-                eye=None, target=None, params: FramingParams = FramingParams()) -> list[Camera]:
+                eye=None, target=None, params: FramingParams = FramingParams(),
+                occlusion: Occlusion | None = None) -> list[Camera]:
     """One camera per video frame.
 
     Args:
@@ -150,13 +176,14 @@ def camera_path(mode: str, n_frames: int, extent: ActionExtent, aspect: float, f
             (fixed and auto: the camera itself; orbit: circle ``target`` at ``eye``'s radius
             and height; follow: keep ``eye - target`` as the offset from the smoothed pelvis).
         params: framing settings.
+        occlusion: lets auto framing avoid viewpoints where furniture hides the action.
 
     Raises:
         InputError: unknown mode, or follow mode without a humanoid pelvis.
     """
     if mode not in CAMERA_MODES:
         raise InputError(f"camera should be one of {', '.join(CAMERA_MODES)}: got {mode!r}")
-    base = frame_action(extent, aspect, params)
+    base = frame_action(extent, aspect, params, occlusion=occlusion)
     if eye is not None or target is not None:
         base = replace(base, eye=tuple(eye) if eye is not None else base.eye,
                        target=tuple(target) if target is not None else base.target)

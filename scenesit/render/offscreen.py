@@ -8,14 +8,18 @@ hardware PCF shadows, an ambient term, grid lines on planes, seats marked by dis
 arrow along their forward direction. Walls named ``wall_*`` (boxes) define cut planes at
 their inner faces: while the camera is outside a wall, everything on or beyond it (the wall
 box and the room mesh's own wall alike) is cut away (a dollhouse view); walls never shade
-the room (they are cut from the shadow map). With a vertex-coloured ``room_visual`` mesh present, the
-static furniture's collision hulls (groups 0/1) are hidden: the room mesh shows them.
+the room (they are cut from the shadow map). With a ``room_visual`` mesh present (drawn with
+its file's vertex colours), the static furniture's collision hulls (groups 0/1) and the wall
+boxes are hidden, since the room mesh shows them, and planes sit 5 mm under its floor.
+The moving geoms' shadow map follows them in a tight box, so it stays small and sharp.
 """
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 from dataclasses import dataclass, field
+from typing import Iterator
 
 import mujoco
 import numpy as np
@@ -31,7 +35,8 @@ _LOG = logging.getLogger(__name__)
 ROOM_VISUAL = "room_visual"
 """Name of the vertex-coloured visual room mesh geom of a scene."""
 _WALL_PREFIX = "wall_"
-_MAX_CUTS = 8  # size of the shader's cut-plane array
+_MAX_CUTS = 8  # size of the shader's cut-plane array (GL guarantees 8 clip distances)
+_GL_CLIP_DISTANCE0 = 0x3000
 _PLANE_DROP = 0.005  # metres: planes drawn this far below a room_visual mesh's floor
 _VISIBLE_GROUPS = 3  # groups 0, 1, 2 are drawn, as in MuJoCo's viewer by default
 _VERTEX_FORMAT = ("3f 3f 3f 1f", "in_pos", "in_normal", "in_color", "in_aux")
@@ -296,7 +301,8 @@ class Renderer:
         fbo.clear(depth=1.0)
         if kind in self._vaos:
             self._poses.use(location=2)
-            self._vaos[kind + "_shadow"].render()
+            with _clipping(self._ctx, kind == "static"):
+                self._vaos[kind + "_shadow"].render()
 
     # --- per frame ----------------------------------------------------------------------
 
@@ -359,7 +365,8 @@ class Renderer:
         self._poses.use(location=2)
         for kind in ("dynamic", static):  # people first: they hide much of the room behind them
             if kind in self._vaos:
-                self._vaos[kind].render()
+                with _clipping(ctx, kind == "static_cut"):
+                    self._vaos[kind].render()
         if self._msaa is not None:
             ctx.copy_framebuffer(self._fbo, self._msaa)
         return np.frombuffer(self._fbo.read(components=3, alignment=1), np.uint8)
@@ -436,6 +443,20 @@ def _bounds(points: np.ndarray) -> np.ndarray | None:
 def _mat(m: np.ndarray) -> tuple[float, ...]:
     """A row-major (4, 4) matrix as GLSL's column-major 16 floats."""
     return tuple(float(v) for v in np.asarray(m).T.reshape(-1))
+
+
+@contextlib.contextmanager
+def _clipping(ctx, enabled: bool) -> Iterator[None]:
+    """Enable the cut planes' clip distances around a draw call (only CUT programs write them)."""
+    if enabled:
+        for i in range(_MAX_CUTS):
+            ctx.enable_direct(_GL_CLIP_DISTANCE0 + i)
+    try:
+        yield
+    finally:
+        if enabled:
+            for i in range(_MAX_CUTS):
+                ctx.disable_direct(_GL_CLIP_DISTANCE0 + i)
 
 
 def _set_cuts(prog, planes: np.ndarray) -> None:

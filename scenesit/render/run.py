@@ -15,6 +15,7 @@ import numpy as np
 from scenesit.errors import InputError
 from scenesit.render import timeline
 from scenesit.render.camera import Camera, camera_path
+from scenesit.render.occlusion import furniture_occlusion
 from scenesit.render.offscreen import Renderer, RenderParams, check_size
 from scenesit.render.video import VideoParams, check_video_size, contact_sheet, video_writer, write_png
 from scenesit.schema import Seat, SeatsDocument, Trajectory
@@ -104,7 +105,8 @@ def render_run(run: str | os.PathLike, out: str | os.PathLike, *, camera: str = 
     scene, model, traj, seats = load_run(run)
     qpos, times = timeline.resample(traj, model, fps)
     extent = timeline.action_extent(model, qpos, seats)
-    cameras = camera_path(camera, len(qpos), extent, width / height, fps, eye=eye, target=target)
+    cameras = camera_path(camera, len(qpos), extent, width / height, fps, eye=eye, target=target,
+                          occlusion=furniture_occlusion(model))
     if stills:
         default_thumb, default_sheet = default_stills(out)
         thumbnail, sheet = thumbnail or default_thumb, sheet or default_sheet

@@ -4,26 +4,12 @@ distance fade), and a depth-only fragment shader for the shadow passes.
 
 Moving geoms read their pose from ``u_poses``: an RGBA32F texture, one row per geom slot,
 three texels holding the rows of the 3x4 world-from-geom matrix (``#define DYNAMIC``).
-With ``#define CUT``, fragments on or beyond any of ``u_cuts`` (planes n.x + w = 0, n
-pointing into the room) are discarded, except floor-grid ones: that hides the walls
-between the camera and the room (a dollhouse view) whatever mesh they belong to.
+With ``#define CUT``, geometry on or beyond any of ``u_cuts`` (planes n.x + w = 0, n
+pointing into the room) is clipped away, except floor-grid surfaces: that hides the walls
+between the camera and the room (a dollhouse view) whatever mesh they belong to. It uses
+clip distances rather than ``discard`` so that early depth tests stay on (llvmpipe).
 """
 from __future__ import annotations
-
-_CUT = """
-#ifdef CUT
-uniform vec4 u_cuts[8];
-uniform int u_n_cuts;
-#endif
-void cut_away(vec3 p, float kind) {
-#ifdef CUT
-    if (kind > 0.5) return;
-    for (int i = 0; i < u_n_cuts; ++i) {
-        if (dot(u_cuts[i].xyz, p) + u_cuts[i].w < 0.02) discard;
-    }
-#endif
-}
-"""
 
 VERTEX = """
 in vec3 in_pos;
@@ -38,6 +24,11 @@ uniform float u_normal_offset;  // metres: static lookups pushed along the norma
 uniform float u_normal_offset_dyn;
 #ifdef DYNAMIC
 uniform sampler2D u_poses;
+#endif
+#ifdef CUT
+uniform vec4 u_cuts[8];
+uniform int u_n_cuts;
+out float gl_ClipDistance[8];
 #endif
 out vec3 v_world;
 out vec3 v_normal;
@@ -58,6 +49,12 @@ void main() {
     p = vec3(dot(r0, h), dot(r1, h), dot(r2, h));
     n = vec3(dot(r0.xyz, in_normal), dot(r1.xyz, in_normal), dot(r2.xyz, in_normal));
     kind = 0.0;
+#endif
+#ifdef CUT
+    for (int i = 0; i < 8; ++i) {
+        bool cut = i < u_n_cuts && kind < 0.5;
+        gl_ClipDistance[i] = cut ? dot(u_cuts[i].xyz, p) + u_cuts[i].w - 0.02 : 1.0;
+    }
 #endif
     v_world = p;
     v_normal = n;
@@ -91,7 +88,7 @@ uniform float u_diffuse;
 uniform float u_fade_start;  // metres from the eye where far surfaces start fading
 uniform float u_fade_end;
 out vec4 f_color;
-""" + _CUT + """
+
 float inside(vec3 c) {
     return float(all(greaterThanEqual(c, vec3(0.0))) && all(lessThanEqual(c, vec3(1.0))));
 }
@@ -103,7 +100,6 @@ float lit_fraction(vec3 c, vec3 d) {
 }
 
 void main() {
-    cut_away(v_world, v_kind);
     // Kept cheap on purpose: on llvmpipe every instruction here costs ~300k times a frame.
     vec3 n = normalize(gl_FrontFacing ? v_normal : -v_normal);
     float ndl = max(dot(n, -u_light_dir), 0.0);
@@ -126,10 +122,7 @@ void main() {
 """
 
 FRAGMENT_DEPTH = """
-in vec3 v_world;
-in float v_kind;
-""" + _CUT + """void main() {
-    cut_away(v_world, v_kind);
+void main() {
 }
 """
 

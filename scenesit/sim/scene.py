@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 import trimesh
 
-from scenesit.conventions import CONTACT_DYNAMIC, CONTACT_NONE, CONTACT_WORLD, SEAT_KINDS, SIM_DT
+from scenesit.conventions import CONTACT_DYNAMIC, CONTACT_NONE, CONTACT_WORLD, SIM_DT
 from scenesit.errors import InputError
 from scenesit.sim.walls import Wall
 
@@ -30,9 +30,9 @@ ROOM_VISUAL = "room_visual"
 """Name of the visual room mesh asset and geom; files ``meshes/room_visual.{obj,ply}``."""
 VISUAL_GROUP = 2
 """Geom group of visual-only geoms."""
-FURNITURE_DENSITY = {"sofa": 150.0, "default": 500.0}
-"""Effective density by object kind, kg/m^3: solidified scans of upholstered sofas are mostly
-foam and air; chairs, stools, benches and tables are taken as wood."""
+FURNITURE_DENSITY = {"sofa": 60.0, "default": 100.0}
+"""Effective density by object kind, kg/m^3, of the solids ``mesh_from_points`` builds (which
+fill the space under seats): a 0.1 m^3 chair block weighs 10 kg, a 1 m^3 sofa 60 kg."""
 _MIN_HULL_VOLUME = 1e-8
 """Hulls below this volume (m^3, flat slivers) are dropped: MuJoCo rejects them."""
 _FLOOR_MARGIN = 1.0
@@ -49,6 +49,7 @@ class SceneBody:
         hulls: convex hulls, each (k, 3) float64 vertices, world frame, metres.
         static: welded to the world (True) or a free body.
         mass: kg, used when the body is free; None: hull volume times ``FURNITURE_DENSITY``.
+        seating: whether it has seats (``dynamic_furniture`` frees exactly these).
     """
 
     name: str
@@ -56,10 +57,7 @@ class SceneBody:
     hulls: list[np.ndarray] = field(default_factory=list)
     static: bool = True
     mass: float | None = None
-
-    def is_seating(self) -> bool:
-        """Whether the object is something to sit on (its kind is a seat kind)."""
-        return self.kind in SEAT_KINDS
+    seating: bool = False
 
 
 def furniture_mass(kind: str, volume: float) -> float:
@@ -77,7 +75,7 @@ def build_scene_spec(bodies: Sequence[SceneBody], *, room_visual: str | Path | N
         room_visual: path to the visual room mesh (.ply, vertex colours kept in the file for
             the renderer); None: no visual room mesh.
         walls: static wall boxes.
-        dynamic_furniture: free the seating objects (kinds in ``SEAT_KINDS``).
+        dynamic_furniture: free the seating objects (``SceneBody.seating``).
         model_name: the model's name.
 
     Returns:
@@ -102,7 +100,7 @@ def build_scene_spec(bodies: Sequence[SceneBody], *, room_visual: str | Path | N
                                        rgba=[0.85, 0.83, 0.80, 1.0])
         geom.contype, geom.conaffinity = CONTACT_WORLD
     for body in bodies:
-        free = not body.static or (dynamic_furniture and body.is_seating())
+        free = not body.static or (dynamic_furniture and body.seating)
         _add_body(spec, body, free, assets)
     if room_visual is not None:
         _add_room_visual(spec, Path(room_visual), assets)
@@ -161,8 +159,7 @@ def _add_floor(spec, walls: Sequence[Wall]) -> None:
 
 def _add_body(spec, body: SceneBody, free: bool, assets: dict[str, bytes]) -> None:
     """One furniture body: origin on the floor under its bounds' centre, one mesh geom per hull."""
-    hulls = [trimesh.convex.convex_hull(np.asarray(h, dtype=np.float64)) for h in body.hulls if len(h) >= 4]
-    hulls = [h for h in hulls if h.volume > _MIN_HULL_VOLUME]
+    hulls = [trimesh.convex.convex_hull(h) for h in map(_as_points, body.hulls) if _volume(h) > _MIN_HULL_VOLUME]
     if not hulls:
         raise InputError(f"{body.name} has no convex hull with volume: it cannot collide")
     lo = np.min([h.bounds[0] for h in hulls], axis=0)
@@ -183,10 +180,24 @@ def _add_body(spec, body: SceneBody, free: bool, assets: dict[str, bytes]) -> No
         assets[f"{name}.stl"] = trimesh.exchange.stl.export_stl(local)
         spec.add_mesh(name=name, file=f"{name}.stl")
         geom = mb.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=name,
-                           rgba=[0.62, 0.45, 0.3, 1.0] if body.is_seating() else [0.5, 0.5, 0.55, 1.0])
+                           rgba=[0.62, 0.45, 0.3, 1.0] if body.seating else [0.5, 0.5, 0.55, 1.0])
         geom.contype, geom.conaffinity = contact
         if free:
             geom.density = density
+
+
+def _as_points(hull: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(np.asarray(hull, dtype=np.float64).reshape(-1, 3))
+
+
+def _volume(points: np.ndarray) -> float:
+    """Convex hull volume of points, m^3 (0 for flat or too few points)."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        return float(ConvexHull(points).volume) if len(points) >= 4 else 0.0
+    except QhullError:
+        return 0.0
 
 
 def _yaw_quat(yaw: float) -> list[float]:

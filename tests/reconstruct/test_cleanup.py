@@ -3,8 +3,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import trimesh
 from scipy.spatial import cKDTree
 
+from conftest import sample_room
 from scenesit.reconstruct import CleanParams, Scan, WorldScan, clean_scan
 
 
@@ -75,3 +77,23 @@ def test_closed_form_normals_match_eigh():
     got = _least_eigenvector(cov)
     np.testing.assert_allclose(np.abs(np.einsum("ij,ij->i", want, got)), 1.0, atol=1e-6)
     np.testing.assert_array_equal(_least_eigenvector(np.zeros((1, 3, 3))), [[0.0, 0.0, 1.0]])
+
+
+def test_a_ceiling_faces_down_even_when_it_outweighs_the_floor():
+    def quad(corners):
+        return trimesh.Trimesh(np.array(corners, float), [[0, 1, 2], [0, 2, 3]])
+
+    # little floor is seen (a 0.6 m strip), the whole ceiling is: level surfaces vote by height
+    shell = trimesh.util.concatenate([
+        quad([[0, 0, 0], [4, 0, 0], [4, 0.6, 0], [0, 0.6, 0]]),  # floor strip, normal +z
+        quad([[0, 0, 0], [0, 0, 2.5], [4, 0, 2.5], [4, 0, 0]]),  # wall y=0, normal +y
+        quad([[0, 0, 0], [0, 3, 0], [0, 3, 2.5], [0, 0, 2.5]]),  # wall x=0, normal +x
+        quad([[0, 0, 2.5], [0, 3, 2.5], [4, 3, 2.5], [4, 0, 2.5]])])  # ceiling, normal -z
+    assert shell.face_normals[-1, 2] < -0.99
+    points, _, normals = sample_room(shell, 60_000, np.random.default_rng(4))
+    world = clean_scan(_world(points))
+    truth = normals[cKDTree(points).query(world.points)[1]]
+    agree = np.einsum("ij,ij->i", world.normals, truth) > 0
+    top = world.points[:, 2] > 2.45
+    assert top.sum() > 1000 and agree[top].mean() > 0.97
+    assert agree.mean() > 0.97

@@ -42,7 +42,20 @@ RED_BOX_XML = """
 
 @pytest.fixture
 def person_model() -> mujoco.MjModel:
+    """PERSON_XML compiled: nq = 7 (the person's free joint)."""
     return mujoco.MjModel.from_xml_string(PERSON_XML)
+
+
+@pytest.fixture
+def red_box_model() -> mujoco.MjModel:
+    """RED_BOX_XML compiled."""
+    return mujoco.MjModel.from_xml_string(RED_BOX_XML)
+
+
+@pytest.fixture
+def make_run():
+    """``make_run(folder, *, n=30, fps=30.0, nq_extra=0) -> folder``: write a run folder."""
+    return _make_run
 
 
 def walk_qpos(model: mujoco.MjModel, n: int) -> np.ndarray:
@@ -52,7 +65,7 @@ def walk_qpos(model: mujoco.MjModel, n: int) -> np.ndarray:
     return q
 
 
-def make_run(folder: Path, *, n: int = 30, fps: float = 30.0, nq_extra: int = 0) -> Path:
+def _make_run(folder: Path, *, n: int = 30, fps: float = 30.0, nq_extra: int = 0) -> Path:
     """A run folder: scene.xml, trajectory.npz (n frames at fps), seats.json.
 
     ``nq_extra`` adds columns to qpos, making a trajectory recorded in another scene.

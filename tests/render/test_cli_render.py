@@ -9,7 +9,6 @@ import sys
 import pytest
 
 from scenesit.render.video import probe
-from tests.render.conftest import make_run
 
 
 def _cli(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
@@ -17,7 +16,7 @@ def _cli(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
                           text=True, timeout=120, env={**os.environ, "OMP_NUM_THREADS": "1", **(env or {})})
 
 
-def test_render_writes_video_and_stills(tmp_path):
+def test_render_writes_video_and_stills(tmp_path, make_run):
     run = make_run(tmp_path / "run", n=40, fps=60.0)  # 0.65 s at 60 fps -> 20 frames at 30 fps
     out = tmp_path / "out" / "video.mp4"
     res = _cli(str(run), "--out", str(out), "--size", "160x120", "--camera", "follow", "--json")
@@ -33,7 +32,7 @@ def test_render_writes_video_and_stills(tmp_path):
     (("--size", "0x480"), "--size should be positive"),
     (("--size", "641x480"), "even on both sides"),
 ])
-def test_bad_input_is_one_line_and_leaves_nothing(tmp_path, extra, message):
+def test_bad_input_is_one_line_and_leaves_nothing(tmp_path, make_run, extra, message):
     run = make_run(tmp_path / "run", n=5, nq_extra=3 if not extra else 0)
     out = tmp_path / "out" / "video.mp4"
     res = _cli(str(run), "--out", str(out), *extra)
@@ -43,7 +42,7 @@ def test_bad_input_is_one_line_and_leaves_nothing(tmp_path, extra, message):
     assert not out.exists() and not (out.parent.exists() and list(out.parent.iterdir()))
 
 
-def test_missing_gl_backend_is_one_line(tmp_path):
+def test_missing_gl_backend_is_one_line(tmp_path, make_run):
     run = make_run(tmp_path / "run", n=3)
     out = tmp_path / "video.mp4"
     res = _cli(str(run), "--out", str(out), env={"SCENESIT_GL_BACKEND": "nonexistent"})

@@ -10,7 +10,6 @@ import pytest
 from scenesit.errors import InputError
 from scenesit.render import Camera, Renderer
 from scenesit.render.offscreen import RenderParams
-from tests.render.conftest import RED_BOX_XML
 
 W, H, FOVY = 320, 240, 40.0
 BACKGROUND = np.round(np.array(RenderParams().background) * 255)
@@ -39,11 +38,10 @@ def _mask_bbox(mask: np.ndarray) -> tuple[float, float, float, float]:
     return cols.min(), cols.max() + 1, rows.min(), rows.max() + 1
 
 
-@pytest.fixture(scope="module")
-def box_renderer():
-    model = mujoco.MjModel.from_xml_string(RED_BOX_XML)
-    with Renderer(model, W, H) as r:
-        yield model, r
+@pytest.fixture
+def box_renderer(red_box_model):
+    with Renderer(red_box_model, W, H) as r:
+        yield red_box_model, r
 
 
 @pytest.mark.parametrize("x", [0.0, 1.0, -0.6])
@@ -83,10 +81,9 @@ def test_wrong_qpos_length_is_one_line_error(box_renderer):
 
 
 @pytest.mark.parametrize("size", [(0, 480), (640, 0), (-2, 10)])
-def test_size_zero_rejected(size):
-    model = mujoco.MjModel.from_xml_string(RED_BOX_XML)
+def test_size_zero_rejected(red_box_model, size):
     with pytest.raises(InputError, match="1-8192 pixels"):
-        Renderer(model, *size)
+        Renderer(red_box_model, *size)
 
 
 def test_matches_mujoco_renderer_silhouette(person_model):
@@ -141,9 +138,24 @@ def _floor_brightness(r: Renderer, model) -> tuple[float, float]:
     return image[v - 3:v + 3, u - 3:u + 3].mean(), image[H // 2 - 3:H // 2 + 3, W // 2 - 3:W // 2 + 3].mean()
 
 
-def test_msaa_keeps_the_geometry():
-    model = mujoco.MjModel.from_xml_string(RED_BOX_XML)
-    with Renderer(model, W, H, params=RenderParams(samples=4)) as r:
-        image = r.render(model.qpos0, CAMERA)
+def test_msaa_keeps_the_geometry(red_box_model):
+    with Renderer(red_box_model, W, H, params=RenderParams(samples=4)) as r:
+        image = r.render(red_box_model.qpos0, CAMERA)
     assert np.allclose(_mask_bbox(_red(image)), _pinhole_bbox(np.array([0.0, 0.0, 1.0]), 0.2), atol=1.5)
     assert np.abs(image[5, 5].astype(int) - BACKGROUND).max() <= 1
+
+
+def test_walls_between_camera_and_room_are_cut_away(person_model):
+    """wall_0 stands at y = 4: seen from outside (y = 8) it is cut and the person shows
+    against the background; from inside (y = -5) it stays, behind the person."""
+    with Renderer(person_model, W, H) as r:
+        outside = r.render(person_model.qpos0, Camera(eye=(0.0, 8.0, 1.5), target=(0.0, 0.0, 1.0), fovy=FOVY))
+        inside = r.render(person_model.qpos0, CAMERA)
+    rows, cols = np.nonzero(_red(outside))
+    assert len(rows) > 300
+    above_head = outside[max(rows.min() - 10, 0):rows.min() - 1, cols.min():cols.max()]
+    assert np.abs(above_head.astype(int) - BACKGROUND).max() <= 1
+    # Inside: just above the horizon (image centre row), beside the person, is the wall.
+    cols = np.nonzero(_red(inside))[1]
+    beside = inside[H // 2 - 20:H // 2 - 5, cols.min() - 30:cols.min() - 15].astype(int)
+    assert np.abs(beside - BACKGROUND).min(axis=2).min() > 20
