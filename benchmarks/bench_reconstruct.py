@@ -25,7 +25,7 @@ def _scan_file(folder: Path, n_points: int, rng: np.random.Generator):
     points_input, truth = perturb_frame(scan.points, rng, up="y", units="mm", tilt_deg=8.0, yaw_deg=None)
     path = folder / f"scan_{n_points}.ply"
     write_scan_ply(path, points_input, scan.colors)
-    return path, room, truth
+    return path, room, truth, scan.viewpoints
 
 
 def _truth_distance(room, vertices_world: np.ndarray, input_to_world: np.ndarray,
@@ -47,6 +47,17 @@ def _truth_distance(room, vertices_world: np.ndarray, input_to_world: np.ndarray
                         o3d.core.Tensor(np.asarray(truth.faces, np.uint32)))
     d = scene.compute_distance(o3d.core.Tensor(in_truth.astype(np.float32))).numpy()
     return float(d.mean()), float(np.percentile(d, 95))
+
+
+def _facing_scanner(world, truth_input_to_world: np.ndarray, views_truth: np.ndarray) -> float:
+    """Fraction of a prepared scan's normals that point toward the nearest scanner position."""
+    from scipy.spatial import cKDTree
+
+    from scenesit.conventions import apply_transform
+
+    views = apply_transform(views_truth, world.input_to_world @ np.linalg.inv(truth_input_to_world))
+    nearest = views[cKDTree(views).query(world.points)[1]]
+    return float(np.mean(np.einsum("ij,ij->i", world.normals, nearest - world.points) > 0))
 
 
 def _time_pipeline(path: Path):
@@ -82,14 +93,15 @@ def main() -> str:
 
     rng = np.random.default_rng(_SEED)
     with tempfile.TemporaryDirectory() as tmp:
-        big, room, truth = _scan_file(Path(tmp), 1_000_000, rng)
-        small, _, _ = _scan_file(Path(tmp), 200_000, rng)
+        big, room, truth, _ = _scan_file(Path(tmp), 1_000_000, rng)
+        small, _, small_truth, views = _scan_file(Path(tmp), 200_000, rng)
         steps, scan, world, mesh = _time_pipeline(big)
         prepare(small)  # warm the imports
         t, c = time.perf_counter(), time.process_time()
         prepared = prepare(small)
         prepare_s, prepare_cpu = time.perf_counter() - t, time.process_time() - c
         load = os.getloadavg()[0]
+    facing = _facing_scanner(prepared, small_truth, views)
     total, total_cpu = sum(s[1] for s in steps), sum(s[2] for s in steps)
     mean_d, p95_d = _truth_distance(room, mesh.vertices, world.input_to_world, truth)
     rows = "\n".join(f"| {name} | {sec:.2f} | {cpu:.2f} |" for name, sec, cpu in steps)
@@ -110,7 +122,8 @@ mean {100 * mean_d:.2f} cm, 95th percentile {100 * p95_d:.2f} cm.
 {rows}
 
 `prepare()` on a 200k-point scan of the same room (load + align + clean, what seat detection
-calls): **{prepare_s:.2f} s** wall, {prepare_cpu:.2f} s CPU, {len(prepared.points):,} points out.
+calls): **{prepare_s:.2f} s** wall, {prepare_cpu:.2f} s CPU, {len(prepared.points):,} points out;
+{100 * facing:.1f} % of their normals face the nearest scanner position (the side that was seen).
 """
 
 
