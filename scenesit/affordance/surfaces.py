@@ -52,6 +52,7 @@ class SurfaceParams:
     arm_search: float = 0.9  # armrests are looked for this far beyond the seen seat's side
     table_z: float = 0.65  # a large top above this is a table
     table_min_area: float = 0.2  # square metres
+    table_min_side: float = 0.45  # a table top is at least this deep (a sofa's back top is not)
     low_table_depth: float = 0.58  # backless tops deeper than this and ...
     low_table_width: float = 0.85  # ... longer than this are (coffee) tables
     shelf_height: float = 1.2  # objects taller than this with several boards are shelves
@@ -502,7 +503,8 @@ def _object_kind(points: np.ndarray, surfaces: list[Surface], regions: list[Seat
         return "shelf"
     if not any(top - r.center[2] <= p.max_rise_above_seat for r in regions) and top > p.shelf_height:
         return "shelf"
-    big_high = [s for s in surfaces if s.height > p.table_z and s.area * s.fill >= p.table_min_area]
+    big_high = [s for s in surfaces if s.height > p.table_z and s.area * s.fill >= p.table_min_area
+                and 2 * s.half.min() >= p.table_min_side]
     # Nothing one sits on rises this far above its seat: a board of a shelf or cabinet.
     regions[:] = [r for r in regions if top - r.center[2] <= p.max_rise_above_seat]
     for r in regions:
