@@ -35,10 +35,10 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
         dynamic_furniture: seating objects become free bodies (mass from volume).
         up: input up axis (None: detect).
         units: input length unit (None: detect).
-        voxel: voxel edge of the objects' solids, metres.
+        voxel: smallest cell edge of the objects' solids, metres.
         progress: show a rich progress display on stderr.
         cache_dir: convex decomposition cache (None: ``decompose.default_cache_dir()``).
-        note: called with remarks for the user (e.g. "no seats found").
+        note: called with remarks for the user (no seats found, an object left out).
 
     Returns:
         The scene folder.
@@ -46,21 +46,18 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
     Raises:
         InputError: unreadable input or bad output path. NoFloorError: no floor in the scan.
     """
-    import mujoco
-    import trimesh
-
-    from scenesit import __version__
     from scenesit.affordance.decompose import COARSE_PARAMS, DecomposeParams, decompose_many
     from scenesit.affordance.repair import mesh_from_points, repair_mesh
     from scenesit.affordance.seats import detect, seats_document
     from scenesit.reconstruct import MeshParams, mesh_scan, prepare
     from scenesit.sim.scene import SceneBody, build_scene_spec, furniture_mass
     from scenesit.sim.scene_io import write_scene
-    from scenesit.sim.walls import WallParams, fit_boundary, walls_from_boundary
+    from scenesit.sim.walls import fit_boundary, walls_from_boundary
 
     input_path, out_dir = Path(input_path), Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise InputError(f"--out {out_dir} is an existing file, not a folder")
+    say = note or (lambda text: None)
     timings: dict[str, float] = {}
     with _stages(progress, timings) as stage:
         done = stage("prepare", None)
@@ -70,11 +67,14 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
         detection = detect(world)
         done()
         points = np.asarray(detection.world.points, dtype=np.float64)
-        segments = [s for s in detection.segments if len(s.point_indices) > 0]
-        done = stage("solids", len(segments))
-        solids = []
-        for seg in segments:
-            solids.append(repair_mesh(mesh_from_points(points[seg.point_indices], voxel=voxel)))
+        done = stage("solids", len(detection.segments))
+        segments, solids = [], []
+        for seg in detection.segments:
+            try:
+                solids.append(repair_mesh(mesh_from_points(points[seg.point_indices], voxel=voxel)))
+                segments.append(seg)
+            except InputError as exc:  # one odd cluster must not stop the scene
+                say(f"object {seg.id} ({seg.kind}) left out of the scene: {exc}")
             done(advance=True)
         done()
         done = stage("decompose", len(solids))
@@ -98,27 +98,43 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
             room.to_trimesh().export(room_ply)
             spec = build_scene_spec(bodies, room_visual=room_ply, walls=walls, dynamic_furniture=dynamic_furniture)
         done()
-        manifest = {
-            "input": str(input_path),
-            "input_to_world": np.asarray(world.input_to_world).round(8).tolist(),
-            "dynamic_furniture": bool(dynamic_furniture),
-            "objects": [{"id": int(seg.id), "kind": seg.kind, "body": body.name, "points": int(len(seg.point_indices)),
-                         "static": not (dynamic_furniture and body.seating), "seating": body.seating,
-                         "volume_m3": round(float(solid.volume), 6), "mass_kg": round(float(body.mass), 3),
-                         "solid_faces": int(len(solid.faces)), "hulls": len(h),
-                         "hull_files": [f"meshes/{body.name}_hull_{k}.stl" for k in range(len(h))]}
-                        for seg, solid, body, h in zip(segments, solids, bodies, hulls)],
-            "seats": len(detection.seats),
-            "walls": len(walls),
-            "room_visual": {"faces": int(len(room.faces)), "files": ["meshes/room_visual.obj", "meshes/room_visual.ply"]},
-            "decompose_params": {"seating": asdict(DecomposeParams()), "other": asdict(COARSE_PARAMS)},
-            "timings_s": timings,
-            "versions": _versions(__version__, mujoco.__version__, trimesh.__version__),
-        }
+        manifest = _manifest(input_path, world, detection, segments, solids, bodies, len(walls), room, timings,
+                             dynamic_furniture)
         write_scene(spec, out_dir, seats_document(detection, input_path.name), manifest)
-    if not detection.seats and note:
-        note("no seats found: the scene was built without any (seats.json lists none)")
+    if not detection.seats:
+        say("no seats found: the scene was built without any (seats.json lists none)")
     return out_dir
+
+
+def _manifest(input_path: Path, world, detection, segments, solids, bodies, n_walls: int, room, timings: dict,
+              dynamic_furniture: bool) -> dict:
+    """``manifest.json``: input, frame, objects with their hulls and files, timings, versions."""
+    import mujoco
+    import trimesh
+
+    from scenesit import __version__
+    from scenesit.affordance.decompose import COARSE_PARAMS, DecomposeParams
+
+    objects = []
+    for seg, solid, body in zip(segments, solids, bodies):
+        n = len(body.hulls)
+        objects.append({"id": int(seg.id), "kind": seg.kind, "body": body.name, "points": int(len(seg.point_indices)),
+                        "seating": body.seating, "static": not (dynamic_furniture and body.seating),
+                        "volume_m3": round(float(solid.volume), 6), "mass_kg": round(float(body.mass), 3),
+                        "solid_faces": int(len(solid.faces)), "hulls": n,
+                        "hull_files": [f"meshes/{body.name}_hull_{k}.stl" for k in range(n)]})
+    return {
+        "input": str(input_path),
+        "input_to_world": np.asarray(world.input_to_world).round(8).tolist(),
+        "dynamic_furniture": bool(dynamic_furniture),
+        "objects": objects,
+        "seats": len(detection.seats),
+        "walls": n_walls,
+        "room_visual": {"faces": int(len(room.faces)), "files": ["meshes/room_visual.obj", "meshes/room_visual.ply"]},
+        "decompose_params": {"seating": asdict(DecomposeParams()), "other": asdict(COARSE_PARAMS)},
+        "timings_s": dict(timings),
+        "versions": _versions(__version__, mujoco.__version__, trimesh.__version__),
+    }
 
 
 @contextlib.contextmanager

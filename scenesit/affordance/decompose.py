@@ -281,7 +281,6 @@ def _apply(points: np.ndarray, transform: np.ndarray) -> np.ndarray:
 
 def _cache_key(mesh: trimesh.Trimesh, params: DecomposeParams) -> str:
     """Hash of the canonical mesh (vertices to 0.1 mm) and the parameters."""
-    import coacd  # noqa: F401  (its version is part of the key)
     from importlib.metadata import version
 
     h = hashlib.sha256()

@@ -6,7 +6,8 @@ a dense wide layer above head height); only points within a few centimetres of s
 extent, are removed, so a sofa standing against a wall keeps its front and seat.
 Furniture: 3-D connected components of a voxel occupancy grid of what is left (furniture
 stands on the floor and is separated from its neighbours by air); small fragments (leg
-tips, sparse edges) are attached to the nearest instance.
+tips, sparse edges) are attached to the nearest instance, and so are parts that do not
+reach the floor (a backrest on thin posts, cut off by occlusion).
 
 Everything is in the world frame (metres, +Z up, floor z = 0).
 """
@@ -38,11 +39,16 @@ class SegmentParams:
     wall_min_coverage: float = 0.3  # fraction of its (length x height) extent holding points
     wall_max_behind: float = 0.03  # fraction of the other points allowed on its far side
     ceiling_min_z: float = 1.8  # a ceiling is a horizontal plane above this
-    voxel: float = 0.04  # clustering voxel
+    voxel: float = 0.04  # clustering voxel (smallest)
+    max_voxel: float = 0.05  # largest one, for sparse scans (pieces stand 10 cm apart)
+    voxel_per_spacing: float = 2.0  # voxel = this x the median point spacing, within limits
     attach_voxels: int = 3  # fragments within this many voxels join the nearest instance
     min_points: int = 80  # smaller instances (after attaching) are dropped as noise
-    stack_gap: float = 0.35  # an instance this close below another's footprint joins it ...
-    stack_overlap: float = 0.7  # ... when this much of its footprint lies under it
+    floating_z: float = 0.15  # an instance whose lowest point is higher than this floats ...
+    floating_top: float = 1.35  # ... (unless it reaches above this, as wall remnants do) ...
+    float_gap: float = 0.07  # ... and joins an instance with points this close ...
+    stack_gap: float = 0.35  # ... or one below it, this close under it, ...
+    stack_overlap: float = 0.7  # ... whose footprint lies this much under it
     normal_knn: int = 20  # neighbours for normal estimation when the scan has none
     surface: SurfaceParams = field(default_factory=SurfaceParams)
 
@@ -100,7 +106,7 @@ def segment_and_analyze(world, params: SegmentParams = SegmentParams()) -> _Segm
     rest = np.flatnonzero(~floor & ~wall)
     labels, occupancy = _cluster(points[rest], params)
     normals = _normals(world, points, rest, params)
-    labels = _merge_stacked(points[rest], labels, params)
+    labels = _merge_floating(points[rest], labels, params)
     segments, analyses = [], []
     order = _instance_order(points[rest], labels)
     for new_id, lab in enumerate(order):
@@ -206,11 +212,18 @@ def _is_wall(pool: np.ndarray, inliers: np.ndarray, normal: np.ndarray, offset: 
 
 def _plane_band(points: np.ndarray, inliers: np.ndarray, normal: np.ndarray, offset: float,
                 p: SegmentParams) -> np.ndarray:
-    """(n,) bool: points near the plane and within the inliers' extent on it."""
+    """(n,) bool: points near the plane or behind it, within the inliers' extent on it."""
     # The band follows the wall's own noise (3 sigma), so furniture a few cm in front stays.
     resid = inliers @ normal + offset
     sigma = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
-    near = np.abs(points @ normal + offset) < float(np.clip(3.0 * sigma, p.min_band, p.plane_dist))
+    band = float(np.clip(3.0 * sigma, p.min_band, p.plane_dist))
+    signed = points @ normal + offset
+    # Everything beyond the band on the wall's far side (the outside: few points) goes too:
+    # noise behind a wall would otherwise bridge furniture standing close to it.
+    if np.count_nonzero(signed > band) < np.count_nonzero(signed < -band):
+        near = signed > -band
+    else:
+        near = signed < band
     axes = _plane_axes(normal)
     loc_in = inliers @ axes.T
     lo, hi = loc_in.min(axis=0) - p.plane_voxel, loc_in.max(axis=0) + p.plane_voxel
@@ -243,7 +256,7 @@ def _cluster(points: np.ndarray, p: SegmentParams) -> tuple[np.ndarray, Occupanc
     if len(points) == 0:
         return np.zeros(0, dtype=np.int64), Occupancy(np.zeros(3), p.voxel, np.zeros((1, 1, 1), bool))
     lo, hi = np.percentile(points, [0.01, 99.99], axis=0)
-    voxel = p.voxel
+    voxel = _cluster_voxel(points, p)
     while np.prod(np.ceil((hi - lo) / voxel) + 1) > _MAX_GRID_VOXELS:
         voxel *= 1.5
     origin = lo - voxel
@@ -268,6 +281,18 @@ def _cluster(points: np.ndarray, p: SegmentParams) -> tuple[np.ndarray, Occupanc
     return labels, Occupancy(origin=origin, voxel=voxel, grid=grid)
 
 
+def _cluster_voxel(points: np.ndarray, p: SegmentParams) -> float:
+    """Clustering voxel: ``voxel``, grown for sparse scans (a few point spacings) so that
+    a sparsely seen piece stays in one piece."""
+    from scipy.spatial import cKDTree
+
+    if len(points) < 100:
+        return p.voxel
+    sample = points[:: max(1, len(points) // 5000)]
+    dist, _ = cKDTree(points).query(sample, k=2)
+    return float(np.clip(p.voxel_per_spacing * np.median(dist[:, 1]), p.voxel, p.max_voxel))
+
+
 def _attach_fragments(comp: np.ndarray, big: np.ndarray, max_voxels: int) -> np.ndarray:
     """Relabel voxels of small components with the nearest big component within reach."""
     small_vox = (comp > 0) & ~big[comp]
@@ -282,28 +307,50 @@ def _attach_fragments(comp: np.ndarray, big: np.ndarray, max_voxels: int) -> np.
     return out
 
 
-def _merge_stacked(points: np.ndarray, labels: np.ndarray, p: SegmentParams) -> np.ndarray:
-    """Join instances stacked one above the other: a stool's seat and the base its thin,
-    half-hidden pedestal stands on come out as two components.
+def _merge_floating(points: np.ndarray, labels: np.ndarray, p: SegmentParams) -> np.ndarray:
+    """Join each instance that does not reach the floor to the instance it belongs to.
 
-    Two instances join when the footprint (xy box) of the lower one lies mostly inside the
-    upper one's and the vertical gap between them is small.
+    Furniture stands on the floor: a part that floats is a piece cut off by occlusion or
+    sparse sampling. A backrest on thin posts joins the instance whose points come within
+    ``float_gap`` of its own; a stool seat above its half-hidden pedestal joins the
+    instance below it whose footprint lies mostly under it (within ``stack_gap``).
     """
-    labs = [int(v) for v in np.unique(labels) if v >= 0]
-    boxes = {lab: (points[labels == lab].min(axis=0), points[labels == lab].max(axis=0)) for lab in labs}
+    from scipy.spatial import cKDTree
+
     out = labels.copy()
-    for low in labs:
-        lo_min, lo_max = boxes[low]
-        for up in labs:
-            up_min, up_max = boxes[up]
-            if up == low or up_min[2] <= lo_max[2] - 0.02 or up_min[2] - lo_max[2] > p.stack_gap:
-                continue
-            inter = np.clip(np.minimum(lo_max[:2], up_max[:2]) - np.maximum(lo_min[:2], up_min[:2]), 0, None)
-            area = np.prod(np.maximum(lo_max[:2] - lo_min[:2], 1e-3))
-            if np.prod(inter) >= p.stack_overlap * area:
-                out[out == low] = up
-                break
+    labs = [int(v) for v in np.unique(labels) if v >= 0]
+    low = {lab: float(points[labels == lab, 2].min()) for lab in labs}
+    high = {lab: float(points[labels == lab, 2].max()) for lab in labs}
+    for lab in sorted(labs, key=lambda v: -low[v]):  # highest first, so chains settle
+        if low[lab] <= p.floating_z or high[lab] > p.floating_top:
+            continue  # on the floor, or reaching higher than any seat's back: a wall's remnant
+        mine, others = out == lab, (out >= 0) & (out != lab)
+        if not np.any(others):
+            break
+        dist, idx = cKDTree(points[others]).query(points[mine], k=1, distance_upper_bound=p.float_gap)
+        if np.isfinite(dist).any():
+            near = out[others][idx[np.isfinite(dist)]]
+            out[mine] = np.bincount(near).argmax()
+            continue
+        target = _stacked_under(points, out, lab, p)
+        if target is not None:
+            out[mine] = target
     return out
+
+
+def _stacked_under(points: np.ndarray, labels: np.ndarray, lab: int, p: SegmentParams) -> int | None:
+    """The instance just below ``lab`` whose footprint lies mostly under ``lab``'s, or None."""
+    up = points[labels == lab]
+    up_lo, up_hi = up.min(axis=0), up.max(axis=0)
+    for other in np.unique(labels[(labels >= 0) & (labels != lab)]):
+        pts = points[labels == other]
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        if hi[2] > up_lo[2] + 0.02 or up_lo[2] - hi[2] > p.stack_gap:
+            continue
+        inter = np.clip(np.minimum(hi[:2], up_hi[:2]) - np.maximum(lo[:2], up_lo[:2]), 0, None)
+        if np.prod(inter) >= p.stack_overlap * np.prod(np.maximum(hi[:2] - lo[:2], 1e-3)):
+            return int(other)
+    return None
 
 
 def _instance_order(points: np.ndarray, labels: np.ndarray) -> list[int]:

@@ -44,6 +44,7 @@ class SurfaceParams:
     min_rectangularity: float = 0.95  # ... when the seat is this rectangular (hull area / rectangle area) ...
     min_aspect: float = 1.35  # ... or this elongated (long side / short side)
     snap_round_deg: float = 12.0  # on other seats, the backrest direction snaps only this close
+    back_over_arm: float = 0.08  # a backrest rises at least this much higher than armrests
     backrest_z: tuple[float, float] = (0.10, 0.55)  # backrest band above the seat
     backrest_min_fraction: float = 0.15  # raised points behind the seat, per point of the seat itself
     backrest_min_rise: float = 0.18  # a backrest rises at least this high above the seat
@@ -393,14 +394,27 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
         return None
     axes = np.vstack([s.axes, -s.axes])
     aspect = s.half.max() / max(s.half.min(), 1e-9)
-    if s.rectangularity >= p.min_rectangularity or aspect >= p.min_aspect:
-        direction, snap = dirs[best], p.snap_deg  # clearly a rectangle (a sofa, a bench): trust the sweep
-    else:
-        direction, snap = _opposite_of_opening(rel), p.snap_round_deg  # maybe round, maybe a curved back
+    direction, snap = dirs[best], p.snap_deg
+    if s.rectangularity < p.min_rectangularity and aspect < p.min_aspect:
+        # Maybe round with a curved back: the opening's opposite, unless the sweep's side
+        # rises clearly higher (a backrest seen beside armrests, one of them hidden).
+        opening = _opposite_of_opening(rel)
+        if _rise(opening, slab, rel, dz, p) + p.back_over_arm >= _rise(direction, slab, rel, dz, p):
+            direction, snap = opening, p.snap_round_deg
     close = axes @ direction
     if close.max() > np.cos(np.radians(snap)):
         return axes[int(np.argmax(close))].copy()
     return direction
+
+
+def _rise(direction: np.ndarray, slab: np.ndarray, rel: np.ndarray, dz: np.ndarray, p: SurfaceParams) -> float:
+    """90th percentile height above the seat of the raised points just beyond its edge toward ``direction``."""
+    perp = np.array([-direction[1], direction[0]])
+    edge = np.percentile(slab @ direction, 99.5)
+    side = np.percentile(np.abs(slab @ perp), 99.5)
+    along = rel @ direction
+    band = (along >= edge - 0.05) & (along <= edge + p.back_reach) & (np.abs(rel @ perp) <= side + 0.02)
+    return float(np.percentile(dz[band], 90)) if np.count_nonzero(band) >= 5 else 0.0
 
 
 def _opposite_of_opening(rel: np.ndarray, bin_deg: float = 5.0) -> np.ndarray:

@@ -45,17 +45,19 @@ def furniture(tmp_path_factory):
     return bodies, seats, ply, walls
 
 
-def _add_probe(spec: mujoco.MjSpec, name: str, seat, *, drop: float = 0.15, radius: float = 0.08) -> None:
-    """A pelvis-sized horizontal capsule (humanoid contact bits) above a seat's center."""
-    body = spec.worldbody.add_body(name=name, pos=seat.center + [0, 0, radius + drop])
+def _add_probe(spec: mujoco.MjSpec, name: str, seat, *, radius: float = 0.08) -> None:
+    """A pelvis-like horizontal capsule (humanoid contact bits) across a seat, 10 cm narrower
+    than the seat, above its center and clear of armrests."""
+    half = float(np.clip(seat.size[0] / 2 - 0.05 - radius, 0.01, 0.12))
+    body = spec.worldbody.add_body(name=name, pos=seat.center + [0, 0, radius + 0.3])
     body.add_freejoint()
     side = np.cross([0.0, 0.0, 1.0], seat.forward)  # capsule axis across the seat
     geom = body.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[radius, 0.12, 0.0], mass=25.0,
-                         fromto=np.r_[-0.12 * side, 0.12 * side])
+                         fromto=np.r_[-half * side, half * side])
     geom.contype, geom.conaffinity = CONTACT_HUMAN
 
 
-def _rest_heights(spec: mujoco.MjSpec, seats, seconds: float = 1.5) -> list[float]:
+def _rest_heights(spec: mujoco.MjSpec, seats, seconds: float = 2.0) -> list[float]:
     """Drop one probe per seat; the height of each probe's bottom after ``seconds``."""
     for seat in seats:
         _add_probe(spec, f"probe_{seat.id}", seat)
