@@ -203,9 +203,10 @@ def _legs(rng: np.random.Generator, half_x: float, half_y: float, top: float, *,
 
 # --- seats -------------------------------------------------------------------------------
 
-def _chair_frame(rng: np.random.Generator, h: float, *, back_extra: tuple[float, float]):
-    """Seat slab, legs, back posts of a four-legged chair; returns (parts, dims)."""
-    w, d = rng.uniform(0.42, 0.52), rng.uniform(0.40, 0.50)
+def _chair_frame(rng: np.random.Generator, h: float, *, back_extra: tuple[float, float],
+                 width: tuple[float, float] = (0.42, 0.52)):
+    """Seat slab, legs, back posts of a four-legged chair of ``width`` range (m); returns (parts, dims)."""
+    w, d = rng.uniform(*width), rng.uniform(0.40, 0.50)
     ts, tb = rng.uniform(0.03, 0.06), rng.uniform(0.03, 0.05)
     top = h + rng.uniform(*back_extra)
     parts = [box([-d / 2, -w / 2, h - ts], [d / 2, w / 2, h])]
@@ -226,7 +227,9 @@ def _plain_chair(rng: np.random.Generator, h: float) -> FurniturePiece:
 
 
 def _armchair(rng: np.random.Generator, h: float) -> FurniturePiece:
-    parts, (w, d, tb, top) = _chair_frame(rng, h, back_extra=(0.35, 0.5))
+    # Wider than a plain chair: 0.46 m or more must stay between the arms for a seated pelvis
+    # (the humanoid's hips are 0.36 m wide, and scanned armrests come out a little fat).
+    parts, (w, d, tb, top) = _chair_frame(rng, h, back_extra=(0.35, 0.5), width=(0.60, 0.68))
     parts.append(box([-d / 2, -w / 2, h + 0.1], [-d / 2 + tb, w / 2, top]))
     arm_top = max(float(rng.uniform(*ARM_HEIGHT_RANGE)), h + 0.15)
     aw = float(rng.uniform(0.04, 0.07))

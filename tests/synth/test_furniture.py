@@ -109,3 +109,10 @@ def test_moved_carries_seats_with_the_mesh(cast_down):
     np.testing.assert_allclose(seat.forward, [0.0, 1.0, 0.0], atol=1e-12)
     _check_seats_on_top(moved, cast_down)
     np.testing.assert_allclose(piece.seats[0].forward, [1.0, 0.0, 0.0])  # original untouched
+
+
+@pytest.mark.parametrize("style", [s for s in CHAIR_STYLES_TRAIN + CHAIR_STYLES_HELDOUT if "stool" not in s])
+def test_every_seat_is_wide_enough_for_a_pelvis(style):
+    # The humanoid's pelvis is 0.36 m wide; a seat between armrests or a tub's wall must leave it room.
+    widths = [make_chair(style, np.random.default_rng(seed)).seats[0].size[0] for seed in range(20)]
+    assert min(widths) >= 0.40, f"{style}: narrowest seat {min(widths):.3f} m"
