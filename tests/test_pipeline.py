@@ -82,6 +82,9 @@ def test_capsule_rests_on_every_detected_seat(built):
         geom = body.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[radius, 0.12, 0], mass=25.0,
                              fromto=np.r_[-half * side, half * side])
         geom.contype, geom.conaffinity = CONTACT_HUMAN
+        # A pelvis does not roll: rolling friction keeps the lying capsule from rolling off a
+        # seat whose reconstructed top slopes by a degree or two.
+        geom.condim, geom.friction = 6, [1.0, 0.02, 0.02]
     model = spec.compile()
     data = mujoco.MjData(model)
     mujoco.mj_step(model, data, nstep=int(2.0 / model.opt.timestep))
