@@ -210,7 +210,7 @@ def _run_workers(jobs: list[tuple[str, trimesh.Trimesh, DecomposeParams]], worke
                 job, out = Path(tmp) / f"{key}.in.npz", Path(tmp) / f"{key}.out.npz"
                 np.savez(job, vertices=mesh.vertices, faces=mesh.faces,
                          params=json.dumps(dataclasses.asdict(params)))
-                proc = subprocess.Popen([sys.executable, "-m", __name__, str(job), str(out)], env=env,
+                proc = subprocess.Popen([sys.executable, "-c", _WORKER, str(job), str(out)], env=env,
                                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
                 running.append((key, mesh, out, proc))
             key, mesh, out, proc = running.pop(0)
@@ -308,7 +308,5 @@ def _cache_write(path: Path, hulls: list[np.ndarray]) -> None:
         _log.warning("decompose: could not write cache entry %s: %s", path, exc)
 
 
-if __name__ == "__main__":
-    import sys
-
-    _worker_main(sys.argv[1:])
+# Not `python -m` this module: the package __init__ imports it first, which runpy warns about.
+_WORKER = f"import sys; from {__name__} import _worker_main; _worker_main(sys.argv[1:])"

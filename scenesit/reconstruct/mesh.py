@@ -8,7 +8,10 @@ from every input point, and anything outside the points' bounding box.
 """
 from __future__ import annotations
 
+import contextlib
 import logging
+import os
+import sys
 from dataclasses import dataclass
 from typing import Callable
 
@@ -93,6 +96,19 @@ def _point_cloud(world: WorldScan, voxel: float):
     return pcd.voxel_down_sample(voxel) if voxel > 0 else pcd
 
 
+@contextlib.contextmanager
+def _c_stderr_silenced():
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def _poisson(pcd, params: MeshParams):
     """Screened Poisson at a bounded depth, trimmed to where the points support it."""
     import open3d as o3d
@@ -103,7 +119,10 @@ def _poisson(pcd, params: MeshParams):
     # finest cell ~2 point spacings: deeper costs ~4x time and memory per level, and on a
     # noisy scan adds noise rather than detail
     depth = int(np.clip(np.round(np.log2(extent * 1.1 / params.poisson_cell)), params.min_depth, params.max_depth))
-    mesh, density = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(pcd, depth=depth, n_threads=-1)
+    # PoissonRecon prints "[WARNING] ... Found bad data" for harmless octree nodes straight to the C
+    # stderr, past Open3D's verbosity setting: silence that descriptor for the call.
+    with _c_stderr_silenced():
+        mesh, density = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(pcd, depth=depth, n_threads=-1)
     vertices = np.asarray(mesh.vertices)
     density = np.asarray(density)
     gap = cKDTree(points).query(vertices, k=1, distance_upper_bound=params.max_gap)[0]

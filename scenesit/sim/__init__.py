@@ -9,10 +9,18 @@ from scenesit.sim.humanoid import set_pose
 from scenesit.sim.humanoid import sitting_qpos
 from scenesit.sim.humanoid import standing_angles
 from scenesit.sim.humanoid import standing_qpos
+from scenesit.sim.scene import SceneBody
+from scenesit.sim.scene import build_scene_spec
+from scenesit.sim.scene_io import load_scene
+from scenesit.sim.scene_io import write_scene
 
 __all__ = [
     "QPOS_SIZE",
     "HumanoidIndex",
+    "SceneBody",
+    "build_scene_spec",
+    "load_scene",
+    "write_scene",
     "add_humanoids",
     "floor_spec",
     "humanoid_spec",

@@ -1,7 +1,9 @@
 """A virtual scanner for procedural rooms, and sensor-frame perturbation.
 
 ``scan_room`` ray-casts the room (open3d ``RaycastingScene``) from 3-6 panoramic viewpoints
-at 1.2-1.7 m height in free floor space: occlusion is real (first hit), range noise is
+at 1.2-1.7 m height in free floor space, chosen as a person scanning a room walks: one in
+front of each seating object (about 1.0-1.6 m before its seats, so their tops are in view),
+the rest spread over the free space: occlusion is real (first hit), range noise is
 Gaussian along the ray with sigma = ``noise_m + noise_per_m * range``, a random fraction
 ``dropout`` of returns is lost and grazing returns (incidence cosine below
 ``ScannerParams.grazing_cos``) fade out, and colour is the piece's base colour, shaded
@@ -27,6 +29,7 @@ class ScannerParams:
     views_range: tuple[int, int] = (3, 6)  # number of viewpoints when not given
     wall_margin_m: float = 0.4  # viewpoint to wall, metres
     furniture_margin_m: float = 0.3  # viewpoint to furniture footprints, metres
+    front_range_m: tuple[float, float] = (1.0, 1.6)  # seating object to its front viewpoint, metres
     grazing_cos: float = 0.1  # returns fade out below this incidence cosine
     color_noise: float = 5.0  # colour noise std, 0-255 units
 
@@ -133,8 +136,21 @@ def _cast(scene, origins: np.ndarray, rng: np.random.Generator, noise_m: float, 
 
 
 def _viewpoints(room: Room, rng: np.random.Generator, n_views: int | None, params: ScannerParams) -> np.ndarray:
-    """(v, 3) viewpoints in free space, spread out by farthest-point selection."""
-    n = int(rng.integers(params.views_range[0], params.views_range[1] + 1)) if n_views is None else int(n_views)
+    """(v, 3) viewpoints in free space: one in front of each seating object, then spread out.
+
+    Without ``n_views`` the count is drawn from ``params.views_range`` and raised to one more
+    than the number of seating objects (within the range), so a scan sees every seat from
+    its front as a person scanning the room would; the first viewpoints are the free spots
+    nearest to a point ``params.front_range_m`` before each seating object (in the order of
+    ``room.pieces``), the others come by farthest-point selection over the free space.
+    """
+    lo_n, hi_n = params.views_range
+    seating = [p for p in room.pieces if p.seats]
+    if n_views is None:
+        n = int(rng.integers(lo_n, hi_n + 1))
+        n = min(max(n, len(seating) + 1), hi_n)
+    else:
+        n = int(n_views)
     if n < 1:
         raise ValueError(f"`n_views` should be >= 1: got {n_views!r}")
     half = room.size / 2 - params.wall_margin_m
@@ -144,8 +160,16 @@ def _viewpoints(room: Room, rng: np.random.Generator, n_views: int | None, param
         lo, hi = p.footprint - np.array([[params.furniture_margin_m], [-params.furniture_margin_m]])
         free &= ~np.all((cand >= lo) & (cand <= hi), axis=1)
     cand = cand[free] if free.any() else cand
-    chosen = [int(rng.integers(len(cand)))]
-    dist = np.linalg.norm(cand - cand[chosen[0]], axis=1)
+    chosen: list[int] = []
+    for piece in seating[:n]:
+        center = np.mean([s.center[:2] for s in piece.seats], axis=0)
+        forward = np.mean([s.forward[:2] for s in piece.seats], axis=0)
+        forward /= max(float(np.linalg.norm(forward)), 1e-9)
+        target = center + forward * rng.uniform(*params.front_range_m)
+        chosen.append(int(np.argmin(np.linalg.norm(cand - target, axis=1))))
+    if not chosen:
+        chosen.append(int(rng.integers(len(cand))))
+    dist = np.min(np.linalg.norm(cand[:, None, :] - cand[chosen][None, :, :], axis=2), axis=1)
     while len(chosen) < n:
         chosen.append(int(np.argmax(dist)))
         dist = np.minimum(dist, np.linalg.norm(cand - cand[chosen[-1]], axis=1))
