@@ -96,7 +96,8 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
         with tempfile.TemporaryDirectory() as tmp:
             room_ply = Path(tmp) / "room_visual.ply"
             room.to_trimesh().export(room_ply)
-            spec = build_scene_spec(bodies, room_visual=room_ply, walls=walls, dynamic_furniture=dynamic_furniture)
+            spec = build_scene_spec(bodies, room_visual=room_ply, walls=walls, dynamic_furniture=dynamic_furniture,
+                                    floor_rgb=_floor_colour(world, detection.floor_idx))
         done()
         manifest = _manifest(input_path, world, detection, segments, solids, bodies, len(walls), room, timings,
                              dynamic_furniture)
@@ -185,3 +186,11 @@ def _versions(scenesit_version: str, mujoco_version: str, trimesh_version: str) 
         except PackageNotFoundError:
             out[name] = "missing"
     return out
+
+
+def _floor_colour(world, floor_idx: np.ndarray) -> np.ndarray | None:
+    """(3,) median colour in [0, 1] of the scan's floor points (None without colours): the
+    floor plane shows it wherever the room mesh has a hole."""
+    if world.colors is None or len(floor_idx) == 0:
+        return None
+    return np.median(world.colors[floor_idx], axis=0)

@@ -67,6 +67,7 @@ def furniture_mass(kind: str, volume: float) -> float:
 
 def build_scene_spec(bodies: Sequence[SceneBody], *, room_visual: str | Path | None = None,
                      walls: Sequence[Wall] = (), dynamic_furniture: bool = False,
+                     floor_rgb: Sequence[float] | None = None,
                      model_name: str = "scenesit_scene") -> mujoco.MjSpec:
     """Assemble the scene.
 
@@ -76,6 +77,7 @@ def build_scene_spec(bodies: Sequence[SceneBody], *, room_visual: str | Path | N
             the renderer); None: no visual room mesh.
         walls: static wall boxes.
         dynamic_furniture: free the seating objects (``SceneBody.seating``).
+        floor_rgb: (3,) floor colour in [0, 1] (e.g. the scan's floor); None: a neutral tone.
         model_name: the model's name.
 
     Returns:
@@ -93,7 +95,7 @@ def build_scene_spec(bodies: Sequence[SceneBody], *, room_visual: str | Path | N
     spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
     _set_visual(spec)
     assets: dict[str, bytes] = {}
-    _add_floor(spec, walls)
+    _add_floor(spec, walls, floor_rgb)
     for k, wall in enumerate(walls):
         geom = spec.worldbody.add_geom(name=f"wall_{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
                                        size=wall.half_size, pos=wall.center, quat=_yaw_quat(wall.yaw),
@@ -138,8 +140,9 @@ def _set_visual(spec) -> None:
                              dir=[0.3, 0.2, -1.0], diffuse=[0.6, 0.6, 0.6], castshadow=True)
 
 
-def _add_floor(spec, walls: Sequence[Wall]) -> None:
+def _add_floor(spec, walls: Sequence[Wall], rgb: Sequence[float] | None) -> None:
     """The floor plane at z = 0, drawn a little past the walls (collision is infinite)."""
+    rgb = np.array([0.53, 0.48, 0.43]) if rgb is None else np.clip(np.asarray(rgb, dtype=np.float64), 0.0, 1.0)
     if walls:
         corners = np.array([w.center[:2] for w in walls])
         reach = max(float(np.max(w.half_size[:2])) for w in walls)
@@ -149,8 +152,9 @@ def _add_floor(spec, walls: Sequence[Wall]) -> None:
         center, half = np.zeros(2), np.array([10.0, 10.0])
     spec.add_texture(name="floor_grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
                      builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=256, height=256,
-                     rgb1=[0.55, 0.5, 0.45], rgb2=[0.5, 0.45, 0.4])
-    material = spec.add_material(name="floor", texrepeat=[1.0, 1.0], texuniform=True, reflectance=0.05)
+                     rgb1=np.clip(rgb + 0.02, 0, 1), rgb2=np.clip(rgb - 0.03, 0, 1))
+    material = spec.add_material(name="floor", texrepeat=[1.0, 1.0], texuniform=True, reflectance=0.05,
+                                 rgba=[*rgb, 1.0])
     material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "floor_grid"
     geom = spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, material="floor",
                                    pos=[center[0], center[1], 0.0], size=[half[0], half[1], 0.05])
