@@ -1,9 +1,8 @@
 """Render speed at 640x480: scenesit's moderngl renderer vs MuJoCo's ``mujoco.Renderer``.
 
-Same scene in the same run: the bundled default room (``scenes/default/room.ply``, its
-vertex-coloured mesh, subdivided to as many triangles as a reconstructed room mesh has) as
-the ``room_visual`` geom, ``wall_*`` boxes along its walls, its seats (``truth.json``), and
-one humanoid playing the walk clip; the auto camera. Each renderer is timed rendering alone
+Same scene in the same run: the bundled default room as ``build-scene`` makes it from
+``scenes/default/scan.ply`` (its reconstructed, vertex-coloured room mesh, furniture hulls,
+walls, detected seats), and one humanoid playing the walk clip; the auto camera. Each renderer is timed rendering alone
 and rendering plus H.264 encoding.
 
     .venv/bin/python -m benchmarks.bench_render
@@ -23,42 +22,22 @@ import numpy as np  # noqa: E402
 
 _ROOM = Path(__file__).resolve().parents[1] / "scenes" / "default"
 W, H, FPS, SECONDS = 640, 480, 30, 5.0
-_ROOM_FACES = 50_000  # a reconstructed room mesh has about this many triangles
-_WALL_THICKNESS = 0.1  # metres, the procedural rooms' walls (synth.LayoutParams)
 COMMAND = ".venv/bin/python -m benchmarks.bench_render"
 
 
 def _scene(folder: Path) -> tuple[Path, list, int]:
-    """(scene.xml, seats, room faces): the default room as room_visual, walls, one humanoid."""
-    import trimesh
+    """(scene.xml, seats, room faces): the default room's scene as `scenesit build-scene` makes
+    it from scenes/default/scan.ply (reconstructed room mesh, hulls, walls), plus one humanoid."""
+    from scenesit.pipeline import build_scene
+    from scenesit.sim import add_humanoids, load_scene
 
-    from scenesit.schema import SeatsDocument
-    from scenesit.sim import add_humanoids, floor_spec
-
-    mesh = trimesh.load(_ROOM / "room.ply", process=False, force="mesh")
-    verts, faces, colors = mesh.vertices, mesh.faces, mesh.visual.vertex_colors
-    while len(faces) < _ROOM_FACES:
-        verts, faces, attrs = trimesh.remesh.subdivide(verts, faces, vertex_attributes={"color": colors})
-        colors = np.round(attrs["color"]).astype(np.uint8)  # subdivide averages into floats
-    (folder / "meshes").mkdir(parents=True)
-    trimesh.Trimesh(verts, faces, vertex_colors=colors, process=False).export(folder / "meshes" / "room_visual.obj")
-    spec = floor_spec()
-    spec.meshdir = str(folder / "meshes")
-    spec.add_mesh(name="room_visual", file="room_visual.obj")  # OBJ: MuJoCo 4 has no PLY decoder
-    spec.worldbody.add_geom(name="room_visual", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="room_visual",
-                            group=2, contype=0, conaffinity=0, rgba=[1, 1, 1, 1])
-    (x0, y0, _), (x1, y1, h) = mesh.bounds  # outer faces of the walls
-    t = _WALL_THICKNESS / 2
-    cx, cy, hx, hy = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 2, (y1 - y0) / 2
-    walls = [([x1 - t, cy, h / 2], [t, hy, h / 2]), ([x0 + t, cy, h / 2], [t, hy, h / 2]),
-             ([cx, y1 - t, h / 2], [hx, t, h / 2]), ([cx, y0 + t, h / 2], [hx, t, h / 2])]
-    for k, (pos, size) in enumerate(walls):
-        spec.worldbody.add_geom(name=f"wall_{k}", type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos, size=size)
+    spec, seats = load_scene(build_scene(_ROOM / "scan.ply", folder / "scene"))
     add_humanoids(spec, 1)
-    spec.compile()
+    model = spec.compile()
     path = folder / "scene.xml"
-    path.write_text(spec.to_xml())
-    return path, SeatsDocument.load(_ROOM / "truth.json").seats, len(faces)
+    path.write_text(spec.to_xml())  # load_scene's meshdir is absolute: this file loads from here
+    room = model.mesh("room_visual")
+    return path, seats.seats, int(room.facenum[0])
 
 
 def _walk(model: mujoco.MjModel) -> np.ndarray:
@@ -151,8 +130,8 @@ def main() -> str:
     return "\n".join([
         "## Render speed (640x480)", "",
         f"Command: `{COMMAND}`", "",
-        f"Scene: the default room (scenes/default/room.ply subdivided to {room_faces} faces, about a "
-        f"reconstructed room's size; scenesit decimates it on load and draws {triangles} triangles in all), "
+        f"Scene: the default room as `scenesit build-scene scenes/default/scan.ply` makes it (reconstructed "
+        f"room mesh of {room_faces} faces, furniture hulls, walls; {triangles} triangles drawn in all), "
         f"its {len(seats)} seats marked, one humanoid walking "
         f"(walk clip), {n} frames ({SECONDS:g} s at {FPS} fps), auto camera. GL: {gl}. "
         f"Load average before/after: {load0:.2f}/{load1:.2f} (the machine is shared).", "",
