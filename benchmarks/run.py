@@ -8,11 +8,10 @@ named ones (default: all) and rebuilds RESULTS.md from every section on disk.
 from __future__ import annotations
 
 import importlib
+import os
 import platform
 import sys
 from pathlib import Path
-
-import os
 
 _HERE = Path(__file__).parent
 _RESULTS = _HERE / "results"
@@ -34,7 +33,7 @@ def _gather() -> None:
             f"Machine: {os.cpu_count()} cores ({cpu}), {platform.system()}, Python {platform.python_version()}. "
             "Every section names the command that produced it; `make bench` reruns them all.", ""]
     body = [(_RESULTS / f"{t}.md").read_text() for t in _topics() if (_RESULTS / f"{t}.md").exists()]
-    (_HERE / "RESULTS.md").write_text("\n".join(head) + "\n".join(body))
+    (_HERE / "RESULTS.md").write_text("\n".join(head) + "\n" + "\n".join(body))
 
 
 def main(argv: list[str]) -> None:

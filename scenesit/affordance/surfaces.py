@@ -58,6 +58,10 @@ class SurfaceParams:
     low_table_width: float = 0.85  # ... longer than this are (coffee) tables
     shelf_height: float = 1.2  # objects taller than this with several boards are shelves
     max_rise_above_seat: float = 0.9  # a seat's object never rises higher above it (high backs: 0.75)
+    board_above_z: tuple[float, float] = (0.25, 0.9)  # a shelf board over a "seat" lies in this band above it
+    board_above_core: float = 0.6  # fraction of each side of the seat searched for a board above (central part)
+    board_above_cells: int = 4  # the central part is split into this many cells per side ...
+    board_above_fraction: float = 0.5  # ... and a board covers at least this fraction of them
     shelf_boards: int = 3  # ... at this many heights, each at least ...
     shelf_board_area: float = 0.08  # ... this large (square metres)
 
@@ -178,7 +182,13 @@ def analyze_object(points: np.ndarray, normals: np.ndarray, occupancy: Occupancy
         occupancy = own_occupancy(points)
     regions = [r for s in surfaces if (r := _seat_region(s, points, occupancy, params)) is not None]
     regions = _drop_armrest_tops(regions)
+    # A board of the object itself over a "seat" makes it a shelf's lower board: nothing one
+    # sits on has its own parts above the middle of its seat (backrest and armrests stand at its edges).
+    boarded = [r for r in regions if _board_above(r, points, params)]
+    regions = [r for r in regions if not any(r is b for b in boarded)]
     kind = _object_kind(points, surfaces, regions, params)
+    if boarded and not regions and len(points) and points[:, 2].max() > params.shelf_height:
+        kind = "shelf"
     if kind in ("table", "shelf"):
         regions = []
     return ObjectAnalysis(kind=kind, surfaces=surfaces, seats=regions)
@@ -494,6 +504,24 @@ def _clear_above(s: Surface, xy: np.ndarray, width_axis: np.ndarray, width: floa
     xyz = np.concatenate([np.column_stack([cols, np.full(len(cols), z)]) for z in zs])
     blocked = occ.occupied(xyz).reshape(len(zs), len(cols)).any(axis=0)
     return float(blocked.mean()) <= p.max_blocked
+
+
+def _board_above(r: SeatRegion, points: np.ndarray, p: SurfaceParams) -> bool:
+    """Whether the object's own points cover the middle of a seat region from above (a shelf board).
+
+    The central ``board_above_core`` of the region (along width and depth) is split into
+    ``board_above_cells`` x ``board_above_cells`` cells; a cell is covered when an object point
+    lies over it within ``board_above_z`` above the seat.
+    """
+    depth_axis = np.array([-r.width_axis[1], r.width_axis[0]])
+    rel = points[:, :2] - r.center[:2]
+    a = (rel @ r.width_axis) / max(r.width * p.board_above_core, 1e-9) + 0.5  # 0..1 across the core
+    b = (rel @ depth_axis) / max(r.depth * p.board_above_core, 1e-9) + 0.5
+    dz = points[:, 2] - r.center[2]
+    sel = (a >= 0) & (a < 1) & (b >= 0) & (b < 1) & (dz >= p.board_above_z[0]) & (dz <= p.board_above_z[1])
+    n = p.board_above_cells
+    cells = np.unique(np.floor(a[sel] * n).astype(np.int64) * n + np.floor(b[sel] * n).astype(np.int64))
+    return len(cells) >= p.board_above_fraction * n * n
 
 
 def _drop_armrest_tops(regions: list[SeatRegion]) -> list[SeatRegion]:
