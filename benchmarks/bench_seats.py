@@ -1,10 +1,12 @@
 """Seat detection benchmark: recall, precision, errors and speed on unseen synth rooms.
 
-``python -m benchmarks.bench_seats [N_ROOMS]`` scans rooms with seeds 1000.. (never used by
-the tests nor while tuning the detector: those use 500-529 and 700-729), 200,000 points
-each, matches detected seats to the truth (same object, center within 10 cm, forward
-within 20 deg) and times ``detect`` alone. Bundled rooms (``scenes/*/truth.json`` next to
-their ``scan.ply``) are scored too (by center and forward only: no per-point labels there).
+``python -m benchmarks.bench_seats [N_ROOMS]`` scans two sets of rooms, 200,000 points each:
+seeds 1000.. (the benchmark set of earlier rounds) and seeds 2000.. (a fresh set, first run
+when it was added), neither used by the tests nor while tuning the detector (those use
+dev seeds 500-799). It matches detected seats to the truth (same object, center within
+10 cm, forward within 20 deg) and times ``detect`` alone. Bundled rooms
+(``scenes/*/truth.json`` next to their ``scan.ply``) are scored too (by center and forward
+only: no per-point labels there).
 """
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-_SEED0 = 1000
+_SEED_SETS = ((1000, "benchmark set"), (2000, "fresh set"))  # (first seed, name)
 _N_POINTS = 200_000
 _COMMAND = "python -m benchmarks.bench_seats"
 
@@ -26,15 +28,15 @@ def _world(points: np.ndarray):
                      up_input=np.array([0.0, 0.0, 1.0]), scale=1.0, floor_inlier_fraction=0.0)
 
 
-def _synth(n_rooms: int):
-    """(MatchResult, detection times) over synth rooms."""
+def _synth(seed0: int, n_rooms: int):
+    """(MatchResult, detection times) over synth rooms ``seed0 .. seed0 + n_rooms - 1``."""
     from rich.progress import track
 
     from scenesit.affordance import MatchResult, detect, match_seats, object_labels
     from scenesit.synth import generate_room, scan_room
 
     total, times = MatchResult(), []
-    for seed in track(range(_SEED0, _SEED0 + n_rooms), description="seat benchmark", transient=True):
+    for seed in track(range(seed0, seed0 + n_rooms), description=f"seat benchmark {seed0}..", transient=True):
         room = generate_room(seed)
         scan = scan_room(room, np.random.default_rng([seed, 1]), n_points=_N_POINTS)
         t0 = time.perf_counter()
@@ -63,30 +65,39 @@ def _bundled() -> list[str]:
     return rows
 
 
-def main(n_rooms: int = 50) -> str:
-    """Run the benchmark; returns its markdown section."""
+def _set_lines(name: str, seed0: int, n_rooms: int) -> list[str]:
+    """The markdown lines of one seed set."""
     import platform
 
-    total, times = _synth(n_rooms)
+    total, times = _synth(seed0, n_rooms)
     ce, fe = np.array(total.center_err), np.array(total.forward_err_deg)
-    lines = [f"## Seat detection (`{_COMMAND}`)", "",
-             f"{n_rooms} synth rooms, seeds {_SEED0}-{_SEED0 + n_rooms - 1}, {_N_POINTS:,} scan points each; "
-             "a match: same object, center within 10 cm, forward within 20 deg.", "",
+    lines = [f"### {name}: seeds {seed0}-{seed0 + n_rooms - 1}", "",
              "| measure | value |", "|---|---|",
              f"| true seats | {total.n_true} |", f"| detected seats | {total.n_detected} |",
              f"| recall | {100 * total.recall:.1f} % |", f"| precision | {100 * total.precision:.1f} % |",
              f"| center error, median / 95th pct | {100 * np.median(ce):.1f} / {100 * np.percentile(ce, 95):.1f} cm |",
              f"| forward error, median / 95th pct | {np.median(fe):.1f} / {np.percentile(fe, 95):.1f} deg |",
-             f"| detect() time per room, median / max | {np.median(times):.2f} / {times.max():.2f} s "
-             f"({platform.processor() or platform.machine()}, 1 thread) |", "",
+             f"| detect() time per {_N_POINTS:,}-point room, median / max | {np.median(times):.2f} / "
+             f"{times.max():.2f} s ({platform.processor() or platform.machine()}, 1 thread) |", "",
              "| kind | true | matched | recall |", "|---|---|---|---|"]
     for kind, (n, m) in sorted(total.per_kind.items()):
         lines.append(f"| {kind} | {n} | {m} | {100 * m / max(n, 1):.1f} % |")
+    return lines + [""]
+
+
+def main(n_rooms: int = 50) -> str:
+    """Run the benchmark; returns its markdown section."""
+    lines = [f"## Seat detection (`{_COMMAND}`)", "",
+             f"{n_rooms} synth rooms per set, {_N_POINTS:,} scan points each (`scenesit.synth.scan_room`: "
+             "panoramic viewpoints, one in front of each seating object, the rest spread over the free floor); "
+             "a match: same object, center within 10 cm, forward within 20 deg.", ""]
+    for seed0, name in _SEED_SETS:
+        lines += _set_lines(name, seed0, n_rooms)
     bundled = _bundled()
     if bundled:
-        lines += ["", "Bundled rooms (scenes/*/scan.ply vs truth.json):", "",
+        lines += ["Bundled rooms (scenes/*/scan.ply vs truth.json):", "",
                   "| room | true seats | found | detected |", "|---|---|---|---|"] + bundled
-    return "\n".join(lines)
+    return "\n".join(lines).rstrip("\n")
 
 
 if __name__ == "__main__":

@@ -125,8 +125,8 @@ def _add_build_scene(sub) -> None:
     p.add_argument("--out", required=True, help="output folder (scene.xml, meshes/, seats.json, manifest.json)")
     p.add_argument("--dynamic-furniture", action="store_true",
                    help="seating objects become free bodies (mass from volume); default: static")
-    p.add_argument("--up", default=None, help="input up axis (z or y; default: detect)")
-    p.add_argument("--units", default=None, help="input length unit (m, cm or mm; default: detect)")
+    p.add_argument("--up", choices=("auto", "z", "y"), default="auto", help="the scan's up axis")
+    p.add_argument("--units", choices=("auto", "m", "cm", "mm"), default="auto", help="the scan's length unit")
     p.set_defaults(func=_cmd_build_scene)
 
 
@@ -210,9 +210,16 @@ _VERBS = (_add_make_room, _add_reconstruct, _add_detect_seats, _add_build_scene,
           _add_play_clip, _add_render)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage mistake is one line on stderr (exit 2), like every other error."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every verb."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="scenesit", description="scene-aware living-space simulation: scan -> scene -> seated humans")
     sub = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
     for add in _VERBS:

@@ -49,6 +49,7 @@ class SegmentParams:
     float_gap: float = 0.07  # ... and joins an instance with points this close ...
     stack_gap: float = 0.35  # ... or one below it, this close under it, ...
     stack_overlap: float = 0.7  # ... whose footprint lies this much under it
+    stack_overlap_z: float = 0.05  # ... and whose top reaches at most this far into it
     normal_knn: int = 20  # neighbours for normal estimation when the scan has none
     surface: SurfaceParams = field(default_factory=SurfaceParams)
 
@@ -313,7 +314,8 @@ def _merge_floating(points: np.ndarray, labels: np.ndarray, p: SegmentParams) ->
     Furniture stands on the floor: a part that floats is a piece cut off by occlusion or
     sparse sampling. A backrest on thin posts joins the instance whose points come within
     ``float_gap`` of its own; a stool seat above its half-hidden pedestal joins the
-    instance below it whose footprint lies mostly under it (within ``stack_gap``).
+    instance below it whose footprint lies mostly under it (within ``stack_gap``); so does a
+    high floating part (the upper boards of a shelf), which otherwise stays apart as a wall's remnant.
     """
     from scipy.spatial import cKDTree
 
@@ -322,11 +324,18 @@ def _merge_floating(points: np.ndarray, labels: np.ndarray, p: SegmentParams) ->
     low = {lab: float(points[labels == lab, 2].min()) for lab in labs}
     high = {lab: float(points[labels == lab, 2].max()) for lab in labs}
     for lab in sorted(labs, key=lambda v: -low[v]):  # highest first, so chains settle
-        if low[lab] <= p.floating_z or high[lab] > p.floating_top:
-            continue  # on the floor, or reaching higher than any seat's back: a wall's remnant
+        if low[lab] <= p.floating_z:
+            continue  # on the floor
         mine, others = out == lab, (out >= 0) & (out != lab)
         if not np.any(others):
             break
+        if high[lab] > p.floating_top:
+            # Reaching higher than any seat's back: a wall's remnant, unless it stands right on
+            # an instance it covers (the upper boards of a shelf whose side panels went unseen).
+            target = _stacked_under(points, out, lab, p)
+            if target is not None:
+                out[mine] = target
+            continue
         dist, idx = cKDTree(points[others]).query(points[mine], k=1, distance_upper_bound=p.float_gap)
         if np.isfinite(dist).any():
             near = out[others][idx[np.isfinite(dist)]]
@@ -345,7 +354,7 @@ def _stacked_under(points: np.ndarray, labels: np.ndarray, lab: int, p: SegmentP
     for other in np.unique(labels[(labels >= 0) & (labels != lab)]):
         pts = points[labels == other]
         lo, hi = pts.min(axis=0), pts.max(axis=0)
-        if hi[2] > up_lo[2] + 0.02 or up_lo[2] - hi[2] > p.stack_gap:
+        if hi[2] > up_lo[2] + p.stack_overlap_z or up_lo[2] - hi[2] > p.stack_gap:
             continue
         inter = np.clip(np.minimum(hi[:2], up_hi[:2]) - np.maximum(lo[:2], up_lo[:2]), 0, None)
         if np.prod(inter) >= p.stack_overlap * np.prod(np.maximum(hi[:2] - lo[:2], 1e-3)):

@@ -40,10 +40,10 @@ class SurfaceParams:
     support_below: float = 0.10  # an object point this far below the seat is its support
     rise_band: float = 0.15  # backrest / armrest points lie this close to a seat edge
     back_reach: float = 0.3  # a backrest stands within this beyond the seen seat's edge (seats seen in part)
-    snap_deg: float = 25.0  # a backrest direction this close to a seat rectangle axis takes the axis ...
-    min_rectangularity: float = 0.95  # ... when the seat is this rectangular (hull area / rectangle area) ...
-    min_aspect: float = 1.35  # ... or this elongated (long side / short side)
-    snap_round_deg: float = 12.0  # on other seats, the backrest direction snaps only this close
+    min_rectangularity: float = 0.95  # a seat this rectangular (hull area / rectangle area) ...
+    min_aspect: float = 1.35  # ... or this elongated (long side / short side) has its backrest along a side
+    snap_deg: float = 25.0  # on other seats a backrest direction this close to a rectangle axis takes the axis ...
+    snap_round_deg: float = 12.0  # ... or only this close where it is the opposite of a tub back's opening
     back_over_arm: float = 0.08  # a backrest rises at least this much higher than armrests
     backrest_z: tuple[float, float] = (0.10, 0.55)  # backrest band above the seat
     backrest_min_fraction: float = 0.15  # raised points behind the seat, per point of the seat itself
@@ -372,9 +372,10 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
     """(2,) unit xy from the seat toward its backrest, or None when there is none.
 
     Sweeps directions; for each, sums the heights of the raised points just beyond the
-    seat's edge in that direction (within the seat's lateral extent). On a rectangular seat
-    the best direction snaps to the rectangle's axis when close (straight backs); a round
-    seat takes the direction opposite the opening of the raised points (tub backs). A backrest needs
+    seat's edge in that direction (within the seat's lateral extent). On a rectangular (or
+    elongated) seat the backrest is the side, of the two beside the best direction, whose
+    edge band weighs more (straight backs); a round seat takes the direction opposite the
+    opening of the raised points (tub backs). A backrest needs
     enough points, compared with the seat's own, rising high enough.
 
     Args:
@@ -390,11 +391,7 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
         return None
     angles = np.radians(np.arange(0.0, 360.0, 5.0))
     dirs = np.column_stack([np.cos(angles), np.sin(angles)])
-    perps = np.column_stack([-dirs[:, 1], dirs[:, 0]])
-    edge = np.percentile(slab @ dirs.T, 99.5, axis=0)  # (a,) the seat's extent per direction
-    side = np.percentile(np.abs(slab @ perps.T), 99.5, axis=0)  # (a,) its half width across
-    along, across = rel @ dirs.T, np.abs(rel @ perps.T)
-    band = (along >= edge - 0.05) & (along <= edge + p.back_reach) & (across <= side + 0.02)
+    band = _edge_band(dirs, slab, rel, p)
     counts = band.sum(axis=0)
     # Height-weighted: a backrest rises higher than the armrests beside the seat.
     best = int(np.argmax((band * dz[:, None]).sum(axis=0)))
@@ -405,25 +402,40 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
     axes = np.vstack([s.axes, -s.axes])
     aspect = s.half.max() / max(s.half.min(), 1e-9)
     direction, snap = dirs[best], p.snap_deg
-    if s.rectangularity < p.min_rectangularity and aspect < p.min_aspect:
-        # Maybe round with a curved back: the opening's opposite, unless the sweep's side
-        # rises clearly higher (a backrest seen beside armrests, one of them hidden).
-        opening = _opposite_of_opening(rel)
-        if _rise(opening, slab, rel, dz, p) + p.back_over_arm >= _rise(direction, slab, rel, dz, p):
-            direction, snap = opening, p.snap_round_deg
+    if s.rectangularity >= p.min_rectangularity or aspect >= p.min_aspect:
+        # A straight back stands along one side of a rectangular seat. The sweep's best may
+        # lie at a corner (backrest and armrest both in its band): of the two sides beside
+        # it, take the one whose edge band weighs more.
+        beside = axes[np.argsort(-(axes @ direction))[:2]]
+        weight = (_edge_band(beside, slab, rel, p) * dz[:, None]).sum(axis=0)
+        return beside[int(np.argmax(weight))].copy()
+    # Maybe round with a curved back: the opening's opposite, unless the sweep's side
+    # rises clearly higher (a backrest seen beside armrests, one of them hidden).
+    opening = _opposite_of_opening(rel)
+    if _rise(opening, slab, rel, dz, p) + p.back_over_arm >= _rise(direction, slab, rel, dz, p):
+        direction, snap = opening, p.snap_round_deg
     close = axes @ direction
     if close.max() > np.cos(np.radians(snap)):
         return axes[int(np.argmax(close))].copy()
     return direction
 
 
+def _edge_band(dirs: np.ndarray, slab: np.ndarray, rel: np.ndarray, p: SurfaceParams) -> np.ndarray:
+    """(m, a) bool: which raised points lie just beyond the seat's edge toward each of ``dirs`` (a, 2).
+
+    The band runs from 5 cm inside the seat's extent toward the direction to ``back_reach``
+    beyond it, and no wider than the seat across (plus 2 cm).
+    """
+    perps = np.column_stack([-dirs[:, 1], dirs[:, 0]])
+    edge = np.percentile(slab @ dirs.T, 99.5, axis=0)  # (a,) the seat's extent per direction
+    side = np.percentile(np.abs(slab @ perps.T), 99.5, axis=0)  # (a,) its half width across
+    along, across = rel @ dirs.T, np.abs(rel @ perps.T)
+    return (along >= edge - 0.05) & (along <= edge + p.back_reach) & (across <= side + 0.02)
+
+
 def _rise(direction: np.ndarray, slab: np.ndarray, rel: np.ndarray, dz: np.ndarray, p: SurfaceParams) -> float:
     """90th percentile height above the seat of the raised points just beyond its edge toward ``direction``."""
-    perp = np.array([-direction[1], direction[0]])
-    edge = np.percentile(slab @ direction, 99.5)
-    side = np.percentile(np.abs(slab @ perp), 99.5)
-    along = rel @ direction
-    band = (along >= edge - 0.05) & (along <= edge + p.back_reach) & (np.abs(rel @ perp) <= side + 0.02)
+    band = _edge_band(direction[None, :], slab, rel, p)[:, 0]
     return float(np.percentile(dz[band], 90)) if np.count_nonzero(band) >= 5 else 0.0
 
 

@@ -141,3 +141,28 @@ def test_cli_bad_input_is_one_line(tmp_path, name, content, message):
 def test_real_scan_no_table_top_seat():
     seats = detect_seats(_REAL)
     assert all(s.height <= 0.65 for s in seats), [(s.kind, s.center.round(2)) for s in seats]
+
+
+def _boxes(specs) -> trimesh.Trimesh:
+    """One mesh of axis-aligned boxes, each (x0, y0, z0, x1, y1, z1) in metres."""
+    parts = []
+    for x0, y0, z0, x1, y1, z1 in specs:
+        part = trimesh.creation.box(extents=(x1 - x0, y1 - y0, z1 - z0))
+        part.apply_translation(((x0 + x1) / 2, (y0 + y1) / 2, (z0 + z1) / 2))
+        parts.append(part)
+    return trimesh.util.concatenate(parts)
+
+
+def test_shelf_board_at_seat_height_under_another_board_is_no_seat(make_world, make_floor):
+    """Two boards between side panels 1.3 m high: the lower one (at seat height) is a shelf's, not a bench."""
+    shelf = _boxes([(0.0, -0.45, 0.0, 0.35, -0.43, 1.3), (0.0, 0.43, 0.0, 0.35, 0.45, 1.3),
+                    (0.0, -0.43, 0.43, 0.35, 0.43, 0.45), (0.0, -0.43, 0.85, 0.35, 0.43, 0.87)])
+    mesh = trimesh.util.concatenate([shelf, make_floor((1.5, 0.0), (4.0, 4.0))])
+    detection = detect(make_world(mesh.vertices, faces=mesh.faces))
+    assert detection.seats == [], [(s.kind, s.center.round(2)) for s in detection.seats]
+    assert [o.kind for o in detection.objects] == ["shelf"]
+    # The same lower board with open space above it stays a seat (a bench between two high side panels).
+    bench = _boxes([(0.0, -0.45, 0.0, 0.35, -0.43, 1.3), (0.0, 0.43, 0.0, 0.35, 0.45, 1.3),
+                    (0.0, -0.43, 0.43, 0.35, 0.43, 0.45)])
+    mesh = trimesh.util.concatenate([bench, make_floor((1.5, 0.0), (4.0, 4.0))])
+    assert len(detect(make_world(mesh.vertices, faces=mesh.faces)).seats) >= 1

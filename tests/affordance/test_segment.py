@@ -73,3 +73,26 @@ def test_sofa_against_a_wall_keeps_its_back(make_world, rng):
     sofa_seg = max(segments, key=lambda s: np.count_nonzero(s.point_indices < 30_000))
     assert sofa_seg.kind == "sofa"
     assert np.count_nonzero(sofa_seg.point_indices < 30_000) > 0.95 * np.count_nonzero(on_sofa[:, 2] > 0.05)
+
+
+def test_shelf_whose_upper_part_floats_stays_one_instance(make_world, rng):
+    """Side panels unseen between 0.75 and 0.85 m: the upper boards (up to 1.45 m) join the lower part."""
+
+    def box_points(lo, hi, n):
+        return rng.uniform(lo, hi, (n, 3))
+
+    lower = np.vstack([box_points((0.0, -0.45, 0.0), (0.35, -0.43, 0.75), 3000),
+                       box_points((0.0, 0.43, 0.0), (0.35, 0.45, 0.75), 3000),
+                       box_points((0.0, -0.43, 0.43), (0.35, 0.43, 0.45), 6000)])
+    upper = np.vstack([box_points((0.0, -0.45, 0.85), (0.35, -0.43, 1.45), 3000),
+                       box_points((0.0, 0.43, 0.85), (0.35, 0.45, 1.45), 3000),
+                       box_points((0.0, -0.43, 0.85), (0.35, 0.43, 0.87), 6000),
+                       box_points((0.0, -0.43, 1.23), (0.35, 0.43, 1.25), 6000)])
+    floor = np.column_stack([rng.uniform(-2, 2, (40_000, 2)), np.zeros(40_000)])
+    pts = np.vstack([lower, upper, floor]) + rng.normal(0.0, 0.003, (len(lower) + len(upper) + 40_000, 3))
+    segments, _, _ = segment_objects(make_world(pts))
+    n_shelf = len(lower) + len(upper)
+    shelf = max(segments, key=lambda s: np.count_nonzero(s.point_indices < n_shelf))
+    assert np.count_nonzero(shelf.point_indices < len(lower)) > 0.9 * len(lower)
+    held_upper = np.count_nonzero((shelf.point_indices >= len(lower)) & (shelf.point_indices < n_shelf))
+    assert held_upper > 0.9 * len(upper)
