@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,6 +16,10 @@ import numpy as np
 from scenesit.atomic import atomic_path, write_text
 from scenesit.conventions import SEAT_KINDS
 from scenesit.errors import InputError
+
+
+_NUMBER_LIST = re.compile(r"\[\s+([-+0-9.eE,\s]+?)\s+\]")
+"""A JSON list of numbers spread over lines by ``indent``."""
 
 
 def _vec(values, n: int, name: str) -> np.ndarray:
@@ -152,8 +157,9 @@ class SeatsDocument:
                 "objects": [o.to_json() for o in self.objects]}
 
     def dumps(self) -> str:
-        """The document as JSON text."""
-        return json.dumps(self.to_json(), indent=1)
+        """The document as JSON text, one line per vector (readable, still plain JSON)."""
+        text = json.dumps(self.to_json(), indent=1)
+        return _NUMBER_LIST.sub(lambda m: "[" + " ".join(m.group(1).split()) + "]", text)
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the document to ``path`` atomically."""
