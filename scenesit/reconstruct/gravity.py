@@ -83,6 +83,11 @@ def to_world(scan: Scan, *, up: str | None = None, units: str | None = None,
     heights = pts @ floor.normal + floor.offset
     height = float(np.percentile(heights, 99.5))
     scale = UNIT_SCALES[units] if units != "auto" else _guess_scale(height, params.typical_height)
+    if not _PLAUSIBLE_HEIGHT[0] <= height * scale <= _PLAUSIBLE_HEIGHT[1]:
+        guess = _guess_scale(height, params.typical_height)
+        name = next(k for k, v in UNIT_SCALES.items() if v == guess)
+        raise InputError(f"{scan.source}: the scene would stand {height * scale:.4g} m above its floor in "
+                         f"{units}: wrong units? (its height suggests --units {name})")
     rotation = _rotation_to_z(floor.normal)
     transform = np.eye(4)
     transform[:3, :3] = scale * rotation
@@ -196,6 +201,10 @@ def _floor_from_plane(pts: np.ndarray, model: np.ndarray, threshold: float,
     # floors are wider than the scene is tall; a wall taken for a floor is not (the room's depth)
     score = on.mean() * width / max(height, 1e-12)
     return _Floor(normal=normal, offset=offset, inliers=int(on.sum()), score=score)
+
+
+_PLAUSIBLE_HEIGHT = (0.2, 12.0)
+"""Metres: a scene lower or taller than this above its floor is in the wrong units."""
 
 
 def _guess_scale(height: float, typical: float) -> float:

@@ -72,6 +72,15 @@ def test_units_and_up_overrides(room_points):
         to_world(Scan(points_input), units="inch")
 
 
+def test_implausible_units_are_refused(room_points):
+    points_mm, _ = _input_frame(room_points[0], rotation_y_up(), 0.001)
+    with pytest.raises(InputError, match="wrong units.*--units mm"):
+        to_world(Scan(points_mm), units="m")  # a room thousands of metres tall
+    points_m, _ = _input_frame(room_points[0], rotation_y_up(), 1.0)
+    with pytest.raises(InputError, match="wrong units.*--units m"):
+        to_world(Scan(points_m), units="mm")  # a room a few millimetres tall
+
+
 def test_normals_rotate_with_the_points(room_points):
     points, _, normals = room_points
     points_input, _ = _input_frame(points, tilt(10.0), 1.0)
