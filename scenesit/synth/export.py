@@ -42,7 +42,8 @@ def write_scan_ply(path: str | os.PathLike, points: np.ndarray, colors: np.ndarr
 
 
 def make_room(seed: int, out: str | os.PathLike, *, n_points: int = 300_000) -> Path:
-    """Generate a room, scan it, and write ``out/scan.ply``, ``out/room.ply``, ``out/truth.json``.
+    """Generate a room, scan it, and write ``out/scan.ply``, ``out/room.ply``, ``out/truth.json``
+    and ``out/README.md`` (how it was made and what is in it).
 
     The folder is written whole or not at all (``atomic_dir``); an existing one is replaced.
     The scan uses ``np.random.default_rng(seed)`` after the room, so a seed gives the same files.
@@ -71,7 +72,24 @@ def make_room(seed: int, out: str | os.PathLike, *, n_points: int = 300_000) -> 
             write_scan_ply(tmp / "scan.ply", scan.points, scan.colors)
             room.mesh().export(tmp / "room.ply", file_type="ply", encoding="binary")
             room.truth("scan.ply", labels=scan.labels).save(tmp / "truth.json")
+            (tmp / "README.md").write_text(_readme(room, seed, n_points, out))
     except OSError as exc:
         raise InputError(f"cannot write the room folder {out}: {exc.strerror or exc}") from exc
     return out
 
+
+def _readme(room, seed: int, n_points: int, out: Path) -> str:
+    """The folder's README: the command that makes it again, and what the room holds."""
+    furniture = ", ".join(f"{p.id}: {p.kind} `{p.style}`" + (f" ({len(p.seats)} places)" if len(p.seats) > 1 else "")
+                          for p in room.pieces)
+    points = "" if n_points == 300_000 else f" --points {n_points}"
+    return "\n".join([
+        f"# {out.name}", "",
+        f"Made with `scenesit make-room --seed {seed}{points} --out {out}` (procedural room, simulated scan).", "",
+        f"- Room: {room.size[0]:.2f} m x {room.size[1]:.2f} m, walls {room.wall_height:.2f} m, no ceiling.",
+        f"- Furniture (by object id): {furniture}.",
+        f"- Seats: {len(room.seats)} (truth.json, seats JSON schema; input_to_world = identity).",
+        f"- scan.ply: {n_points:,} points, binary little-endian PLY, float32 xyz + uchar rgb, world frame "
+        "(Z up, floor z = 0, metres). Panoramic viewpoints 1.2-1.7 m high, one in front of each seating "
+        "object and the rest spread over the free floor, as a person walks around the furniture while scanning.",
+        "- room.ply: the clean room mesh with vertex colours.", ""])

@@ -14,13 +14,14 @@ def _cli(*args):
                           capture_output=True, text=True, timeout=120)
 
 
-def test_make_room_writes_three_files_deterministically(tmp_path):
+def test_make_room_writes_its_files_deterministically(tmp_path):
     import open3d as o3d
     import trimesh
 
     a = make_room(2, tmp_path / "a", n_points=20_000)
     make_room(2, tmp_path / "b", n_points=20_000)
-    assert sorted(p.name for p in a.iterdir()) == ["room.ply", "scan.ply", "truth.json"]
+    assert sorted(p.name for p in a.iterdir()) == ["README.md", "room.ply", "scan.ply", "truth.json"]
+    assert f"scenesit make-room --seed 2 --points 20000 --out {a}" in (a / "README.md").read_text()
     for name in ("scan.ply", "room.ply", "truth.json"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
     truth = SeatsDocument.load(a / "truth.json")

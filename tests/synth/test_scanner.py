@@ -111,3 +111,18 @@ def test_perturb_frame_round_trip(up, units, scan):
                                np.eye(3) if up == "z" else [[1, 0, 0], [0, 0, -1], [0, 1, 0]], atol=1e-12)
     with pytest.raises(ValueError, match="up"):
         perturb_frame(pts, np.random.default_rng(0), up="x")
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_viewpoint_stands_in_front_of_each_seating_object(seed):
+    # A person scanning a room walks around the furniture: every seat top is seen from its front.
+    room = generate_room(seed)
+    views = scan_room(room, np.random.default_rng(seed), n_points=5_000).viewpoints
+    seating = [p for p in room.pieces if p.seats]
+    assert 3 <= len(views) <= 6
+    for piece in seating[:len(views)]:
+        center = np.mean([s.center[:2] for s in piece.seats], axis=0)
+        forward = np.mean([s.forward[:2] for s in piece.seats], axis=0)
+        ahead = (views[:, :2] - center) @ (forward / np.linalg.norm(forward))
+        near = np.linalg.norm(views[:, :2] - center, axis=1) <= 2.0
+        assert np.any(near & (ahead > 0.5)), f"piece {piece.id} ({piece.kind}) has no viewpoint in front"
