@@ -48,10 +48,12 @@ def _scene(kind: str) -> tuple[mujoco.MjModel, mujoco.MjData, int]:
         spec, pose = floor_spec(), (0.0, 0.0, 0.0)
     else:
         hulls, center, yaw = _chair_hulls()
-        spec = build_scene_spec([SceneBody("object_0", "chair", hulls)], dynamic_furniture=kind != "seated")
+        spec = build_scene_spec([SceneBody("object_0", "chair", hulls, seating=True)], dynamic_furniture=kind != "seated")
         pose = sitting_qpos(center, yaw)
     (prefix,) = add_humanoids(spec, 1)
     model = spec.compile()
+    free_joints = int(np.sum(model.jnt_type == mujoco.mjtJoint.mjJNT_FREE))
+    assert free_joints == (2 if kind == "seated, free chair" else 1), f"{kind}: {free_joints} free joints"
     data = mujoco.MjData(model)
     idx = HumanoidIndex.from_model(model, prefix)
     set_pose(model, data, idx, pose)

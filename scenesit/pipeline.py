@@ -88,7 +88,7 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
         done()
         done = stage("visual mesh", None)
         # The room mesh is only drawn: coarser than reconstruct's defaults, and much faster.
-        room = mesh_scan(world, method="poisson", params=MeshParams(voxel=0.04, max_depth=8, target_faces=60_000))
+        room = mesh_scan(world, method="poisson", params=MeshParams(voxel=0.04, max_depth=8, target_faces=30_000))
         done()
         done = stage("assemble", None)
         bodies = [SceneBody(name=f"object_{seg.id}", kind=seg.kind, hulls=h, mass=furniture_mass(seg.kind, s.volume),

@@ -33,7 +33,8 @@ class TessellationParams:
     slices: int = 16  # segments around the axis of round geoms
     stacks: int = 8  # segments along a half circle
     infinite_plane: float = 30.0  # metres: half size used for a plane of size 0 (infinite)
-    max_mesh_faces: int = 60_000  # coloured meshes with more faces are decimated to this (CPU GL)
+    max_mesh_faces: int = 30_000  # coloured meshes with more faces are decimated to this (CPU GL: a
+    # room looks the same at 30k faces as at 60k and renders a third faster on llvmpipe)
 
 
 @dataclass
