@@ -36,6 +36,12 @@ def _parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
+def _add_frame_args(p: argparse.ArgumentParser) -> None:
+    """--up and --units: the input's frame, detected unless given."""
+    p.add_argument("--up", choices=("auto", "z", "y"), default="auto", help="the scan's up axis")
+    p.add_argument("--units", choices=("auto", "m", "cm", "mm"), default="auto", help="the scan's length unit")
+
+
 # --- verbs -------------------------------------------------------------------------------
 # Each verb: _add_<verb>(subparsers) builds its parser, _cmd_<verb>(args) runs it.
 
@@ -65,8 +71,7 @@ def _add_reconstruct(sub) -> None:
     p.add_argument("--out", required=True, help="output mesh (.ply)")
     p.add_argument("--method", choices=("poisson", "bpa"), default="poisson",
                    help="screened Poisson (default) or ball pivoting")
-    p.add_argument("--up", choices=("auto", "z", "y"), default="auto", help="the scan's up axis")
-    p.add_argument("--units", choices=("auto", "m", "cm", "mm"), default="auto", help="the scan's length unit")
+    _add_frame_args(p)
     p.add_argument("--target-faces", type=int, default=200_000, help="decimate to at most N faces (0: never)")
     p.add_argument("--json", action="store_true", help="print a JSON summary (faces, input_to_world)")
     p.set_defaults(func=_cmd_reconstruct)
@@ -96,8 +101,7 @@ def _add_detect_seats(sub) -> None:
     p = sub.add_parser("detect-seats", help="find every place a person can sit")
     p.add_argument("scan", help="scan or mesh file")
     p.add_argument("--json", action="store_true", help="print the seats JSON document")
-    p.add_argument("--up", choices=("auto", "z", "y"), default="auto", help="the scan's up axis")
-    p.add_argument("--units", choices=("auto", "m", "cm", "mm"), default="auto", help="the scan's length unit")
+    _add_frame_args(p)
     p.set_defaults(func=_cmd_detect_seats)
 
 
@@ -107,8 +111,7 @@ def _cmd_detect_seats(args: argparse.Namespace) -> int:
     from scenesit.affordance import detect, seats_document, seats_table
     from scenesit.reconstruct import prepare
 
-    world = prepare(args.scan, up=None if args.up == "auto" else args.up,
-                    units=None if args.units == "auto" else args.units)
+    world = prepare(args.scan, up=args.up, units=args.units)
     doc = seats_document(detect(world), args.scan)
     if args.json:
         print(doc.dumps())
@@ -125,8 +128,7 @@ def _add_build_scene(sub) -> None:
     p.add_argument("--out", required=True, help="output folder (scene.xml, meshes/, seats.json, manifest.json)")
     p.add_argument("--dynamic-furniture", action="store_true",
                    help="seating objects become free bodies (mass from volume); default: static")
-    p.add_argument("--up", choices=("auto", "z", "y"), default="auto", help="the scan's up axis")
-    p.add_argument("--units", choices=("auto", "m", "cm", "mm"), default="auto", help="the scan's length unit")
+    _add_frame_args(p)
     p.set_defaults(func=_cmd_build_scene)
 
 
