@@ -49,6 +49,13 @@ def apply_transform(points: np.ndarray, transform: np.ndarray) -> np.ndarray:
     return points @ transform[:3, :3].T + transform[:3, 3]
 
 
+def yaw_quat(yaw: np.ndarray | float) -> np.ndarray:
+    """(..., 4) float64 wxyz quaternion of a rotation about +Z by ``yaw`` radians."""
+    yaw = np.asarray(yaw, dtype=np.float64)
+    zero = np.zeros_like(yaw)
+    return np.stack([np.cos(yaw / 2), zero, zero, np.sin(yaw / 2)], axis=-1)
+
+
 def yaw_rotation(yaw: float) -> np.ndarray:
     """(3, 3) float64 rotation about +Z by ``yaw`` radians."""
     c, s = np.cos(yaw), np.sin(yaw)

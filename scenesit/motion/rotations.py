@@ -7,6 +7,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from scenesit.conventions import yaw_quat  # noqa: F401  (part of this module's toolkit)
+
 _AXES = "xyz"
 
 
@@ -38,13 +40,6 @@ def mat_to_quat(m: np.ndarray) -> np.ndarray:
     q = Rotation.from_matrix(m.reshape(-1, 3, 3)).as_quat()[:, [3, 0, 1, 2]]
     q *= np.where(q[:, :1] < 0, -1.0, 1.0)
     return q.reshape(m.shape[:-2] + (4,))
-
-
-def yaw_quat(yaw: np.ndarray | float) -> np.ndarray:
-    """(..., 4) wxyz rotation about +Z by ``yaw`` radians."""
-    yaw = np.asarray(yaw, dtype=np.float64)
-    zero = np.zeros_like(yaw)
-    return np.stack([np.cos(yaw / 2), zero, zero, np.sin(yaw / 2)], axis=-1)
 
 
 def heading(q: np.ndarray) -> np.ndarray:

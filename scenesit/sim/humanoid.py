@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from scenesit import conventions
+from scenesit.conventions import yaw_quat
 from scenesit.sim import humanoid_constants as hc
 
 QPOS_SIZE = 7 + hc.N_JOINTS
@@ -178,11 +179,6 @@ def floor_spec() -> mujoco.MjSpec:
     return spec
 
 
-def _yaw_quat(yaw: float) -> np.ndarray:
-    """(4,) float64 wxyz quaternion of a rotation by ``yaw`` radians about +Z."""
-    return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
-
-
 def add_humanoids(spec: mujoco.MjSpec, n: int = 1, *, prefix: str = "h{}_",
                   poses: Sequence[tuple[float, float, float]] | None = None) -> list[str]:
     """Attach ``n`` humanoids into a scene spec, each standing on the floor.
@@ -209,7 +205,7 @@ def add_humanoids(spec: mujoco.MjSpec, n: int = 1, *, prefix: str = "h{}_",
         raise ValueError(f"`prefix` should give distinct names, e.g. 'h{{}}_': got {prefix!r}")
     for name, (x, y, yaw) in zip(prefixes, poses):
         # qpos0 of the free joint is the frame's pose: straight legs with the soles on the floor.
-        frame = spec.worldbody.add_frame(pos=[x, y, _ZERO_POSE_PELVIS_HEIGHT], quat=list(_yaw_quat(yaw)))
+        frame = spec.worldbody.add_frame(pos=[x, y, _ZERO_POSE_PELVIS_HEIGHT], quat=list(yaw_quat(yaw)))
         spec.attach(humanoid_spec(), prefix=name, frame=frame)
     return prefixes
 
@@ -293,7 +289,7 @@ def root_qpos(x: float, y: float, yaw: float, z: float = hc.STANDING_PELVIS_HEIG
 
     The default height stands the soles on the floor, ``REST_DEPTH`` into it.
     """
-    return np.concatenate([[x, y, z], _yaw_quat(yaw)])
+    return np.concatenate([[x, y, z], yaw_quat(yaw)])
 
 
 def standing_qpos(x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> np.ndarray:

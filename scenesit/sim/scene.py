@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 import trimesh
 
-from scenesit.conventions import CONTACT_DYNAMIC, CONTACT_NONE, CONTACT_WORLD, SIM_DT
+from scenesit.conventions import CONTACT_DYNAMIC, CONTACT_NONE, CONTACT_WORLD, SIM_DT, yaw_quat
 from scenesit.errors import InputError
 from scenesit.sim.walls import Wall
 
@@ -98,7 +98,7 @@ def build_scene_spec(bodies: Sequence[SceneBody], *, room_visual: str | Path | N
     _add_floor(spec, walls, floor_rgb)
     for k, wall in enumerate(walls):
         geom = spec.worldbody.add_geom(name=f"wall_{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                                       size=wall.half_size, pos=wall.center, quat=_yaw_quat(wall.yaw),
+                                       size=wall.half_size, pos=wall.center, quat=yaw_quat(wall.yaw),
                                        rgba=[0.85, 0.83, 0.80, 1.0])
         geom.contype, geom.conaffinity = CONTACT_WORLD
     for body in bodies:
@@ -202,8 +202,3 @@ def _volume(points: np.ndarray) -> float:
         return float(ConvexHull(points).volume) if len(points) >= 4 else 0.0
     except QhullError:
         return 0.0
-
-
-def _yaw_quat(yaw: float) -> list[float]:
-    """(w, x, y, z) quaternion of a rotation about +Z by ``yaw`` radians."""
-    return [float(np.cos(yaw / 2)), 0.0, 0.0, float(np.sin(yaw / 2))]
