@@ -1,9 +1,9 @@
 """Where a dropped pelvis-like capsule comes to rest on each detected seat of the default room.
 
 The scene is what ``scenesit build-scene scenes/default/scan.ply`` makes (300k points). For
-each detected seat a capsule (radius 8 cm, lying across the seat, 25 kg, rolling friction) is
-dropped from 30 cm above the seat center; after 2 s of physics its bottom's height is compared
-with the seat height. ``tests/test_pipeline.py`` asserts the same within 3 cm on a 100k-point
+each detected seat ``scenesit.sim.seat_probe.drop_on_seats`` drops a capsule (radius 8 cm,
+lying across the seat, 25 kg, rolling friction) from 30 cm above the seat center; after 2 s of
+physics its bottom's height is compared with the seat height. ``tests/test_pipeline.py`` asserts the same within 3 cm on a 100k-point
 subsample; this reports the numbers.
 
     .venv/bin/python -m benchmarks.bench_seat_drop
@@ -13,12 +13,11 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
-from scenesit.conventions import CONTACT_HUMAN
 from scenesit.pipeline import build_scene
 from scenesit.sim import load_scene
+from scenesit.sim.seat_probe import drop_on_seats
 
 _SCAN = Path(__file__).resolve().parents[1] / "scenes" / "default" / "scan.ply"
 _RADIUS = 0.08  # metres
@@ -28,27 +27,13 @@ def main() -> str:
     """Measure and return the markdown section."""
     with tempfile.TemporaryDirectory() as tmp:
         spec, seats = load_scene(build_scene(_SCAN, Path(tmp) / "scene"))
-        for seat in seats.seats:
-            half = float(np.clip(seat.size[0] / 2 - 0.05 - _RADIUS, 0.01, 0.12))
-            side = np.cross([0.0, 0.0, 1.0], seat.forward)
-            body = spec.worldbody.add_body(name=f"probe_{seat.id}", pos=seat.center + [0, 0, _RADIUS + 0.3])
-            body.add_freejoint()
-            geom = body.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[_RADIUS, 0.12, 0], mass=25.0,
-                                 fromto=np.r_[-half * side, half * side])
-            geom.contype, geom.conaffinity = CONTACT_HUMAN
-            geom.condim, geom.friction = 6, [1.0, 0.02, 0.02]
-        model = spec.compile()
-        data = mujoco.MjData(model)
-        mujoco.mj_step(model, data, nstep=int(2.0 / model.opt.timestep))
+        rest = drop_on_seats(spec, seats.seats, radius=_RADIUS)
     rows = ["| seat | kind | seat height (m) | capsule bottom at rest (m) | difference (cm) | off-center (cm) |",
             "|---|---|---|---|---|---|"]
-    diffs = []
-    for seat in seats.seats:
-        pos = data.body(f"probe_{seat.id}").xpos
-        diff = pos[2] - _RADIUS - seat.height
-        diffs.append(diff)
-        rows.append(f"| {seat.id} | {seat.kind} | {seat.height:.3f} | {pos[2] - _RADIUS:.3f} | {100 * diff:+.1f} | "
-                    f"{100 * np.linalg.norm(pos[:2] - seat.center[:2]):.1f} |")
+    diffs = rest.bottom - np.array([seat.height for seat in seats.seats])
+    for seat, bottom, xy, diff in zip(seats.seats, rest.bottom, rest.xy, diffs):
+        rows.append(f"| {seat.id} | {seat.kind} | {seat.height:.3f} | {bottom:.3f} | {100 * diff:+.1f} | "
+                    f"{100 * np.linalg.norm(xy - seat.center[:2]):.1f} |")
     return "\n".join([
         "## A capsule dropped on every detected seat (default room)", "",
         "Command: `.venv/bin/python -m benchmarks.bench_seat_drop`. Capsule radius 8 cm across the seat, "

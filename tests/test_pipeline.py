@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from scenesit.conventions import CONTACT_HUMAN
 from scenesit.sim.scene_io import load_scene
+from scenesit.sim.seat_probe import drop_on_seats
 
 _ROOT = Path(__file__).resolve().parents[1]
 _DEFAULT_SCAN = _ROOT / "scenes" / "default" / "scan.ply"
@@ -70,27 +70,9 @@ def test_capsule_rests_on_every_detected_seat(built):
     out, _ = built
     spec, seats = load_scene(out)
     assert seats.seats
-    radius = 0.08
-    for seat in seats.seats:
-        # A pelvis-like capsule across the seat, 10 cm narrower than the detected width (the
-        # collision solid's armrests stand up to a cell wider than the scan's), dropped from
-        # above the armrests.
-        half = float(np.clip(seat.size[0] / 2 - 0.05 - radius, 0.01, 0.12))
-        body = spec.worldbody.add_body(name=f"probe_{seat.id}", pos=seat.center + [0, 0, radius + 0.3])
-        body.add_freejoint()
-        side = np.cross([0.0, 0.0, 1.0], seat.forward)
-        geom = body.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[radius, 0.12, 0], mass=25.0,
-                             fromto=np.r_[-half * side, half * side])
-        geom.contype, geom.conaffinity = CONTACT_HUMAN
-        # A pelvis does not roll: rolling friction keeps the lying capsule from rolling off a
-        # seat whose reconstructed top slopes by a degree or two.
-        geom.condim, geom.friction = 6, [1.0, 0.02, 0.02]
-    model = spec.compile()
-    data = mujoco.MjData(model)
-    mujoco.mj_step(model, data, nstep=int(2.0 / model.opt.timestep))
-    assert not any(w.number for w in data.warning)
-    for seat in seats.seats:
-        bottom = data.body(f"probe_{seat.id}").xpos[2] - radius
+    rest = drop_on_seats(spec, seats.seats)
+    assert rest.warnings == 0
+    for seat, bottom in zip(seats.seats, rest.bottom):
         assert bottom == pytest.approx(seat.height, abs=0.03), f"seat {seat.id} ({seat.kind})"
 
 
