@@ -81,3 +81,21 @@ CONTACT_DYNAMIC = (1, 1)
 """(contype, conaffinity) of free-body (dynamic) furniture."""
 CONTACT_NONE = (0, 0)
 """(contype, conaffinity) of visual-only geoms."""
+MAX_COLLIDING_HUMANS = 29
+"""Most humanoids that ``human_contact(k)`` can make touch each other (contact bits 2..30)."""
+
+
+def human_contact(k: int) -> tuple[int, int]:
+    """(contype, conaffinity) of humanoid ``k``'s geoms when humanoids collide with each other.
+
+    Humanoid k owns contact bit k + 2 (its contype) and listens to bit 0 (the world, dynamic
+    furniture) and every other humanoid's bit (its conaffinity), so it touches the world and every
+    other humanoid but never itself.
+
+    Raises:
+        ValueError: ``k`` outside 0..MAX_COLLIDING_HUMANS - 1.
+    """
+    if not 0 <= k < MAX_COLLIDING_HUMANS:
+        raise ValueError(f"`k` should be in 0..{MAX_COLLIDING_HUMANS - 1} (contact bits 2..30): got {k}")
+    humans = sum(1 << (j + 2) for j in range(MAX_COLLIDING_HUMANS))
+    return 1 << (k + 2), 1 | (humans & ~(1 << (k + 2)))

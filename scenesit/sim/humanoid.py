@@ -7,9 +7,10 @@
 - ``standing_qpos()`` / ``sitting_qpos()`` / ``root_qpos()`` / ``set_pose()``: poses of one humanoid.
 
 Contacts: every humanoid geom has ``conventions.CONTACT_HUMAN``, so it touches the world and dynamic
-furniture and never itself or another humanoid. The feet are boxes (flat, stable support); the
-pelvis capsule ``pelvis_geom`` is the lowest point of a seated body, and its contact with a seat
-defines a successful sit.
+furniture and never itself or another humanoid; ``add_humanoids(..., collide=True)`` gives humanoid k
+the bits of ``conventions.human_contact(k)`` instead, so people touch each other but not themselves.
+The feet are boxes (flat, stable support); the pelvis capsule ``pelvis_geom`` is the lowest point
+of a seated body, and its contact with a seat defines a successful sit.
 """
 from __future__ import annotations
 
@@ -180,7 +181,8 @@ def floor_spec() -> mujoco.MjSpec:
 
 
 def add_humanoids(spec: mujoco.MjSpec, n: int = 1, *, prefix: str = "h{}_",
-                  poses: Sequence[tuple[float, float, float]] | None = None) -> list[str]:
+                  poses: Sequence[tuple[float, float, float]] | None = None,
+                  collide: bool = False) -> list[str]:
     """Attach ``n`` humanoids into a scene spec, each standing on the floor.
 
     Args:
@@ -189,12 +191,15 @@ def add_humanoids(spec: mujoco.MjSpec, n: int = 1, *, prefix: str = "h{}_",
         prefix: name prefix pattern, formatted with the humanoid's index (0..n-1).
         poses: n (x, y, yaw) root placements, world frame, metres and radians; default: in a row
             along world y, 1 m apart, facing +X.
+        collide: humanoids of this call touch each other (never themselves), with the contact bits
+            of ``conventions.human_contact``; default: they pass through each other (and the
+            physics stays as fast as with one). At most ``conventions.MAX_COLLIDING_HUMANS``.
 
     Returns:
         The n prefixes, e.g. ``["h0_", "h1_"]``; pass one to ``HumanoidIndex.from_model``.
 
     Raises:
-        ValueError: ``poses`` does not hold n entries, or a prefix repeats.
+        ValueError: ``poses`` does not hold n entries, a prefix repeats, or too many colliding humanoids.
     """
     if poses is None:
         poses = [(0.0, float(i), 0.0) for i in range(n)]
@@ -203,10 +208,16 @@ def add_humanoids(spec: mujoco.MjSpec, n: int = 1, *, prefix: str = "h{}_",
     prefixes = [prefix.format(i) for i in range(n)]
     if len(set(prefixes)) != n:
         raise ValueError(f"`prefix` should give distinct names, e.g. 'h{{}}_': got {prefix!r}")
-    for name, (x, y, yaw) in zip(prefixes, poses):
+    if collide and n > conventions.MAX_COLLIDING_HUMANS:
+        raise ValueError(f"`n` should be at most {conventions.MAX_COLLIDING_HUMANS} with collide=True: got {n}")
+    for k, (name, (x, y, yaw)) in enumerate(zip(prefixes, poses)):
         # qpos0 of the free joint is the frame's pose: straight legs with the soles on the floor.
         frame = spec.worldbody.add_frame(pos=[x, y, _ZERO_POSE_PELVIS_HEIGHT], quat=list(yaw_quat(yaw)))
-        spec.attach(humanoid_spec(), prefix=name, frame=frame)
+        person = humanoid_spec()
+        if collide:
+            for geom in person.geoms:
+                geom.contype, geom.conaffinity = conventions.human_contact(k)
+        spec.attach(person, prefix=name, frame=frame)
     return prefixes
 
 
