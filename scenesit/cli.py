@@ -42,6 +42,32 @@ def _add_frame_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--units", choices=("auto", "m", "cm", "mm"), default="auto", help="the scan's length unit")
 
 
+def _add_input_args(p: argparse.ArgumentParser) -> None:
+    """--allow-partial and the RGB-D frame flags (SCAN is then the colour image)."""
+    p.add_argument("--allow-partial", action="store_true",
+                   help="read what a truncated file holds (a warning) instead of failing")
+    p.add_argument("--depth", help="depth image (16-bit PNG, NYU .pgm): SCAN is then its colour image")
+    p.add_argument("--intrinsics", help="with --depth: fx,fy,cx,cy in pixels, e.g. 525,525,319.5,239.5")
+    p.add_argument("--depth-scale", type=float, default=1000.0,
+                   help="with --depth: depth units per metre (1000: mm, as RealSense/Kinect; TUM 5000)")
+    p.add_argument("--depth-trunc", type=float, default=8.0, help="with --depth: ignore depth beyond this (m)")
+
+
+def _input_kwargs(args: argparse.Namespace) -> dict:
+    """{allow_partial, rgbd} for ``prepare``/``reconstruct``/``build_scene`` from _add_input_args' flags."""
+    from scenesit.reconstruct import Intrinsics, RGBDInput
+
+    if args.depth is None:
+        if args.intrinsics is not None:
+            raise ScenesitError("--intrinsics goes with --depth D.png (an RGB-D frame)")
+        return {"allow_partial": args.allow_partial}
+    if args.intrinsics is None:
+        raise ScenesitError("--depth needs --intrinsics fx,fy,cx,cy (pixels) of the camera")
+    rgbd = RGBDInput(depth=args.depth, intrinsics=Intrinsics.parse(args.intrinsics),
+                     depth_scale=args.depth_scale, depth_trunc=args.depth_trunc)
+    return {"allow_partial": args.allow_partial, "rgbd": rgbd}
+
+
 # --- verbs -------------------------------------------------------------------------------
 # Each verb: _add_<verb>(subparsers) builds its parser, _cmd_<verb>(args) runs it.
 
@@ -72,6 +98,7 @@ def _add_reconstruct(sub) -> None:
     p.add_argument("--method", choices=("poisson", "bpa"), default="poisson",
                    help="screened Poisson (default) or ball pivoting")
     _add_frame_args(p)
+    _add_input_args(p)
     p.add_argument("--target-faces", type=int, default=200_000, help="decimate to at most N faces (0: never)")
     p.add_argument("--json", action="store_true", help="print a JSON summary (faces, input_to_world)")
     p.set_defaults(func=_cmd_reconstruct)
@@ -87,7 +114,8 @@ def _cmd_reconstruct(args: argparse.Namespace) -> int:
         raise ScenesitError(f"--target-faces should be >= 0: got {args.target_faces}")
     start = time.perf_counter()
     mesh = reconstruct(args.scan, args.out, method=args.method, up=args.up, units=args.units,
-                       params=MeshParams(target_faces=args.target_faces), progress=not args.json)
+                       params=MeshParams(target_faces=args.target_faces), progress=not args.json,
+                       **_input_kwargs(args))
     summary = {"input": args.scan, "out": args.out, "vertices": len(mesh.vertices), "faces": len(mesh.faces),
                "input_to_world": mesh.input_to_world.tolist(), "wall_s": round(time.perf_counter() - start, 2)}
     if args.json:
@@ -102,6 +130,7 @@ def _add_detect_seats(sub) -> None:
     p.add_argument("scan", help="scan or mesh file")
     p.add_argument("--json", action="store_true", help="print the seats JSON document")
     _add_frame_args(p)
+    _add_input_args(p)
     p.set_defaults(func=_cmd_detect_seats)
 
 
@@ -111,7 +140,7 @@ def _cmd_detect_seats(args: argparse.Namespace) -> int:
     from scenesit.affordance import detect, seats_document, seats_table
     from scenesit.reconstruct import prepare
 
-    world = prepare(args.scan, up=args.up, units=args.units)
+    world = prepare(args.scan, up=args.up, units=args.units, **_input_kwargs(args))
     doc = seats_document(detect(world), args.scan)
     if args.json:
         print(doc.dumps())
@@ -129,6 +158,7 @@ def _add_build_scene(sub) -> None:
     p.add_argument("--dynamic-furniture", action="store_true",
                    help="seating objects become free bodies (mass from volume); default: static")
     _add_frame_args(p)
+    _add_input_args(p)
     p.set_defaults(func=_cmd_build_scene)
 
 
@@ -141,7 +171,7 @@ def _cmd_build_scene(args: argparse.Namespace) -> int:
         print(f"scenesit build-scene: note: {text}", file=sys.stderr)
 
     out = build_scene(args.scan, args.out, dynamic_furniture=args.dynamic_furniture, up=args.up,
-                      units=args.units, progress=True, note=note)
+                      units=args.units, progress=True, note=note, **_input_kwargs(args))
     manifest = json.loads((out / "manifest.json").read_text())
     hulls = sum(o["hulls"] for o in manifest["objects"])
     print(f"{out / 'scene.xml'}: {len(manifest['objects'])} objects ({hulls} hulls), {manifest['seats']} seats, "
@@ -208,8 +238,128 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_train(sub) -> None:
+    from scenesit.control.curriculum import STAGES
+    p = sub.add_parser("train", help="train a subtask controller with PPO (resumable), or every stage in order")
+    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit", "subtasks"),
+                   help="the subtask, or 'subtasks' for the whole staged curriculum (training/<stage>/)")
+    p.add_argument("--out", help="run folder (default training/<subtask>; the curriculum: its root folder)")
+    p.add_argument("--resume", action="store_true", help="continue from the run folder's checkpoint")
+    p.add_argument("--samples", type=int, default=2_000_000, help="total environment samples to train to")
+    p.add_argument("--stage", type=int, choices=(1, 2), default=1,
+                   help="walk: 1 imitates the clip's velocity, 2 walks toward targets")
+    p.add_argument("--init-from", help="start from these weights (a policy.pt): fine-tuning")
+    p.add_argument("--start-bank", help="npz of start states (end states of the preceding subtask)")
+    p.add_argument("--only", nargs="*", default=(), choices=[s.run for s in STAGES], metavar="STAGE",
+                   help="with 'subtasks': train only these stages")
+    p.add_argument("--envs", type=int, default=64, help="parallel worlds")
+    p.add_argument("--threads", type=int, default=1, help="physics stepping threads (cores)")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=_cmd_train)
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    if args.envs <= 0 or args.threads <= 0 or args.samples <= 0:
+        raise ScenesitError("--envs, --threads and --samples should be positive")
+    if args.subtask == "subtasks":
+        from scenesit.control.curriculum import run_curriculum
+        run_curriculum(args.out or "training", only=tuple(args.only), threads=args.threads, n_envs=args.envs)
+        return 0
+    from pathlib import Path
+
+    from scenesit.control.ppo import Args, train
+    for path in (args.init_from, args.start_bank):
+        if path is not None and not Path(path).is_file():
+            raise ScenesitError(f"file not found: {path}")
+    overrides: dict = {"extra": {"stage": args.stage}} if args.subtask == "walk" else {}
+    if args.start_bank:
+        overrides["start_bank"] = args.start_bank
+    out = train(Args(task=args.subtask, out=args.out or f"training/{args.subtask}", samples=args.samples,
+                     resume=args.resume, init_from=args.init_from, task_overrides=overrides, n_envs=args.envs,
+                     threads=args.threads, seed=args.seed))
+    print(f"trained {args.subtask}: {out}/policy.pt (log {out}/log.csv, curve {out}/curve.png)")
+    return 0
+
+
+def _add_evaluate_subtask(sub) -> None:
+    p = sub.add_parser("evaluate-subtask", help="success rate of a shipped subtask policy (paper Table 2)")
+    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit"))
+    p.add_argument("--from-subtask", help="start from end states of this preceding subtask")
+    p.add_argument("--chair", help="sit: a chair mesh (.obj/.ply/.glb, metres) instead of procedural chairs")
+    p.add_argument("--chairs", choices=("train", "heldout"), default="train", help="sit: procedural chair styles")
+    p.add_argument("--mode", choices=("target", "endurance"), default="target",
+                   help="walk: reach a target 3-5 m away, or walk 30 s without a fall")
+    p.add_argument("--policy", help="a policy.pt to evaluate instead of the shipped one")
+    p.add_argument("--trials", type=int, default=200)
+    p.add_argument("--seed", type=int, default=1000)
+    p.add_argument("--threads", type=int, default=2, help="stepping threads (cores)")
+    p.add_argument("--json", action="store_true", help="print the JSON report")
+    p.set_defaults(func=_cmd_evaluate_subtask)
+
+
+def _cmd_evaluate_subtask(args: argparse.Namespace) -> int:
+    import json
+
+    from scenesit.control.evaluate_subtask import evaluate_subtask
+    from scenesit.control.policy import load_net
+    if args.trials <= 0 or args.threads <= 0:
+        raise ScenesitError("--trials and --threads should be positive")
+    net = load_net(args.policy) if args.policy else None
+    report = evaluate_subtask(args.subtask, trials=args.trials, seed=args.seed, from_subtask=args.from_subtask,
+                              net=net, chairs=args.chairs, chair_mesh=args.chair, mode=args.mode,
+                              threads=args.threads, progress=sys.stderr.isatty() and not args.json)
+    if args.json:
+        print(json.dumps(report.to_json()))
+    else:
+        print(f"{args.subtask}: success {100 * report.success_rate:.1f} % of {report.trials} trials "
+              f"({report.falls} falls, mean rp {report.mean_rp:.3f}, {report.wall_s:.0f} s)")
+    return 0
+
+
+def _add_populate_room(sub) -> None:
+    p = sub.add_parser("populate-room", help="fill a room with people who walk to its seats and sit down")
+    p.add_argument("room", nargs="?", help="scan, mesh or scene folder (default: the bundled default room)")
+    p.add_argument("--out", required=True, help="output folder (report.json, report.html, video.mp4, ...)")
+    p.add_argument("--humans", type=int, help="number of people (default: one per seat)")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the start points")
+    p.add_argument("--no-video", action="store_true", help="skip the video and its stills")
+    p.add_argument("--force", action="store_true", help="replace an existing output folder")
+    p.add_argument("--cap-humans", action="store_true", help="more people than seats: cap to the seats")
+    p.add_argument("--controller", default="hold-pose",
+                   help="person controller (hold-pose: scripted baseline that stands still)")
+    p.add_argument("--duration", type=float, default=20.0, help="simulated seconds at most (default 20)")
+    _add_frame_args(p)
+    p.add_argument("--json", action="store_true", help="print report.json")
+    p.set_defaults(func=_cmd_populate_room)
+
+
+def _cmd_populate_room(args: argparse.Namespace) -> int:
+    import json
+
+    from scenesit.errors import NoSeatsError
+    from scenesit.pipeline import populate_room
+
+    def note(text: str) -> None:
+        print(f"scenesit populate-room: note: {text}", file=sys.stderr)
+
+    report = populate_room(args.room, args.out, humans=args.humans, seed=args.seed, video=not args.no_video,
+                           force=args.force, cap_humans=args.cap_humans, controller=args.controller,
+                           duration_s=args.duration, up=args.up, units=args.units,
+                           progress=sys.stderr.isatty() and not args.json, note=note)
+    if not report.ok:
+        raise NoSeatsError(f"no seats found in {args.room or 'the default room'}: nobody to seat "
+                           f"(report at {report.out / 'report.json'})")
+    if args.json:
+        print(json.dumps(report.to_json()))
+    else:
+        print(f"{report.out}: {report.seated} of {len(report.people)} people seated ({report.seats_found} seats, "
+              f"controller {report.controller}, {report.duration_s:.1f} s simulated); "
+              f"{report.out / 'report.html'}")
+    return 0
+
+
 _VERBS = (_add_make_room, _add_reconstruct, _add_detect_seats, _add_build_scene,
-          _add_play_clip, _add_render)
+          _add_play_clip, _add_render, _add_train, _add_evaluate_subtask, _add_populate_room)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -229,9 +379,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _notes_to_stderr(verb: str) -> None:
+    """Library warnings (a dropped outlier, a partial file) as 'scenesit VERB: note: ...' lines."""
+    import logging
+
+    log = logging.getLogger("scenesit")
+    if not log.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter(f"scenesit {verb}: note: %(message)s"))
+        handler.setLevel(logging.WARNING)
+        log.addHandler(handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``scenesit`` console script; returns the exit status."""
     args = build_parser().parse_args(argv)
+    _notes_to_stderr(args.verb)
     try:
         return int(args.func(args) or 0)
     except ScenesitError as exc:

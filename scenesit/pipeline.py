@@ -4,6 +4,11 @@
 ``manifest.json``): prepare -> detect seats and objects -> a watertight solid per object
 from its points -> convex hulls (cached, two processes) -> walls -> visual room mesh
 (Poisson) -> MjSpec -> written atomically.
+
+``populate_room``: a room (scan, mesh or scene folder) -> ``DIR/`` with people who walk to
+the seats and sit: build-scene -> plan (free-space grid, start points, seat assignment, paths)
+-> simulate (one controller per person, all in one MuJoCo scene) -> run files and BVH ->
+video -> plot, report.html, report.json; the folder appears whole or not at all.
 """
 from __future__ import annotations
 
@@ -14,11 +19,14 @@ import tempfile
 import time
 from dataclasses import asdict
 from pathlib import Path
-from typing import Callable, Iterator
+from typing import TYPE_CHECKING, Callable, Iterator
 
 import numpy as np
 
 from scenesit.errors import InputError
+
+if TYPE_CHECKING:
+    from scenesit.reconstruct import RGBDInput
 
 _Stage = Callable[[str, int | None], Callable[[], None]]
 
@@ -26,7 +34,8 @@ _Stage = Callable[[str, int | None], Callable[[], None]]
 def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dynamic_furniture: bool = False,
                 up: str | None = None, units: str | None = None, voxel: float = 0.02,
                 progress: bool = False, cache_dir: str | os.PathLike | None = None,
-                note: Callable[[str], None] | None = None) -> Path:
+                note: Callable[[str], None] | None = None, allow_partial: bool = False,
+                rgbd: RGBDInput | None = None) -> Path:
     """Build a MuJoCo scene folder from a room scan or mesh.
 
     Args:
@@ -39,6 +48,8 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
         progress: show a rich progress display on stderr.
         cache_dir: convex decomposition cache (None: ``decompose.default_cache_dir()``).
         note: called with remarks for the user (no seats found, an object left out).
+        allow_partial: read what a truncated file holds (with a warning) instead of failing.
+        rgbd: ``reconstruct.RGBDInput``: ``input_path`` is the colour image of an RGB-D frame.
 
     Returns:
         The scene folder.
@@ -61,7 +72,7 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
     timings: dict[str, float] = {}
     with _stages(progress, timings) as stage:
         done = stage("prepare", None)
-        world = prepare(input_path, up=up, units=units)
+        world = prepare(input_path, up=up, units=units, allow_partial=allow_partial, rgbd=rgbd)
         done()
         done = stage("detect", None)
         detection = detect(world)
@@ -139,15 +150,16 @@ def _manifest(input_path: Path, world, detection, segments, solids, bodies, n_wa
 
 
 @contextlib.contextmanager
-def _stages(show: bool, timings: dict[str, float]) -> Iterator[_Stage]:
+def _stages(show: bool, timings: dict[str, float], verb: str = "build-scene") -> Iterator[_Stage]:
     """``stage(name, total)`` starts a stage and returns ``done``: ``done(advance=True)`` counts
-    one item, ``done()`` ends the stage and records its wall time (seconds) in ``timings``."""
+    one item, ``done()`` ends the stage and records its wall time (seconds) in ``timings``.
+    ``verb`` labels the progress bar."""
     bar = task = None
     if show:
         from rich.console import Console
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
-        bar = Progress(SpinnerColumn(), TextColumn("build-scene: {task.description}"), BarColumn(),
+        bar = Progress(SpinnerColumn(), TextColumn(f"{verb}: {{task.description}}"), BarColumn(),
                        MofNCompleteColumn(), TimeElapsedColumn(), console=Console(stderr=True), transient=True)
         bar.start()
 
@@ -194,3 +206,214 @@ def _floor_colour(world, floor_idx: np.ndarray) -> np.ndarray | None:
     if world.colors is None or len(floor_idx) == 0:
         return None
     return np.median(world.colors[floor_idx], axis=0)
+
+
+DEFAULT_ROOM = Path(__file__).resolve().parents[1] / "scenes" / "default" / "scan.ply"
+"""The bundled default room (``populate-room`` without ROOM)."""
+SEATING_NOTE = ("controller 'hold-pose' is the scripted baseline: it holds the standing pose, so people stay "
+                "where they spawn and nobody sits; seating comes with the learned controller (scenesit.control)")
+
+
+def populate_room(room: str | os.PathLike | None = None, out: str | os.PathLike = "runs/populate", *,
+                  humans: int | None = None, seed: int = 0, video: bool = True, force: bool = False,
+                  cap_humans: bool = False, controller: str = "hold-pose", duration_s: float = 20.0,
+                  size: tuple[int, int] = (640, 480), fps: float = 30.0, up: str | None = None,
+                  units: str | None = None, progress: bool = False, cache_dir: str | os.PathLike | None = None,
+                  note: Callable[[str], None] | None = None):
+    """Fill a room with people who walk to its seats and sit down; write ``out/``.
+
+    Args:
+        room: a scan or mesh (anything ``build_scene`` reads) or a scene folder from
+            ``build-scene``; None: the bundled default room (``DEFAULT_ROOM``).
+        out: the output folder (DESIGN.md "Output folders"); written whole or not at all.
+        humans: number of people (None: one per seat).
+        seed: random seed of the start points.
+        video: render ``video.mp4`` and its stills.
+        force: replace an existing ``out``.
+        cap_humans: more people than seats are capped to the seats instead of refused.
+        controller: controller name (``populate.controller.controller_names()``).
+        duration_s: simulated seconds at most (the run ends early once everybody sits).
+        size: video (width, height), pixels. fps: video frames per second.
+        up, units: the input's frame (None: detect).
+        progress: rich progress bars on stderr, one per stage.
+        cache_dir: convex decomposition cache.
+        note: called with remarks for the user.
+
+    Returns:
+        ``populate.PopulateReport``; ``status`` says "no seats" when the room has none (then
+        ``out`` holds only ``scene/`` and ``report.json``).
+
+    Raises:
+        InputError: bad room, existing ``out`` without ``force``, bad numbers.
+        ScenesitError: more people than seats without ``cap_humans``; no room to stand.
+    """
+    from scenesit.atomic import atomic_dir
+    from scenesit.populate.controller import make_controller
+
+    room = Path(room) if room is not None else DEFAULT_ROOM
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out} is an existing file, not a folder")
+    if out.exists() and not force:
+        raise InputError(f"{out} exists: pass --force to replace it")
+    if humans is not None and humans < 1:
+        raise InputError(f"--humans should be at least 1: got {humans}")
+    if not duration_s > 0:
+        raise InputError(f"duration should be positive seconds: got {duration_s}")
+    make_controller(controller)  # an unknown name fails before any work
+    say = note or (lambda text: None)
+    timings: dict[str, float] = {}
+    with atomic_dir(out) as tmp:
+        start = time.perf_counter()
+        _room_scene(room, tmp / "scene", up=up, units=units, progress=progress, cache_dir=cache_dir, note=say)
+        timings["build-scene"] = round(time.perf_counter() - start, 3)
+        report = _populate(room, tmp, out, humans=humans, seed=seed, video=video, cap_humans=cap_humans,
+                           controller=controller, duration_s=duration_s, size=size, fps=fps,
+                           progress=progress, timings=timings, say=say)
+    return report
+
+
+def _room_scene(room: Path, scene_dir: Path, **build) -> None:
+    """The room's scene folder at ``scene_dir``: copied when ``room`` is one, else built."""
+    import shutil
+
+    if room.is_dir():
+        if not (room / "scene.xml").is_file() or not (room / "seats.json").is_file():
+            raise InputError(f"{room} is a folder but not a scene folder (scene.xml, seats.json): "
+                             f"build one with `scenesit build-scene SCAN --out {room}`, or give a scan")
+        shutil.copytree(room, scene_dir)
+        return
+    if not room.exists():
+        raise InputError(f"room not found: {room}")
+    build_scene(room, scene_dir, **build)
+
+
+def _populate(room: Path, tmp: Path, out: Path, *, humans, seed, video, cap_humans, controller, duration_s,
+              size, fps, progress, timings, say):
+    """Everything after the scene is built, into ``tmp``; returns the report (``out`` as its folder)."""
+    from scenesit.errors import ScenesitError
+    from scenesit.populate.report import STATUS_NO_SEATS, PopulateReport
+    from scenesit.sim.scene_io import load_scene
+
+    spec, seats = load_scene(tmp / "scene")
+    base = dict(out=out, input=str(room), seed=int(seed), controller=controller, seats_found=len(seats.seats))
+    if not seats.seats:
+        report = PopulateReport(status=STATUS_NO_SEATS, timings_s=timings, files={"scene_folder": "scene/"},
+                                notes=[f"no seats found in {room.name}: nobody to seat"], **base)
+        report.save(tmp / "report.json")
+        return report
+    n = len(seats.seats) if humans is None else int(humans)
+    notes = [SEATING_NOTE] if controller == "hold-pose" else []
+    if n > len(seats.seats):
+        if not cap_humans:
+            raise ScenesitError(f"--humans {n} but the room has {len(seats.seats)} seats: ask for at most "
+                                f"{len(seats.seats)}, or pass --cap-humans")
+        notes.append(f"--humans {n} capped to the {len(seats.seats)} seats")
+        say(notes[-1])
+        n = len(seats.seats)
+    with _stages(progress, timings, "populate-room") as stage:
+        plan, model, data, people = _plan_stage(stage, spec, seats.seats, n, seed, controller)
+        result = _simulate_stage(stage, model, data, people, plan, duration_s)
+        files, reports = _write_stage(stage, tmp, spec, seats, plan, people, result, controller)
+        if video:
+            files.update(_render_stage(stage, tmp, plan, result, size, fps))
+        done = stage("report", None)
+        report = _finish(tmp, base, plan, reports, result, timings, files, notes, done)
+    return report
+
+
+def _plan_stage(stage, spec, seats, n, seed, controller):
+    from scenesit.conventions import SIM_DT
+    from scenesit.populate.controller import make_controller
+    from scenesit.populate.room import plan_room, populate_model
+
+    done = stage("plan", None)
+    spec.option.timestep = SIM_DT  # exact 240 Hz (scene.xml stores it rounded)
+    plan = plan_room(spec.compile(), seats, n, np.random.default_rng(seed))
+    model, data, people = populate_model(spec, plan, lambda k: make_controller(controller))
+    done()
+    return plan, model, data, people
+
+
+def _simulate_stage(stage, model, data, people, plan, duration_s):
+    from scenesit.conventions import CONTROL_HZ
+    from scenesit.populate.simulate import SimParams, simulate
+
+    done = stage("simulate", int(round(duration_s * CONTROL_HZ)))
+    result = simulate(model, data, people, SimParams(duration_s=duration_s), space=plan.space,
+                      on_progress=lambda t: done(advance=True))
+    done()
+    return result
+
+
+def _write_stage(stage, tmp, spec, seats, plan, people, result, controller):
+    from scenesit.motion.export import export_run_bvh
+    from scenesit.populate.outputs import person_reports, write_run
+
+    done = stage("write", None)
+    reports = person_reports(plan, people, result)
+    files = write_run(tmp, spec, seats, people, result, reports, controller)
+    done()
+    done = stage("bvh", None)
+    for path in export_run_bvh(tmp, tmp / "bvh"):
+        files[f"bvh_{path.stem}"] = f"bvh/{path.name}"
+    done()
+    return files, reports
+
+
+def _render_stage(stage, tmp, plan, result, size, fps) -> dict[str, str]:
+    from scenesit.render import render_run
+
+    done = stage("render", None)
+    eye, target = _room_camera(tmp, plan, result, size)
+    render_run(tmp, tmp / "video.mp4", camera="fixed", size=size, fps=fps, eye=eye, target=target,
+               thumbnail=tmp / "thumbnail.png", sheet=tmp / "contact_sheet.png", progress=False)
+    done()
+    return {"video": "video.mp4", "thumbnail": "thumbnail.png", "contact_sheet": "contact_sheet.png"}
+
+
+def _room_camera(run: Path, plan, result, size) -> tuple[tuple, tuple]:
+    """(eye, target), world metres: a fixed view that frames the whole room (its free-space
+    grid's corners up to head height), the seats and every pelvis track, from the side where
+    furniture hides the fewest of them."""
+    import mujoco
+
+    from scenesit.render.camera import ActionExtent, frame_action
+    from scenesit.render.occlusion import furniture_occlusion
+
+    model = mujoco.MjModel.from_xml_path(str(run / "scene.xml"))
+    lo, hi = plan.space.extent()
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (0.0, 1.8)])
+    seats = np.array([s.center for s in plan.seats])
+    tracks = result.pelvis[:: max(1, len(result.pelvis) // 20)].reshape(-1, 3)
+    forward = np.mean([s.forward for s in plan.seats], axis=0)
+    extent = ActionExtent(pelvis=np.zeros((0, 3)), points=np.vstack([corners, seats, tracks]), seat_forward=forward)
+    cam = frame_action(extent, size[0] / size[1], occlusion=furniture_occlusion(model))
+    return cam.eye, cam.target
+
+
+def _finish(tmp, base, plan, reports, result, timings, files, notes, done):
+    """Plot, report.html and, last, report.json (whose presence marks a finished run)."""
+    from scenesit.populate.html import write_html
+    from scenesit.populate.plot import PlotPerson, plot_room
+    from scenesit.populate.report import STATUS_OK, PopulateReport
+
+    people = [PlotPerson(label=r.label, start=np.array(r.start), waypoints=np.array(plan.routes[r.id].waypoints),
+                         track=result.pelvis[:, r.id, :2], seat=int(plan.assignment.seat_of[r.id]), success=r.success)
+              for r in reports]
+    plot_room(plan.space, plan.seats, people, tmp / "plot.png")
+    files["plot"] = "plot.png"
+    sim = {"physics_steps": int(result.physics_steps), "steps_per_s": round(result.physics_steps / max(result.wall_s, 1e-9), 1),
+           "max_penetration_people_m": round(result.max_penetration_people, 4),
+           "max_penetration_furniture_m": round(result.max_penetration_furniture, 4),
+           "final_penetration_people_m": round(result.final_penetration_people, 4),
+           "final_penetration_furniture_m": round(result.final_penetration_furniture, 4)}
+    files["html"] = "report.html"
+    files["report"] = "report.json"
+    report = PopulateReport(status=STATUS_OK, people=reports, duration_s=float(result.time[-1]), timings_s=timings,
+                            sim=sim, files=files, notes=notes, **base)
+    stills = [files[k] for k in ("thumbnail", "contact_sheet") if k in files]
+    write_html(report, tmp, video=files.get("video"), plot="plot.png", thumbnails=stills)
+    done()
+    report.save(tmp / "report.json")
+    return report

@@ -11,6 +11,9 @@ from scenesit.reconstruct.mesh import mesh_scan
 from scenesit.reconstruct.pipeline import prepare
 from scenesit.reconstruct.pipeline import reconstruct
 from scenesit.reconstruct.pipeline import write_mesh
+from scenesit.reconstruct.rgbd import Intrinsics
+from scenesit.reconstruct.rgbd import RGBDInput
+from scenesit.reconstruct.rgbd import load_rgbd
 from scenesit.reconstruct.types import RoomMesh
 from scenesit.reconstruct.types import Scan
 from scenesit.reconstruct.types import WorldScan
@@ -18,13 +21,16 @@ from scenesit.reconstruct.types import WorldScan
 __all__ = [
     "CleanParams",
     "GravityParams",
+    "Intrinsics",
     "KNOWN_SUFFIXES",
     "MeshParams",
+    "RGBDInput",
     "RoomMesh",
     "Scan",
     "WorldScan",
     "clean_scan",
     "cleanup_mesh",
+    "load_rgbd",
     "load_scan",
     "mesh_scan",
     "prepare",

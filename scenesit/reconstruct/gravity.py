@@ -8,6 +8,7 @@ height above the floor (rooms are 2-3 m tall, furniture 0.4-2 m).
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass
 
@@ -20,7 +21,9 @@ _log = logging.getLogger(__name__)
 
 UNIT_SCALES = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 """Metres per input unit, by unit name."""
-_AXES = {"z": np.array([0.0, 0.0, 1.0]), "y": np.array([0.0, 1.0, 0.0])}
+_AXES = {"z": np.array([0.0, 0.0, 1.0]), "y": np.array([0.0, 1.0, 0.0]), "-y": np.array([0.0, -1.0, 0.0])}
+_CAMERA_TILT_DEG = 50.0
+"""Degrees: a camera frame's (``up_hint='-y'``) floor may be tilted this much (the camera's pitch)."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +71,13 @@ def to_world(scan: Scan, *, up: str | None = None, units: str | None = None,
     """
     up = _choice(up, ("auto", "z", "y"), "up")
     units = _choice(units, ("auto", *UNIT_SCALES), "units")
+    if units == "auto" and scan.units_hint in UNIT_SCALES:
+        units = scan.units_hint
+    axes = (up,) if up != "auto" else ("z", "y")
+    if up == "auto" and scan.up_hint == "-y":  # a camera frame: up is -Y, pitched by the camera
+        axes = ("-y",)
+        params = dataclasses.replace(params, max_tilt_deg=max(params.max_tilt_deg, _CAMERA_TILT_DEG),
+                                     normal_cone_deg=max(params.normal_cone_deg, _CAMERA_TILT_DEG + 10.0))
     rng = np.random.default_rng(0)  # fixed: the same scan always aligns the same way
     pts = _search_points(scan, params.sample_points, rng)
     if len(pts) < 50:
@@ -76,7 +86,7 @@ def to_world(scan: Scan, *, up: str | None = None, units: str | None = None,
     threshold = params.threshold_frac * float(np.linalg.norm(hi - lo))
     if threshold <= 0:
         raise NoFloorError(f"{scan.source}: the points are all at one place; no floor")
-    floor = _find_floor(pts, threshold, (up,) if up != "auto" else ("z", "y"), rng, params)
+    floor = _find_floor(pts, threshold, axes, rng, params)
     if floor is None:
         raise NoFloorError(f"{scan.source}: no floor found (no large plane with the scene above it"
                            f"{'' if up == 'auto' else f' and normal near +{up.upper()}'}); try --up z or --up y")

@@ -13,11 +13,13 @@ from scenesit.reconstruct.cleanup import CleanParams, clean_scan
 from scenesit.reconstruct.gravity import to_world
 from scenesit.reconstruct.load import load_scan
 from scenesit.reconstruct.mesh import MeshParams, Progress, mesh_scan
+from scenesit.reconstruct.rgbd import RGBDInput
 from scenesit.reconstruct.types import RoomMesh, WorldScan
 
 
 def prepare(path: str | os.PathLike, *, up: str | None = None, units: str | None = None,
-            params: CleanParams = CleanParams()) -> WorldScan:
+            params: CleanParams = CleanParams(), allow_partial: bool = False,
+            rgbd: RGBDInput | None = None) -> WorldScan:
     """Load a scan, align it to the world frame and clean it: what later stages start from.
 
     Args:
@@ -25,6 +27,8 @@ def prepare(path: str | os.PathLike, *, up: str | None = None, units: str | None
         up: input up axis: None/'auto', 'z' or 'y'.
         units: input units: None/'auto', 'm', 'cm' or 'mm'.
         params: cleaning settings (metres).
+        allow_partial: read what a truncated file holds (with a warning) instead of failing.
+        rgbd: ``path`` is the colour image of an RGB-D frame with this depth and camera.
 
     Returns:
         World-frame points (metres, +Z up, floor z = 0) with oriented normals; a mesh input
@@ -33,12 +37,12 @@ def prepare(path: str | os.PathLike, *, up: str | None = None, units: str | None
     Raises:
         InputError: a bad file (see ``load_scan``). NoFloorError: no floor in it.
     """
-    return clean_scan(to_world(load_scan(path), up=up, units=units), params)
+    return clean_scan(to_world(load_scan(path, allow_partial=allow_partial, rgbd=rgbd), up=up, units=units), params)
 
 
 def reconstruct(path: str | os.PathLike, out: str | os.PathLike, *, method: str = "poisson",
                 up: str | None = None, units: str | None = None, params: MeshParams = MeshParams(),
-                progress: bool = False) -> RoomMesh:
+                progress: bool = False, allow_partial: bool = False, rgbd: RGBDInput | None = None) -> RoomMesh:
     """Load, align, clean and mesh a scan; write the mesh as .ply (vertex colours when known).
 
     A mesh input is aligned and cleaned up, not re-meshed. The file is written whole or not
@@ -52,6 +56,8 @@ def reconstruct(path: str | os.PathLike, out: str | os.PathLike, *, method: str 
         units: input units: None/'auto', 'm', 'cm' or 'mm'.
         params: meshing settings (metres); the points are cleaned at ``params.voxel``.
         progress: show the steps as a rich progress display on stderr.
+        allow_partial: read what a truncated file holds (with a warning) instead of failing.
+        rgbd: ``path`` is the colour image of an RGB-D frame with this depth and camera.
 
     Returns:
         The mesh that was written, world frame, metres.
@@ -64,7 +70,7 @@ def reconstruct(path: str | os.PathLike, out: str | os.PathLike, *, method: str 
         raise InputError(f"{out}: the output mesh should be a .ply file")
     with _steps(progress) as step:
         step("loading")
-        scan = load_scan(path)
+        scan = load_scan(path, allow_partial=allow_partial, rgbd=rgbd)
         step("aligning to gravity")
         world = to_world(scan, up=up, units=units)
         if world.faces is None:

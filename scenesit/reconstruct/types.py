@@ -16,6 +16,9 @@ class Scan:
         normals: (n, 3) float64 unit vectors, input frame, or None.
         faces: (m, 3) int64 indices into ``points`` when the input was a mesh, else None.
         source: the file it came from.
+        up_hint: the up axis when the input's frame says it: '-y' for a camera frame (+Y
+            down, +Z forward, as an RGB-D frame), else None (search +Z and +Y).
+        units_hint: the length unit when the input says it ('m' for an RGB-D frame), else None.
     """
 
     points: np.ndarray
@@ -23,6 +26,8 @@ class Scan:
     normals: np.ndarray | None = None
     faces: np.ndarray | None = None
     source: str = ""
+    up_hint: str | None = None
+    units_hint: str | None = None
 
 
 @dataclass
