@@ -179,3 +179,57 @@ def walk_goal_feature(model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidI
     forward, left = _to_heading(tx - data.qpos[idx.root_qpos], ty - data.qpos[idx.root_qpos + 1], yaw)
     psi = math.atan2(left, forward)
     return np.array([math.sin(psi), math.cos(psi)])
+
+
+# ---------------------------------------------------------------- batched forms (training hot path)
+
+def proprioception_batch(qpos: np.ndarray, qvel: np.ndarray, feet: np.ndarray) -> np.ndarray:
+    """``proprioception`` for many humanoids at once, from their state arrays.
+
+    Args:
+        qpos: (n, 28) one humanoid's qpos block each (root xyz world m, quaternion wxyz, joints rad).
+        qvel: (n, 27) its qvel block (root linear velocity world m/s, angular body, joints rad/s).
+        feet: (n, 2) foot contact flags, left then right.
+
+    Returns:
+        (n, 50) float64, the module docstring's layout.
+    """
+    from scenesit.control.reference import to_heading, yaw_pitch_roll
+    ypr = yaw_pitch_roll(qpos[:, 3:7])
+    out = np.empty((len(qpos), PROPRIOCEPTION_SIZE))
+    out[:, 0:21] = qpos[:, 7:]                                  # joint angles
+    out[:, 21:42] = qvel[:, 6:]                                 # joint velocities
+    out[:, 42] = qpos[:, 2]                                     # root height
+    out[:, 43:46] = to_heading(qvel[:, :3], ypr[:, 0])          # root linear velocity, heading frame
+    out[:, 46] = ypr[:, 1]                                      # pitch
+    out[:, 47] = ypr[:, 2]                                      # roll
+    out[:, 48:50] = feet                                        # left, right
+    return out
+
+
+def chair_feature_batch(qpos: np.ndarray, seat_center_world: np.ndarray, seat_yaw: np.ndarray) -> np.ndarray:
+    """``chair_feature`` for many humanoids: (n, 28) qpos, (n, 3) seat centres (world, m), (n,) seat yaws.
+
+    Returns:
+        (n, 7) float64: pelvis -> seat centre in the heading frame (m), relative seat rotation wxyz (w >= 0).
+    """
+    from scenesit.control.reference import to_heading, yaw_pitch_roll
+    yaw = yaw_pitch_roll(qpos[:, 3:7])[:, 0]
+    rel = np.remainder(seat_yaw - yaw + math.pi, 2 * math.pi) - math.pi   # [-pi, pi)
+    rel = np.where(rel <= -math.pi, math.pi, rel)
+    out = np.zeros((len(qpos), CHAIR_FEATURE_SIZE))
+    out[:, 0:3] = to_heading(seat_center_world - qpos[:, :3], yaw)
+    out[:, 3] = np.cos(rel / 2)
+    out[:, 6] = np.sin(rel / 2)
+    return out
+
+
+def walk_goal_batch(qpos: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
+    """``walk_goal_feature`` for many humanoids: (n, 28) qpos, (n, 2) targets (world, m) -> (n, 2)."""
+    from scenesit.control.reference import to_heading, yaw_pitch_roll
+    yaw = yaw_pitch_roll(qpos[:, 3:7])[:, 0]
+    d = np.zeros((len(qpos), 3))
+    d[:, :2] = target_xy - qpos[:, :2]
+    local = to_heading(d, yaw)
+    psi = np.arctan2(local[:, 1], local[:, 0])
+    return np.stack([np.sin(psi), np.cos(psi)], axis=1)

@@ -1,0 +1,223 @@
+"""Many humanoid worlds stepped together: the environment loop every subtask shares.
+
+``BatchEnv`` owns ``n`` MuJoCo worlds (each an ``MjData`` of one of a few scene variants, e.g. one
+per chair), steps them on a thread pool (``mj_step`` releases the GIL, so two threads use two
+cores), and after every control step gathers what the tasks read into one ``SimBatch`` of arrays.
+The task (``scenesit.control.tasks``) decides what is observed, rewarded and terminated, on those
+arrays; this module knows nothing of rewards.
+
+One control step (60 Hz) is ``PHYSICS_HZ // CONTROL_HZ`` = 4 physics steps (240 Hz) with the PD
+targets held.
+"""
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from scenesit.conventions import CONTROL_HZ, PHYSICS_HZ
+from scenesit.sim.humanoid import QPOS_SIZE, HumanoidIndex
+
+SUBSTEPS = PHYSICS_HZ // CONTROL_HZ
+"""Physics steps per control step (4)."""
+NV = QPOS_SIZE - 1
+"""qvel entries of one humanoid (27)."""
+
+
+@dataclass
+class World:
+    """One scene variant: a compiled model with one humanoid, and where its seat is (if any).
+
+    Attributes:
+        model: compiled model; the humanoid is its only free body (static furniture), so
+            ``qpos[:28]`` and ``qvel[:27]`` are the humanoid's.
+        idx: the humanoid's addresses.
+        floor_geom: geom id of the floor plane.
+        seat_geoms: (k,) geom ids of the seating object (empty: no seat).
+        seat_center: (3,) world frame, metres (``Seat.center``); zeros when no seat.
+        seat_forward: (2,) unit horizontal facing direction of the seat.
+        seat_size: (2,) width, depth of the place, metres.
+        name: what this variant is (e.g. the chair style), for logs.
+    """
+
+    model: mujoco.MjModel
+    idx: HumanoidIndex
+    floor_geom: int
+    seat_geoms: np.ndarray
+    seat_center: np.ndarray
+    seat_forward: np.ndarray
+    seat_size: np.ndarray
+    name: str = ""
+
+
+@dataclass
+class SimBatch:
+    """What every task reads after a control step, one row per world.
+
+    Attributes:
+        qpos: (n, 28) humanoid qpos (root xyz world m, quaternion wxyz, 21 joint angles rad).
+        qvel: (n, 27) humanoid qvel (root linear world m/s, angular body rad/s, joints rad/s).
+        head_z: (n,) head centre height, metres.
+        up_z: (n,) z component of the torso's up axis (1 upright, 0 horizontal).
+        feet: (n, 2) foot contact flags {0, 1}, left then right.
+        body_on_floor: (n,) whether a humanoid geom other than the feet touches the floor.
+        on_seat: (n,) whether the pelvis touches the seat inside its footprint grown by 5 cm and
+            within 10 cm of its height (the DESIGN.md success contact).
+    """
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    head_z: np.ndarray
+    up_z: np.ndarray
+    feet: np.ndarray
+    body_on_floor: np.ndarray
+    on_seat: np.ndarray
+
+    @classmethod
+    def empty(cls, n: int) -> SimBatch:
+        """Zeroed arrays for ``n`` worlds."""
+        return cls(np.zeros((n, QPOS_SIZE)), np.zeros((n, NV)), np.zeros(n), np.zeros(n), np.zeros((n, 2)),
+                   np.zeros(n, bool), np.zeros(n, bool))
+
+
+SEAT_MARGIN = 0.05
+"""Seat footprint growth for the success contact, metres (DESIGN.md)."""
+SEAT_HEIGHT_TOL = 0.10
+"""Contact point within this of the seat height, metres (DESIGN.md)."""
+
+
+def pelvis_on_seat(data: mujoco.MjData, pelvis_geoms: np.ndarray, seat_geoms: np.ndarray,
+                   seat_center: np.ndarray, seat_forward: np.ndarray, seat_size: np.ndarray) -> bool:
+    """Whether the pelvis touches the seat object inside the seat's footprint (DESIGN.md success contact).
+
+    Args:
+        data: after ``mj_step`` / ``mj_forward`` (its contacts).
+        pelvis_geoms: (k,) geom ids of the pelvis.
+        seat_geoms: (m,) geom ids of the seating object.
+        seat_center: (3,) world frame, metres.
+        seat_forward: (2,) or (3,) unit facing direction (horizontal).
+        seat_size: (2,) width, depth, metres.
+
+    Returns:
+        True when some pelvis-seat contact point lies within the (width, depth) rectangle grown by
+        ``SEAT_MARGIN`` and within ``SEAT_HEIGHT_TOL`` of the seat height.
+    """
+    n = data.ncon
+    if n == 0 or len(seat_geoms) == 0:
+        return False
+    pairs = data.contact.geom[:n]
+    pel = np.isin(pairs, pelvis_geoms)
+    seat = np.isin(pairs, seat_geoms)
+    hit = (pel[:, 0] & seat[:, 1]) | (pel[:, 1] & seat[:, 0])
+    if not hit.any():
+        return False
+    pos = data.contact.pos[:n][hit]
+    fx, fy = float(seat_forward[0]), float(seat_forward[1])
+    d = pos[:, :2] - seat_center[:2]
+    along = d[:, 0] * fx + d[:, 1] * fy          # depth axis
+    across = -d[:, 0] * fy + d[:, 1] * fx        # width axis
+    ok = ((np.abs(along) <= seat_size[1] / 2 + SEAT_MARGIN) & (np.abs(across) <= seat_size[0] / 2 + SEAT_MARGIN)
+          & (np.abs(pos[:, 2] - seat_center[2]) <= SEAT_HEIGHT_TOL))
+    return bool(ok.any())
+
+
+class BatchEnv:
+    """``n`` worlds stepped together; state in and ``SimBatch`` out.
+
+    Args:
+        worlds: the scene variants; world ``i`` of the batch uses ``worlds[i % len(worlds)]``.
+        n: number of worlds in the batch.
+        threads: stepping threads (1: the calling thread only).
+    """
+
+    def __init__(self, worlds: list[World], n: int, *, threads: int = 1) -> None:
+        if not worlds:
+            raise ValueError("`worlds` should hold at least one scene variant: got none")
+        for w in worlds:
+            if w.model.nq != QPOS_SIZE or w.model.nv != NV:
+                raise ValueError(f"world {w.name!r} should hold one humanoid and static furniture "
+                                 f"(nq {QPOS_SIZE}, nv {NV}): got nq {w.model.nq}, nv {w.model.nv}")
+        self.worlds = worlds
+        self.n = n
+        self.world_of = np.arange(n) % len(worlds)
+        self.datas = [mujoco.MjData(worlds[k].model) for k in self.world_of]
+        self.ctrl = np.zeros((n, len(worlds[0].idx.actuators)))
+        self.sim = SimBatch.empty(n)
+        self.threads = max(1, int(threads))
+        self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+        bounds = np.linspace(0, n, self.threads + 1).astype(int)
+        self._chunks = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+        head = [mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, w.idx.prefix + "head") for w in worlds]
+        self._head = np.array(head)
+        self._feet_and_floor = [(w.idx.foot_geoms, w.floor_geom) for w in worlds]
+
+    def close(self) -> None:
+        """Stop the thread pool."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+    def world(self, i: int) -> World:
+        """The scene variant of batch world ``i``."""
+        return self.worlds[self.world_of[i]]
+
+    def set_state(self, i: int, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        """Put world ``i`` in a state, aim the PD targets at its joint angles, refresh its row of ``sim``."""
+        w, d = self.world(i), self.datas[i]
+        mujoco.mj_resetData(w.model, d)
+        d.qpos[:] = qpos
+        d.qvel[:] = qvel
+        d.ctrl[w.idx.actuators] = qpos[7:]
+        self.ctrl[i] = qpos[7:]
+        mujoco.mj_forward(w.model, d)
+        self._gather(i)
+
+    def step(self, ctrl: np.ndarray) -> SimBatch:
+        """One control step of every world with PD targets ``ctrl`` (n, 21) radians; returns ``sim``."""
+        np.clip(ctrl, self._lo, self._hi, out=self.ctrl)
+        if self._pool is None:
+            self._step_chunk(0, self.n)
+        else:
+            list(self._pool.map(lambda c: self._step_chunk(*c), self._chunks))
+        return self.sim
+
+    @property
+    def _lo(self) -> np.ndarray:
+        return self.worlds[0].model.actuator_ctrlrange[self.worlds[0].idx.actuators, 0]
+
+    @property
+    def _hi(self) -> np.ndarray:
+        return self.worlds[0].model.actuator_ctrlrange[self.worlds[0].idx.actuators, 1]
+
+    def _step_chunk(self, lo: int, hi: int) -> None:
+        for i in range(lo, hi):
+            w, d = self.worlds[self.world_of[i]], self.datas[i]
+            d.ctrl[w.idx.actuators] = self.ctrl[i]
+            mujoco.mj_step(w.model, d, nstep=SUBSTEPS)
+            self._gather(i)
+
+    def _gather(self, i: int) -> None:
+        """Copy world ``i``'s state and contact facts into row ``i`` of ``sim``."""
+        k = self.world_of[i]
+        w, d, s = self.worlds[k], self.datas[i], self.sim
+        s.qpos[i] = d.qpos
+        s.qvel[i] = d.qvel
+        s.head_z[i] = d.xpos[self._head[k], 2]
+        s.up_z[i] = d.xmat[w.idx.torso_body, 8]
+        feet, floor = self._feet_and_floor[k]
+        n = d.ncon
+        if n:
+            pairs = d.contact.geom[:n]
+            s.feet[i, 0] = float((pairs == feet[0]).any())
+            s.feet[i, 1] = float((pairs == feet[1]).any())
+            other = np.where(pairs[:, 0] == floor, pairs[:, 1], np.where(pairs[:, 1] == floor, pairs[:, 0], -1))
+            other = other[other >= 0]
+            s.body_on_floor[i] = bool(np.any((other != feet[0]) & (other != feet[1])))
+            s.on_seat[i] = pelvis_on_seat(d, w.idx.pelvis_geoms, w.seat_geoms, w.seat_center, w.seat_forward,
+                                          w.seat_size)
+        else:
+            s.feet[i] = 0.0
+            s.body_on_floor[i] = False
+            s.on_seat[i] = False

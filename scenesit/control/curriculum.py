@@ -1,0 +1,147 @@
+"""The paper's training stages for the four subtasks, in order, resumable at any point.
+
+1. walk stage 1 (velocity imitation), left turn, right turn and sit from the clip's first frame
+   (with reference-state starts);
+2. walk stage 2 (toward targets), fine-tuned from walk stage 1;
+3. left and right turn after walk (start states: end states of the stage-2 walk), fine-tuned;
+4. sit after a turn (start states: end states of both fine-tuned turns), fine-tuned.
+
+Each stage is a run folder ``training/<stage>/`` (``ppo`` writes checkpoint, log and curve there);
+a stage whose checkpoint already holds its samples is skipped, an unfinished one resumes. When a
+stage finishes, its policy is shipped to ``scenesit/policies/<policy>.pt`` with metadata JSON.
+"""
+from __future__ import annotations
+
+import json
+import platform
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from scenesit.control.policy import POLICIES_DIR, load_net, save_net
+from scenesit.control.ppo import Args, train
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One training run of the curriculum."""
+
+    run: str
+    """Run folder name under the training root."""
+    task: str
+    samples: int
+    """This stage's own samples."""
+    policy: str
+    """Name it ships as (``scenesit/policies/<policy>.pt``)."""
+    init_from: str | None = None
+    """Run whose policy it starts from."""
+    bank_from: tuple[str, ...] = ()
+    """Runs whose policies provide its start states (their subtasks' end states)."""
+    overrides: dict = field(default_factory=dict)
+
+
+STAGES: tuple[Stage, ...] = (
+    Stage("walk-stage1", "walk", 6_000_000, "walk-stage1", overrides={"extra": {"stage": 1}}),
+    Stage("left-turn-stage1", "left-turn", 4_000_000, "left-turn-stage1"),
+    Stage("right-turn-stage1", "right-turn", 4_000_000, "right-turn-stage1"),
+    Stage("sit-stage1", "sit", 5_000_000, "sit-stage1"),
+    Stage("walk-stage2", "walk", 5_000_000, "walk", init_from="walk-stage1", overrides={"extra": {"stage": 2}}),
+    Stage("left-turn-stage2", "left-turn", 3_000_000, "left-turn", init_from="left-turn-stage1",
+          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}),
+    Stage("right-turn-stage2", "right-turn", 3_000_000, "right-turn", init_from="right-turn-stage1",
+          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}),
+    Stage("sit-stage2", "sit", 3_000_000, "sit", init_from="sit-stage1",
+          bank_from=("left-turn-stage2", "right-turn-stage2"), overrides={"bank_prob": 0.8}),
+)
+"""Every stage, in training order."""
+
+_BANK_STATES = 2048
+
+
+def _samples_done(run_dir: Path) -> int:
+    ck = run_dir / "checkpoint.pt"
+    if not ck.is_file():
+        return 0
+    return int(torch.load(ck, map_location="cpu", weights_only=False)["samples"])
+
+
+def _commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              check=True, cwd=Path(__file__).parent).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def _make_bank(root: Path, stage: Stage, threads: int) -> str:
+    from scenesit.control.banks import collect_bank, save_bank
+    path = root / stage.run / "start_bank.npz"
+    if not path.is_file():
+        parts = [collect_bank(load_net(root / r / "policy.pt"), _task_of(r), _BANK_STATES // len(stage.bank_from),
+                              seed=11 + k, threads=threads) for k, r in enumerate(stage.bank_from)]
+        save_bank(path, np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
+    return str(path)
+
+
+def _task_of(run: str) -> str:
+    return next(s.task for s in STAGES if s.run == run)
+
+
+def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR) -> Path:
+    """Copy a stage's policy into ``directory`` as ``<policy>.pt`` with its metadata JSON."""
+    from scenesit.atomic import atomic_path
+    run_dir = root / stage.run
+    log = (run_dir / "log.csv").read_text().splitlines()
+    last = dict(zip(log[0].split(","), log[-1].split(",")))
+    chain, wall, samples = [], 0.0, 0
+    s: Stage | None = stage
+    while s is not None:  # a fine-tuned stage's cost includes the stages it grew from
+        ck = torch.load(root / s.run / "checkpoint.pt", map_location="cpu", weights_only=False)
+        chain.append(s.run)
+        wall += float(ck["wall_s"])
+        samples += int(ck["samples"])
+        s = next((p for p in STAGES if p.run == s.init_from), None)
+    meta = {"name": stage.policy, "subtask": stage.task, "clip": stage.task, "stages": chain[::-1],
+            "samples": samples, "wall_s": round(wall, 1), "cpu_hours": round(wall / 3600, 3),
+            "machine": f"{platform.machine()} {platform.processor() or ''} {_cores()} cores".strip(),
+            "commit": _commit(), "trained": time.strftime("%Y-%m-%d"),
+            "final_training_log": last, "figures": {}}
+    dest = directory / f"{stage.policy}.pt"
+    save_net(load_net(run_dir / "policy.pt"), dest, name=stage.policy)
+    old = dest.with_suffix(".json")
+    if old.is_file():  # keep evaluation figures recorded earlier for the same weights' lineage
+        meta["figures"] = json.loads(old.read_text()).get("figures", {})
+    with atomic_path(old) as tmp:
+        tmp.write_text(json.dumps(meta, indent=1) + "\n")
+    return dest
+
+
+def _cores() -> int:
+    import os
+    return os.cpu_count() or 1
+
+
+def run_curriculum(root: str | Path = "training", *, only: tuple[str, ...] = (), threads: int = 1,
+                   n_envs: int = 64, progress: bool = True) -> None:
+    """Train every stage in order (or only the named runs), resuming each where it stopped."""
+    root = Path(root)
+    for stage in STAGES:
+        if only and stage.run not in only:
+            continue
+        run_dir = root / stage.run
+        if _samples_done(run_dir) >= stage.samples:
+            continue
+        overrides = dict(stage.overrides)
+        if stage.bank_from:
+            overrides["start_bank"] = _make_bank(root, stage, threads)
+        args = Args(task=stage.task, out=str(run_dir), samples=stage.samples, resume=True,
+                    init_from=str(root / stage.init_from / "policy.pt") if stage.init_from else None,
+                    task_overrides=overrides, threads=threads, n_envs=n_envs)
+        if (run_dir / "checkpoint.pt").is_file():
+            args.init_from = None  # resuming: the checkpoint has the weights
+        train(args, progress=progress)
+        ship(root, stage)

@@ -1,0 +1,161 @@
+"""Policies: observation normaliser, MLP actor-critic with a Gaussian head, saving and loading.
+
+The paper's subtask policy is an MLP with a fixed diagonal Gaussian; ours is the same shape with
+wider layers by default (``hidden``), ELU activations, and a separate critic of the same shape. The
+Gaussian's standard deviation is fixed (``log_std`` a buffer, not learned). A shipped policy is a
+``<name>.pt`` (weights, normaliser, shapes) with a ``<name>.json`` metadata file beside it in
+``scenesit/policies/``; ``load_policy(name)`` returns it ready to act.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from scenesit.errors import InputError
+
+POLICIES_DIR = Path(__file__).resolve().parent.parent / "policies"
+"""Where shipped weights live (package data)."""
+
+
+class RunningNorm(nn.Module):
+    """Running mean and variance of observations (batched Chan update); ``forward`` normalises and clips.
+
+    Args:
+        size: observation size.
+        clip: normalised values are clipped to +- this.
+    """
+
+    def __init__(self, size: int, clip: float = 5.0) -> None:
+        super().__init__()
+        self.register_buffer("mean", torch.zeros(size, dtype=torch.float64))
+        self.register_buffer("var", torch.ones(size, dtype=torch.float64))
+        self.register_buffer("count", torch.tensor(1e-4, dtype=torch.float64))
+        self.clip = clip
+
+    def update(self, x: np.ndarray) -> None:
+        """Fold a batch (b, size) into the running statistics."""
+        x = torch.as_tensor(x, dtype=torch.float64)
+        b_mean, b_var, b = x.mean(0), x.var(0, unbiased=False), x.shape[0]
+        delta, total = b_mean - self.mean, self.count + b
+        self.mean += delta * b / total
+        self.var.copy_((self.var * self.count + b_var * b + delta**2 * self.count * b / total) / total)
+        self.count.copy_(total)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        std = torch.sqrt(self.var + 1e-8).to(x.dtype)
+        return torch.clamp((x - self.mean.to(x.dtype)) / std, -self.clip, self.clip)
+
+
+def mlp(sizes: list[int]) -> nn.Sequential:
+    """Linear layers of ``sizes`` with ELU between them (none after the last)."""
+    layers: list[nn.Module] = []
+    for a, b in zip(sizes[:-2], sizes[1:-1]):
+        layers += [nn.Linear(a, b), nn.ELU()]
+    layers.append(nn.Linear(sizes[-2], sizes[-1]))
+    return nn.Sequential(*layers)
+
+
+class ActorCritic(nn.Module):
+    """Gaussian actor with a fixed diagonal standard deviation, and a critic, on normalised observations.
+
+    Args:
+        obs_size: observation size.
+        act_size: action size.
+        hidden: hidden layer widths (both networks).
+        action_std: the fixed standard deviation of every action dimension.
+    """
+
+    def __init__(self, obs_size: int, act_size: int, hidden: tuple[int, ...] = (256, 256),
+                 action_std: float = 0.1) -> None:
+        super().__init__()
+        self.obs_size, self.act_size, self.hidden = obs_size, act_size, tuple(hidden)
+        self.norm = RunningNorm(obs_size)
+        self.actor = mlp([obs_size, *hidden, act_size])
+        self.critic = mlp([obs_size, *hidden, 1])
+        with torch.no_grad():  # start near the reference: small residuals
+            self.actor[-1].weight.mul_(0.01)
+            self.actor[-1].bias.zero_()
+        self.register_buffer("log_std", torch.full((act_size,), math.log(action_std)))
+
+    def distribution(self, obs: torch.Tensor) -> torch.distributions.Normal:
+        """The action distribution at raw observations (b, obs_size)."""
+        mean = self.actor(self.norm(obs))
+        return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean))
+
+    def value(self, obs: torch.Tensor) -> torch.Tensor:
+        """(b,) state values at raw observations."""
+        return self.critic(self.norm(obs)).squeeze(-1)
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray, *, deterministic: bool = True) -> np.ndarray:
+        """(b, act_size) actions for raw observations (b, obs_size): the mean, or a sample."""
+        d = self.distribution(torch.as_tensor(obs, dtype=torch.float32))
+        return (d.mean if deterministic else d.sample()).numpy().astype(np.float64)
+
+
+@dataclass
+class Policy:
+    """A trained subtask policy and what it was trained as.
+
+    Attributes:
+        name: subtask name (walk, left-turn, right-turn, sit, ...).
+        net: the actor-critic.
+        metadata: the JSON metadata (samples, wall time, machine, commit, figures).
+    """
+
+    name: str
+    net: ActorCritic
+    metadata: dict
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """(b, 21) deterministic residual actions for (b, obs_size) observations."""
+        return self.net.act(np.atleast_2d(obs))
+
+
+def save_net(net: ActorCritic, path: str | Path, *, name: str, extra: dict | None = None) -> None:
+    """Write a network's weights and shapes to ``path`` (atomically)."""
+    from scenesit.atomic import atomic_path
+    payload = {"name": name, "obs_size": net.obs_size, "act_size": net.act_size, "hidden": list(net.hidden),
+               "state_dict": net.state_dict(), **(extra or {})}
+    with atomic_path(path) as tmp:
+        torch.save(payload, tmp)
+
+
+def load_net(path: str | Path) -> ActorCritic:
+    """Read a network written by ``save_net``.
+
+    Raises:
+        InputError: missing or unreadable file.
+    """
+    try:
+        payload = torch.load(Path(path), map_location="cpu", weights_only=False)
+        net = ActorCritic(payload["obs_size"], payload["act_size"], tuple(payload["hidden"]))
+        net.load_state_dict(payload["state_dict"])
+    except FileNotFoundError as exc:
+        raise InputError(f"policy file not found: {path}") from exc
+    except (KeyError, RuntimeError, EOFError, OSError) as exc:
+        raise InputError(f"{path} is not a scenesit policy: {exc}") from exc
+    net.eval()
+    return net
+
+
+def load_policy(name: str, directory: str | Path | None = None) -> Policy:
+    """A shipped policy by name (``scenesit/policies/<name>.pt`` and its metadata JSON).
+
+    Raises:
+        InputError: no such policy (the message lists the shipped ones).
+    """
+    directory = Path(directory) if directory is not None else POLICIES_DIR
+    path = directory / f"{name}.pt"
+    if not path.is_file():
+        shipped = sorted(p.stem for p in directory.glob("*.pt"))
+        raise InputError(f"no shipped policy {name!r} in {directory}: have {', '.join(shipped) or 'none yet'}")
+    meta_path = path.with_suffix(".json")
+    metadata = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+    return Policy(name=name, net=load_net(path), metadata=metadata)

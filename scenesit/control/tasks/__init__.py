@@ -1,0 +1,20 @@
+"""One task per subtask: what is observed, rewarded and terminated (``base.Task`` documents the layer)."""
+from scenesit.control.tasks.base import Task
+from scenesit.control.tasks.base import TaskConfig
+from scenesit.control.tasks.sit import Sit
+from scenesit.control.tasks.turn import LeftTurn
+from scenesit.control.tasks.turn import RightTurn
+from scenesit.control.tasks.walk import Walk
+
+TASKS: dict[str, type[Task]] = {"walk": Walk, "left-turn": LeftTurn, "right-turn": RightTurn, "sit": Sit}
+"""Subtask name -> task class."""
+
+__all__ = [
+    "TASKS",
+    "LeftTurn",
+    "RightTurn",
+    "Sit",
+    "Task",
+    "TaskConfig",
+    "Walk",
+]

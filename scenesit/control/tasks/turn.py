@@ -1,0 +1,58 @@
+"""Left and right turn: imitate the 90-degree turn in place (paper eq. 6).
+
+State (50-d): proprioception. Goal reward ``0.1 exp(-10 sum_i d(theta_i, theta^_i)^2)`` on the root's
+pitch, yaw and roll; the reference yaw is the start heading plus the clip's turn so far. Success (at
+the episode's end): no fall and the heading within 15 degrees of the clip's final heading.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from scenesit.control.batch import SimBatch, World
+from scenesit.control.reference import angle_diff, yaw_pitch_roll
+from scenesit.control.tasks.base import Task, TaskConfig
+
+SUCCESS_TOL = np.deg2rad(15.0)
+"""Final heading tolerance, radians."""
+
+
+class LeftTurn(Task):
+    """The left (counter-clockwise) turn."""
+
+    name = "left-turn"
+    clip = "left-turn"
+    obs_size = 50
+
+    def __init__(self, n: int, config: TaskConfig | None = None) -> None:
+        super().__init__(n, config)
+        self.heading0 = np.zeros(n)
+
+    @classmethod
+    def default_config(cls) -> TaskConfig:
+        return TaskConfig(max_steps=252)   # the clip (3.2 s) and 1 s standing after it
+
+    def reset_goal(self, i: int, world: World, sim: SimBatch, rng: np.random.Generator) -> None:
+        del world, rng  # Unused.
+        self.heading0[i] = float(yaw_pitch_roll(sim.qpos[i, 3:7])[0])
+
+    def target_ypr(self, ahead: int = 0) -> np.ndarray:
+        """(n, 3) the reference root yaw (world), pitch and roll at each world's time."""
+        ypr = self.ref.root_ypr[self.ref_rows(ahead)].copy()
+        ypr[:, 0] += self.heading0 - self.ref.root_ypr[self.offset, 0]
+        return ypr
+
+    def goal_terms(self, sim: SimBatch) -> dict[str, np.ndarray]:
+        d = angle_diff(yaw_pitch_roll(sim.qpos[:, 3:7]), self.target_ypr())
+        return {"root_rotation": 0.1 * np.exp(-10.0 * np.sum(d * d, axis=1))}
+
+    def success(self, sim: SimBatch) -> np.ndarray:
+        final = self.heading0 + self.ref.root_ypr[-1, 0] - self.ref.root_ypr[self.offset, 0]
+        yaw = yaw_pitch_roll(sim.qpos[:, 3:7])[:, 0]
+        return (np.abs(angle_diff(yaw, final)) < SUCCESS_TOL) & ~self.fell
+
+
+class RightTurn(LeftTurn):
+    """The right (clockwise) turn: the mirror clip."""
+
+    name = "right-turn"
+    clip = "right-turn"
