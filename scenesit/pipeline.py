@@ -26,6 +26,7 @@ import numpy as np
 from scenesit.errors import InputError
 
 if TYPE_CHECKING:
+    from scenesit.populate.report import PopulateReport
     from scenesit.reconstruct import RGBDInput
 
 _Stage = Callable[[str, int | None], Callable[[], None]]
@@ -219,7 +220,7 @@ def populate_room(room: str | os.PathLike | None = None, out: str | os.PathLike 
                   cap_humans: bool = False, controller: str = "hold-pose", duration_s: float = 20.0,
                   size: tuple[int, int] = (640, 480), fps: float = 30.0, up: str | None = None,
                   units: str | None = None, progress: bool = False, cache_dir: str | os.PathLike | None = None,
-                  note: Callable[[str], None] | None = None):
+                  note: Callable[[str], None] | None = None) -> PopulateReport:
     """Fill a room with people who walk to its seats and sit down; write ``out/``.
 
     Args:
@@ -289,7 +290,7 @@ def _room_scene(room: Path, scene_dir: Path, **build) -> None:
 
 
 def _populate(room: Path, tmp: Path, out: Path, *, humans, seed, video, cap_humans, controller, duration_s,
-              size, fps, progress, timings, say):
+              size, fps, progress, timings, say) -> PopulateReport:
     """Everything after the scene is built, into ``tmp``; returns the report (``out`` as its folder)."""
     from scenesit.errors import ScenesitError
     from scenesit.populate.report import STATUS_NO_SEATS, PopulateReport

@@ -1,0 +1,125 @@
+"""Set a built scene up for a run: the free-space grid, start points, seats, paths, humanoids.
+
+``plan_room`` works on the scene alone (no humanoids yet): grid, one cost field per seat, N
+seeded start points, the seat assignment and each person's route. ``populate_model`` then
+adds the N humanoids (touching each other), compiles, stands each at its start facing its
+first waypoint and hands each a fresh controller.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import mujoco
+import numpy as np
+
+from scenesit.errors import NoSeatsError, ScenesitError
+from scenesit.populate.controller import PersonController
+from scenesit.populate.freespace import FreeSpace, GridParams, free_space
+from scenesit.populate.planner import Route, route
+from scenesit.populate.seating import Assignment, assign, cost_matrix, seat_fields
+from scenesit.populate.simulate import Person
+from scenesit.populate.spawn import SpawnParams, spawn_points
+from scenesit.schema import Seat
+from scenesit.sim.humanoid import HumanoidIndex, add_humanoids, set_pose
+
+
+@dataclass(frozen=True, eq=False)
+class RoomPlan:
+    """Who starts where and goes to which seat along which path.
+
+    Attributes:
+        space: the free-space grid.
+        seats: the scene's seats.
+        starts: (n, 3) float64 x, y (world, metres), yaw (radians: towards the first waypoint).
+        assignment: seat of each person (indices into ``seats``) and path costs.
+        routes: each person's route to their seat's front point.
+    """
+
+    space: FreeSpace
+    seats: list[Seat]
+    starts: np.ndarray
+    assignment: Assignment
+    routes: list[Route]
+
+
+def plan_room(scene_model: mujoco.MjModel, seats: Sequence[Seat], n: int, rng: np.random.Generator, *,
+              grid: GridParams = GridParams(), spawn: SpawnParams = SpawnParams()) -> RoomPlan:
+    """Plan a run in a scene without humanoids.
+
+    Args:
+        scene_model: the compiled scene (``load_scene(...)[0].compile()``).
+        seats: its seats.
+        n: people, 1..len(seats).
+        rng: seeded generator (start points).
+        grid, spawn: settings.
+
+    Raises:
+        NoSeatsError: no seats. ScenesitError: n out of range, no room to stand, seats unreachable.
+    """
+    seats = list(seats)
+    if not seats:
+        raise NoSeatsError("the room has no seats: nobody can sit")
+    if not 1 <= n <= len(seats):
+        raise ScenesitError(f"{n} people for {len(seats)} seats: ask for 1 to {len(seats)}")
+    space = free_space(scene_model, grid)
+    fields = seat_fields(space, seats)
+    if all(f is None for f in fields):
+        raise ScenesitError("no seat has free floor in front of it: nobody can reach one")
+    starts_xy = spawn_points(space, fields, n, rng, spawn)
+    assignment = assign(cost_matrix(space, fields, starts_xy))
+    routes = []
+    for p, s in zip(starts_xy, assignment.seat_of):
+        r = route(space, p, field=fields[s])
+        if r is None:  # cannot happen: the cost was finite; kept as a guard with a clear message
+            raise ScenesitError(f"no path from {p.round(2).tolist()} to seat {seats[s].id}")
+        routes.append(r)
+    yaws = [_heading(p, r.waypoints[0]) for p, r in zip(starts_xy, routes)]
+    starts = np.column_stack([starts_xy, yaws])
+    return RoomPlan(space=space, seats=seats, starts=starts, assignment=assignment, routes=routes)
+
+
+def populate_model(spec: mujoco.MjSpec, plan: RoomPlan, make_controller: Callable[[int], PersonController],
+                   ) -> tuple[mujoco.MjModel, mujoco.MjData, list[Person]]:
+    """Add the plan's people to the scene spec (edited), compile, and pose them standing at their starts.
+
+    Args:
+        spec: the scene spec the plan was made on.
+        plan: the plan.
+        make_controller: called with each person's index, returns a fresh controller.
+
+    Returns:
+        (model, data, people), the people in id order.
+    """
+    n = len(plan.starts)
+    prefixes = add_humanoids(spec, n, poses=[tuple(s) for s in plan.starts], collide=True)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    people = []
+    for k, prefix in enumerate(prefixes):
+        idx = HumanoidIndex.from_model(model, prefix)
+        set_pose(model, data, idx, plan.starts[k])
+        seat = plan.seats[int(plan.assignment.seat_of[k])]
+        people.append(Person(label=prefix.rstrip("_"), idx=idx, seat=seat, seat_geoms=_object_geoms(model, seat),
+                             start=plan.starts[k].copy(), waypoints=plan.routes[k].waypoints.copy(),
+                             controller=make_controller(k)))
+    mujoco.mj_forward(model, data)
+    return model, data, people
+
+
+def _heading(start_xy: np.ndarray, toward_xy: np.ndarray) -> float:
+    d = np.asarray(toward_xy) - np.asarray(start_xy)
+    return float(np.arctan2(d[1], d[0])) if np.linalg.norm(d) > 1e-9 else 0.0
+
+
+def _object_geoms(model: mujoco.MjModel, seat: Seat) -> np.ndarray:
+    """(m,) int geom ids of the seat's object (body ``object_<object_id>``).
+
+    Raises:
+        ScenesitError: the scene has no such body.
+    """
+    body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"object_{seat.object_id}")
+    if body < 0:
+        raise ScenesitError(f"seat {seat.id} belongs to object {seat.object_id}, which is not in the scene")
+    return np.flatnonzero(model.geom_bodyid == body)
+

@@ -1,0 +1,98 @@
+"""Where each seat is approached from, and who goes to which seat.
+
+A seat's front point is where a person stops, turns and sits: ``front_offset(seat)`` metres out
+from the seat centre along its forward direction (half the seat depth plus 10 cm, within
+0.30-0.50 m), on the floor. Seats are assigned by path cost: one Dijkstra per seat over the
+free-space grid gives every person's cost to it, and the Hungarian method
+(``scipy.optimize.linear_sum_assignment``) picks the assignment of least total cost, so no two
+people share a seat. People who cannot reach any seat left are refused, not guessed.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from scenesit.errors import ScenesitError
+from scenesit.populate.freespace import FreeSpace
+from scenesit.populate.planner import CostField, cost_field, cost_from
+from scenesit.schema import Seat
+
+FRONT_MIN, FRONT_MAX = 0.30, 0.50
+"""Bounds of a front point's distance from the seat centre, metres."""
+_UNREACHABLE = 1e6
+"""Stand-in cost for an unreachable seat in the assignment (weighted metres)."""
+
+
+def front_offset(seat: Seat) -> float:
+    """Distance (m) from the seat centre to its front point, along ``seat.forward``."""
+    return float(np.clip(seat.size[1] / 2 + 0.10, FRONT_MIN, FRONT_MAX))
+
+
+def front_point(seat: Seat) -> np.ndarray:
+    """(2,) float64 world xy, metres: where a person stops to turn and sit on ``seat``."""
+    return seat.center[:2] + front_offset(seat) * seat.forward[:2]
+
+
+@dataclass(frozen=True, eq=False)
+class Assignment:
+    """Seats for people.
+
+    Attributes:
+        seat_of: (n_people,) int: index into the seats list of each person's seat.
+        cost: (n_people,) float64: each person's path cost to it, weighted metres.
+        costs: (n_people, n_seats) float64: every person's cost to every seat (inf: unreachable).
+    """
+
+    seat_of: np.ndarray
+    cost: np.ndarray
+    costs: np.ndarray
+
+
+def seat_fields(space: FreeSpace, seats: Sequence[Seat]) -> list[CostField | None]:
+    """One cost field per seat, from its front point (None: no walkable floor in front of it)."""
+    return [cost_field(space, front_point(seat)) for seat in seats]
+
+
+def cost_matrix(space: FreeSpace, fields: Sequence[CostField | None], starts_xy: np.ndarray) -> np.ndarray:
+    """(n_people, n_seats) float64 path costs, weighted metres, inf where unreachable.
+
+    Args:
+        space: the grid.
+        fields: one cost field per seat (``seat_fields``).
+        starts_xy: (n_people, 2) world xy, metres.
+    """
+    starts_xy = np.asarray(starts_xy, dtype=np.float64).reshape(-1, 2)
+    out = np.full((len(starts_xy), len(fields)), np.inf)
+    for s, field in enumerate(fields):
+        if field is not None:
+            out[:, s] = [cost_from(field, space, p) for p in starts_xy]
+    return out
+
+
+def assign(costs: np.ndarray) -> Assignment:
+    """Least-total-cost assignment of people (rows) to seats (columns), at most one person a seat.
+
+    Args:
+        costs: (n_people, n_seats) float64, inf where a seat cannot be reached; n_people <= n_seats.
+
+    Raises:
+        ValueError: more people than seats.
+        ScenesitError: some person can reach no seat that is left for them.
+    """
+    costs = np.asarray(costs, dtype=np.float64)
+    n, m = costs.shape
+    if n > m:
+        raise ValueError(f"`costs` should have at most as many people as seats: got {n} people, {m} seats")
+    finite = np.where(np.isfinite(costs), costs, _UNREACHABLE)
+    rows, cols = linear_sum_assignment(finite)
+    seat_of = np.empty(n, dtype=np.int64)
+    seat_of[rows] = cols
+    chosen = costs[np.arange(n), seat_of]
+    stuck = np.flatnonzero(~np.isfinite(chosen))
+    if stuck.size:
+        raise ScenesitError(f"person {int(stuck[0])} can reach no free seat from where they stand "
+                            f"({len(stuck)} of {n} people): the room's free floor is cut off")
+    return Assignment(seat_of=seat_of, cost=chosen, costs=costs)
