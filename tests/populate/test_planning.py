@@ -1,0 +1,111 @@
+"""Free-space grid, paths, seat assignment and spawning on a box-furniture room."""
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from scenesit.errors import ScenesitError
+from scenesit.populate.freespace import GridParams, free_space
+from scenesit.populate.planner import Disc, route
+from scenesit.populate.room import plan_room
+from scenesit.populate.seating import assign, front_point, seat_fields
+from scenesit.populate.spawn import spawn_points
+from scenesit.sim.scene_io import load_scene
+
+
+@pytest.fixture(scope="module")
+def scene(room_dir):
+    spec, doc = load_scene(room_dir)
+    model = spec.compile()
+    return model, doc.seats, free_space(model)
+
+
+def _segment_clearance(space, a, b) -> float:
+    t = np.linspace(0, 1, 200)[:, None]
+    return float(space.clearance_at(a + t * (b - a)).min())
+
+
+def test_grid_marks_furniture_and_walls_and_measures_clearance(scene):
+    _, _, space = scene
+    assert space.walled and space.cell == 0.05
+    assert space.occupied[tuple(space.to_cell([0.0, 0.0])[0])]  # the table
+    assert space.occupied[tuple(space.to_cell([1.8, 0.0])[0])]  # the chair
+    assert not space.occupied[tuple(space.to_cell([-1.5, 1.0])[0])]  # open floor
+    assert space.clearance_at([-1.5, 1.0])[0] == pytest.approx(0.95, abs=0.06)  # 1 m to the -x wall
+    lo, hi = space.extent()
+    assert np.all(lo < [-2.5, -2.0]) and np.all(hi > [2.5, 2.0])
+    assert space.clearance_at([0.0, 0.65])[0] == pytest.approx(0.35, abs=0.05)  # 0.35 m past the table
+
+
+def test_routes_keep_a_body_radius_off_obstacles_except_near_the_seat(scene):
+    _, seats, space = scene
+    radius = space.params.body_radius
+    start = np.array([-1.8, 1.4])
+    for seat in seats:
+        r = route(space, start, front_point(seat))
+        assert r is not None and np.allclose(r.waypoints[-1], front_point(seat))
+        pts = np.vstack([start, r.waypoints])
+        goal = front_point(seat)
+        for a, b in zip(pts[:-1], pts[1:]):
+            far = np.linalg.norm(b - goal) > space.params.approach_zone + 0.05
+            assert _segment_clearance(space, a, b) >= (radius if far else space.params.goal_radius) - 0.03
+        assert r.length >= np.linalg.norm(goal - start) - 1e-9
+
+
+def test_a_disc_around_another_person_makes_a_detour(scene):
+    _, _, space = scene
+    start, goal = np.array([-1.8, 1.0]), np.array([1.0, 1.0])
+    straight = route(space, start, goal)
+    around = route(space, start, goal, blocked=[Disc((-0.4, 1.0), 0.5)])
+    assert straight.length == pytest.approx(2.8, abs=0.05)
+    assert around.length > straight.length + 0.1
+    pts = np.vstack([start, around.waypoints])
+    for a, b in zip(pts[:-1], pts[1:]):
+        t = np.linspace(0, 1, 100)[:, None]
+        assert np.linalg.norm(a + t * (b - a) - [-0.4, 1.0], axis=1).min() > 0.45
+    assert route(space, start, goal, blocked=[Disc((1.0, 1.0), 0.6)]) is None  # the goal itself is taken
+
+
+def test_hungarian_assignment_is_optimal_and_one_person_a_seat():
+    rng = np.random.default_rng(3)
+    costs = rng.uniform(1, 5, (4, 6))
+    costs[2, :5] = np.inf  # person 2 can only reach seat 5
+    a = assign(costs)
+    assert len(set(a.seat_of.tolist())) == 4 and a.seat_of[2] == 5
+    best = min(sum(costs[i, s] for i, s in enumerate(p)) for p in itertools.permutations(range(6), 4))
+    assert a.cost.sum() == pytest.approx(best)
+    with pytest.raises(ScenesitError, match="person 1 can reach no free seat"):
+        assign(np.array([[1.0, 2.0], [np.inf, np.inf]]))
+    with pytest.raises(ValueError, match="at most as many people as seats"):
+        assign(np.ones((3, 2)))
+
+
+def test_spawn_points_are_free_apart_reachable_and_seeded(scene):
+    _, seats, space = scene
+    fields = seat_fields(space, seats)
+    pts = spawn_points(space, fields, 4, np.random.default_rng(5))
+    assert pts.shape == (4, 2)
+    assert np.all(space.clearance_at(pts) >= space.params.spawn_radius)
+    gaps = [np.linalg.norm(a - b) for a, b in itertools.combinations(pts, 2)]
+    assert min(gaps) >= 0.9
+    for f in fields:
+        assert all(np.isfinite(f.cost[tuple(c)]) for c in space.to_cell(pts))
+        assert np.linalg.norm(pts - f.goal, axis=1).min() >= 0.8
+    np.testing.assert_array_equal(pts, spawn_points(space, fields, 4, np.random.default_rng(5)))
+    with pytest.raises(ScenesitError, match="room for .* people to stand apart"):
+        spawn_points(space, fields, 40, np.random.default_rng(5))
+
+
+def test_plan_room_assigns_distinct_seats_and_faces_the_path(scene):
+    model, seats, _ = scene
+    plan = plan_room(model, seats, 4, np.random.default_rng(0))
+    assert sorted(plan.assignment.seat_of.tolist()) == [0, 1, 2, 3]
+    for start, r in zip(plan.starts, plan.routes):
+        d = r.waypoints[0] - start[:2]
+        assert abs(np.arctan2(d[1], d[0]) - start[2]) < 1e-9
+    with pytest.raises(ScenesitError, match="5 people for 4 seats"):
+        plan_room(model, seats, 5, np.random.default_rng(0))
+    tight = plan_room(model, seats, 2, np.random.default_rng(0), grid=GridParams(body_radius=0.3))
+    assert len(tight.routes) == 2

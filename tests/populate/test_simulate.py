@@ -1,0 +1,97 @@
+"""The multi-person loop: the scripted baseline stands still and never sits; a person the test puts
+on a seat (holding the sitting pose) is detected seated after 3 s of contact; the traffic rule makes
+the higher id wait and re-plan around a lower id in its way."""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from scenesit.populate.controller import HoldPoseController, PersonController
+from scenesit.populate.freespace import free_space
+from scenesit.populate.room import plan_room, populate_model
+from scenesit.populate.seating import front_point
+from scenesit.populate.simulate import Person, SimParams, simulate
+from scenesit.sim import HumanoidIndex, add_humanoids, set_pose, sitting_qpos
+from scenesit.sim.humanoid_constants import JOINT_NAMES, SITTING_ANGLES
+from scenesit.sim.scene_io import load_scene
+
+
+class _HoldSitting:
+    """Test-only: holds the sitting pose's PD targets (the test seats the body itself)."""
+
+    subtask = "sit"
+
+    def reset(self, model, data, idx, seat, waypoints) -> None:
+        self.targets = np.array([SITTING_ANGLES.get(n, 0.0) for n in JOINT_NAMES])
+
+    def act(self, model, data, idx) -> np.ndarray:
+        return self.targets
+
+    def set_waypoints(self, waypoints) -> None:
+        pass
+
+
+def _populated(room_dir, n, make, seed=0):
+    spec, doc = load_scene(room_dir)
+    plan = plan_room(spec.compile(), doc.seats, n, np.random.default_rng(seed))
+    model, data, people = populate_model(spec, plan, make)
+    return plan, model, data, people
+
+
+def test_hold_pose_people_stand_where_they_spawn_and_nobody_sits(room_dir):
+    assert isinstance(HoldPoseController(), PersonController)
+    plan, model, data, people = _populated(room_dir, 4, lambda k: HoldPoseController())
+    res = simulate(model, data, people, SimParams(duration_s=3.0), space=plan.space)
+    assert res.qpos.shape == (181, model.nq) and res.time[-1] == pytest.approx(3.0)
+    assert res.pelvis.shape == (181, 4, 3) and res.subtask.shape == (181, 4)
+    assert np.all(res.pelvis[:, :, 2] > 0.85)  # standing all along
+    np.testing.assert_allclose(res.pelvis[-1, :, :2], plan.starts[:, :2], atol=0.1)
+    for out in res.people:
+        assert not out.success and out.time_to_sit is None and out.fell_at is None
+        assert out.subtasks == ["stand"] and out.min_dist > 0.5
+    assert res.max_penetration_people == 0.0 and res.final_penetration_furniture < 0.005
+
+
+def test_a_person_held_on_the_seat_is_seated_after_three_seconds(room_dir):
+    plan, model, data, people = _populated(room_dir, 2, lambda k: _HoldSitting() if k == 0 else HoldPoseController())
+    seat = people[0].seat
+    set_pose(model, data, people[0].idx, sitting_qpos(seat.center, seat.yaw))
+    res = simulate(model, data, people, SimParams(duration_s=5.0), space=plan.space)
+    sat, stood = res.people
+    assert sat.success and sat.time_to_sit < 0.3 and sat.min_dist < 0.25 and sat.subtasks == ["sit"]
+    assert not stood.success
+    assert res.time[-1] == pytest.approx(5.0)  # the other never sits: no early stop
+
+
+def test_the_run_stops_once_everybody_sits(room_dir):
+    plan, model, data, people = _populated(room_dir, 1, lambda k: _HoldSitting())
+    seat = people[0].seat
+    set_pose(model, data, people[0].idx, sitting_qpos(seat.center, seat.yaw))
+    res = simulate(model, data, people, SimParams(duration_s=10.0, linger_s=0.5), space=plan.space)
+    assert res.people[0].success
+    assert res.time[-1] == pytest.approx(res.people[0].time_to_sit + 3.0 + 0.5, abs=0.05)
+
+
+def test_the_higher_id_waits_then_replans_around_a_lower_id_in_its_way(room_dir):
+    spec, doc = load_scene(room_dir)
+    space = free_space(spec.compile())
+    poses = [(-0.5, 1.0, 0.0), (-1.3, 1.0, 0.0)]  # person 0 stands 0.8 m ahead of person 1
+    prefixes = add_humanoids(spec, 2, poses=poses, collide=True)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    seat = doc.seats[0]
+    people = []
+    for prefix, pose in zip(prefixes, poses):
+        idx = HumanoidIndex.from_model(model, prefix)
+        set_pose(model, data, idx, pose)
+        people.append(Person(prefix.rstrip("_"), idx, seat, np.flatnonzero(model.geom_bodyid == model.body("object_0").id),
+                             np.array(pose), front_point(seat)[None], HoldPoseController()))
+    res = simulate(model, data, people, SimParams(duration_s=3.0), space=space)
+    first, second = res.people
+    assert first.waited_s == 0.0 and first.replans == 0
+    assert second.waited_s >= 1.5 and second.replans >= 1 and "wait" in second.subtasks
+    detour = np.vstack([poses[1][:2], second.waypoints])
+    t = np.linspace(0, 1, 50)[:, None]
+    gap = min(np.linalg.norm(a + t * (b - a) - poses[0][:2], axis=1).min() for a, b in zip(detour[:-1], detour[1:]))
+    assert gap > 0.5  # the new path keeps clear of person 0
