@@ -77,6 +77,9 @@ def _add_make_room(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed of the room")
     p.add_argument("--out", required=True, help="output folder (scan.ply, room.ply, truth.json)")
     p.add_argument("--points", type=int, default=300_000, help="scan points (default 300000)")
+    p.add_argument("--realism", choices=("easy", "hard"), default="easy",
+                   help="easy: one room, pieces apart (default); hard: L-shaped/multi-room plans, furniture "
+                        "touching, bar stools, sectionals, clutter, one walking scan path")
     p.set_defaults(func=_cmd_make_room)
 
 
@@ -84,7 +87,7 @@ def _cmd_make_room(args: argparse.Namespace) -> int:
     from scenesit.schema import SeatsDocument
     from scenesit.synth import make_room
 
-    out = make_room(args.seed, args.out, n_points=args.points)
+    out = make_room(args.seed, args.out, n_points=args.points, realism=args.realism)
     truth = SeatsDocument.load(out / "truth.json")
     print(f"{out}: scan.ply ({args.points} points), room.ply, truth.json "
           f"({len(truth.seats)} seats on {len({s.object_id for s in truth.seats})} objects)")

@@ -20,6 +20,8 @@ from scenesit.errors import InputError
 
 _NUMBER_LIST = re.compile(r"\[\s+([-+0-9.eE,\s]+?)\s+\]")
 """A JSON list of numbers spread over lines by ``indent``."""
+_TAG_LIST = re.compile(r'"tags": \[\s+((?:"[A-Za-z0-9_]+",?\s+)+)\]')
+"""A seat's ``tags`` list spread over lines by ``indent``."""
 
 
 def _vec(values, n: int, name: str) -> np.ndarray:
@@ -44,6 +46,16 @@ class Seat:
         has_backrest: whether a backrest stands behind the place.
         confidence: detector confidence in [0, 1] (1 for ground truth).
         center_input: (3,) float64, the center in the input's own frame (None if unknown).
+        tags: optional details of the place, for benchmarks that report categories apart
+            (written to JSON only when non-empty; detectors may leave it empty). Ground truth
+            of generated rooms (``scenesit.synth``, ``realism="hard"``) uses: ``bar_stool``
+            (a high stool at a counter, seat 0.65-0.85 m), ``under_counter`` (its seat partly
+            under the counter top), ``under_table`` (a chair pushed in, seat partly under a
+            table top), ``sectional`` (a place of an L-shaped sectional sofa),
+            ``sectional_corner`` (its corner place, backrest behind and beside),
+            ``against_wall`` / ``in_corner`` (the piece touches one / two walls),
+            ``touching`` (the piece touches or tucks under another piece), ``cushion`` (a
+            cushion or small object lies on the place, off its center).
     """
 
     id: int
@@ -56,8 +68,10 @@ class Seat:
     has_backrest: bool
     confidence: float = 1.0
     center_input: np.ndarray | None = None
+    tags: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        self.tags = tuple(str(t) for t in self.tags)
         if self.kind not in SEAT_KINDS:
             raise InputError(f"seat `kind` should be one of {SEAT_KINDS}: got {self.kind!r}")
         self.center = _vec(self.center, 3, "center")
@@ -79,13 +93,16 @@ class Seat:
     def to_json(self) -> dict:
         """The seat as a JSON-ready dict (seats JSON schema)."""
         center_input = self.center if self.center_input is None else self.center_input
-        return {
+        out = {
             "id": int(self.id), "object_id": int(self.object_id), "kind": self.kind,
             "center": _round(self.center), "center_input": _round(center_input),
             "forward": _round(self.forward), "size": _round(self.size),
             "height": round(float(self.height), 5), "has_backrest": bool(self.has_backrest),
             "confidence": round(float(self.confidence), 4),
         }
+        if self.tags:  # optional: absent (not empty) when there are none, so older documents stay byte-identical
+            out["tags"] = list(self.tags)
+        return out
 
     @classmethod
     def from_json(cls, d: dict) -> "Seat":
@@ -95,7 +112,7 @@ class Seat:
                        center=d["center"], forward=d["forward"], size=d["size"],
                        height=float(d["height"]), has_backrest=bool(d["has_backrest"]),
                        confidence=float(d.get("confidence", 1.0)),
-                       center_input=d.get("center_input"))
+                       center_input=d.get("center_input"), tags=tuple(d.get("tags", ())))
         except KeyError as exc:
             raise InputError(f"seat entry is missing the field {exc}") from exc
 
@@ -159,7 +176,8 @@ class SeatsDocument:
     def dumps(self) -> str:
         """The document as JSON text, one line per vector (readable, still plain JSON)."""
         text = json.dumps(self.to_json(), indent=1)
-        return _NUMBER_LIST.sub(lambda m: "[" + " ".join(m.group(1).split()) + "]", text)
+        text = _NUMBER_LIST.sub(lambda m: "[" + " ".join(m.group(1).split()) + "]", text)
+        return _TAG_LIST.sub(lambda m: '"tags": [' + " ".join(m.group(1).split()) + "]", text)
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the document to ``path`` atomically."""

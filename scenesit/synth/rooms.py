@@ -1,5 +1,10 @@
 """Procedural rooms with ground truth: walls, floor, tables, shelves and 1-6 seating objects.
 
+This module lays out the ``easy`` rooms (the default, unchanged since the first benchmark);
+``generate_room(seed, realism="hard")`` hands off to ``scenesit.synth.hard`` (floor plans
+with several rooms, furniture against walls and each other). The rest of this docstring is
+about easy rooms.
+
 Room frame = world frame: metres, +Z up, floor top at z = 0, the interior is the rectangle
 [-sx/2, sx/2] x [-sy/2, sy/2] (so the room centre is the origin). Walls stand outside it; there
 is no ceiling (a scanner sees the walls, the floor and the furniture). Every piece stays
@@ -13,6 +18,7 @@ that points more toward the centre.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
@@ -20,6 +26,12 @@ import trimesh
 from scenesit.schema import SceneObject, Seat, SeatsDocument
 from scenesit.synth.furniture import FurniturePiece, make_piece
 from scenesit.synth.solids import box, union
+
+if TYPE_CHECKING:
+    from scenesit.synth.plans import FloorPlan
+
+REALISMS: tuple[str, ...] = ("easy", "hard")
+"""Room generators: ``easy`` (one rectangle, pieces apart) and ``hard`` (``scenesit.synth.hard``)."""
 
 
 @dataclass(frozen=True)
@@ -49,11 +61,14 @@ class Room:
 
     Attributes:
         seed: the seed it was generated from.
-        size: (2,) float64, metres: interior side lengths along X and Y.
+        size: (2,) float64, metres: interior side lengths along X and Y (of the plan's
+            bounding box for a hard room; either way centred on the origin).
         pieces: furniture, world frame; seating objects first, ids 0..len-1 in order.
         structure: watertight floor slab (top at z = 0) and walls, world frame.
         wall_height: metres.
         floor_color, wall_color: (3,) uint8 RGB.
+        realism: "easy" or "hard" (the generator it came from).
+        plan: the floor plan of a hard room (rooms, doorways); None for an easy room.
     """
 
     seed: int
@@ -63,6 +78,8 @@ class Room:
     wall_height: float = 2.5
     floor_color: np.ndarray = field(default_factory=lambda: np.array(_FLOOR_COLORS[0], np.uint8))
     wall_color: np.ndarray = field(default_factory=lambda: np.array(_WALL_COLORS[0], np.uint8))
+    realism: str = "easy"
+    plan: FloorPlan | None = None
 
     @property
     def seats(self) -> list[Seat]:
@@ -103,24 +120,37 @@ class Room:
         return out
 
 
-def generate_room(seed: int, *, n_seats: int | None = None, params: LayoutParams = LayoutParams()) -> Room:
-    """A procedural room, deterministic for a seed.
+def generate_room(seed: int, realism: str = "easy", *, n_seats: int | None = None,
+                  params: LayoutParams = LayoutParams()) -> Room:
+    """A procedural room, deterministic for a seed (and realism).
 
     Args:
         seed: random seed.
-        n_seats: number of seating objects, 1-6 (a sofa or bench counts once and carries
-            2-3 seats); default drawn in 1-6.
-        params: layout parameters.
+        realism: "easy" (one rectangular room, pieces 0.1 m apart, the seed's room as it
+            always was) or "hard" (``scenesit.synth.hard``: L-shaped and multi-room plans,
+            furniture against walls and each other, bar stools, sectionals, clutter).
+        n_seats: number of seating objects of an easy room, 1-6 (a sofa or bench counts
+            once and carries 2-3 seats); default drawn in 1-6. Not for hard rooms.
+        params: layout parameters of an easy room.
 
     Returns:
-        The room; its pieces never intersect each other or the walls.
+        The room; its pieces never intersect each other or the walls (in hard rooms they touch).
 
     Raises:
-        ValueError: a negative ``seed`` or ``n_seats`` outside 1-6.
+        ValueError: a negative ``seed``, an unknown ``realism`` or ``n_seats`` outside 1-6
+            (or given for a hard room).
         RuntimeError: no layout found (does not happen with the default parameters).
     """
     if int(seed) < 0:
         raise ValueError(f"`seed` should be >= 0: got {seed!r}")
+    if realism not in REALISMS:
+        raise ValueError(f"`realism` should be one of {REALISMS}: got {realism!r}")
+    if realism == "hard":
+        if n_seats is not None:
+            raise ValueError(f"`n_seats` is for easy rooms only: got {n_seats!r} with realism='hard'")
+        from scenesit.synth.hard import generate_hard_room
+
+        return generate_hard_room(int(seed))
     if n_seats is not None and not 1 <= int(n_seats) <= 6:
         raise ValueError(f"`n_seats` should be 1-6 seating objects: got {n_seats!r}")
     rng = np.random.default_rng(seed)

@@ -43,18 +43,27 @@ class ScanPoints:
         colors: (n, 3) uint8 RGB, or None for a scan without colour.
         labels: (n,) int64: piece id of the surface each point came from, -1 for structure.
         viewpoints: (v, 3) float64, world frame, metres: the scanner positions.
+        view_yaws: (v,) float64, radians about +Z: where the sensor looked from each
+            viewpoint (``mode="walk"``); None for panoramic viewpoints.
     """
 
     points: np.ndarray
     colors: np.ndarray | None
     labels: np.ndarray
     viewpoints: np.ndarray
+    view_yaws: np.ndarray | None = None
 
 
 def scan_room(room: Room, rng: np.random.Generator, *, n_points: int = 300_000, noise_m: float = 0.005,
               noise_per_m: float = 0.002, dropout: float = 0.05, colour: bool = True, n_views: int | None = None,
-              params: ScannerParams = ScannerParams()) -> ScanPoints:
+              params: ScannerParams = ScannerParams(), mode: str | None = None) -> ScanPoints:
     """Ray-cast a simulated scan of a room.
+
+    Two ways to scan: ``panorama`` (the easy rooms' scanner: 3-6 viewpoints, rays in every
+    direction, one viewpoint in front of each seating object) and ``walk``
+    (``scenesit.synth.walk``: one walking path through the rooms, a viewpoint every 0.3 m
+    at 1.2-1.7 m, each looking where the sensor points within an 87-degree field of view;
+    seats are seen from wherever the path passes, some only from the side or behind).
 
     Args:
         room: the room to scan.
@@ -64,8 +73,10 @@ def scan_room(room: Room, rng: np.random.Generator, *, n_points: int = 300_000, 
         noise_per_m: range noise std growth, metres per metre of range.
         dropout: fraction of returns randomly lost, in [0, 1).
         colour: whether to colour the points.
-        n_views: number of viewpoints (default drawn from ``params.views_range``).
-        params: scanner geometry.
+        n_views: number of panoramic viewpoints (default drawn from ``params.views_range``).
+        params: panoramic scanner geometry.
+        mode: "panorama" or "walk"; default "walk" for a hard room (one with a floor
+            plan), "panorama" otherwise.
 
     Returns:
         The scan; points come grouped by viewpoint.
@@ -80,6 +91,11 @@ def scan_room(room: Room, rng: np.random.Generator, *, n_points: int = 300_000, 
     if not 0.0 <= dropout < 1.0 or noise_m < 0 or noise_per_m < 0:
         raise ValueError(f"`dropout` should be in [0, 1) and noise >= 0: got dropout={dropout}, "
                          f"noise_m={noise_m}, noise_per_m={noise_per_m}")
+    mode = ("walk" if room.plan is not None else "panorama") if mode is None else mode
+    if mode not in ("panorama", "walk"):
+        raise ValueError(f"`mode` should be 'panorama' or 'walk': got {mode!r}")
+    if mode == "walk" and room.plan is None:
+        raise ValueError("`mode` 'walk' needs a hard room (one with a floor plan)")
     scene = o3d.t.geometry.RaycastingScene()
     meshes = [room.structure] + [p.mesh for p in room.pieces]
     label_of = np.array([-1] + [p.id for p in room.pieces], dtype=np.int64)
@@ -88,12 +104,22 @@ def scan_room(room: Room, rng: np.random.Generator, *, n_points: int = 300_000, 
                                 o3d.core.Tensor(np.asarray(m.faces, np.uint32))) for m in meshes]
     index_of = np.zeros(max(gids) + 2, dtype=np.int64)  # open3d geometry id -> mesh index
     index_of[gids] = np.arange(len(gids))
-    views = _viewpoints(room, rng, n_views, params)
+    yaws = None
+    if mode == "walk":
+        from scenesit.synth.walk import WalkParams, frustum_directions, walk_viewpoints
+
+        views, yaws = walk_viewpoints(room, rng)
+        max_range = WalkParams().max_range_m
+    else:
+        max_range = np.inf
+        views = _viewpoints(room, rng, n_views, params)
 
     chunks, have, yield_rate = [], 0, 0.5
     while have < n_points:
         n_rays = int((n_points - have) / max(yield_rate, 0.05) * 1.1) + 1000
-        chunk = _cast(scene, views[np.arange(n_rays) % len(views)], rng, noise_m, noise_per_m, dropout, params)
+        which = np.arange(n_rays) % len(views)
+        dirs = None if yaws is None else frustum_directions(yaws[which], rng)
+        chunk = _cast(scene, views[which], rng, noise_m, noise_per_m, dropout, params, dirs=dirs, max_range=max_range)
         chunk[1][:] = index_of[chunk[1]]
         chunks.append(chunk)
         have += len(chunk[0])
@@ -109,12 +135,12 @@ def scan_room(room: Room, rng: np.random.Generator, *, n_points: int = 300_000, 
         noisy = base * shade + rng.normal(0.0, params.color_noise, (len(points), 3))
         colors = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
     return ScanPoints(points=np.ascontiguousarray(points), colors=colors, labels=label_of[mesh_index],
-                      viewpoints=views)
+                      viewpoints=views, view_yaws=yaws)
 
 
 def _cast(scene, origins: np.ndarray, rng: np.random.Generator, noise_m: float, noise_per_m: float,
-          dropout: float, params: ScannerParams):
-    """One round of rays in uniform random directions from ``origins`` (m, 3).
+          dropout: float, params: ScannerParams, dirs: np.ndarray | None = None, max_range: float = np.inf):
+    """One round of rays from ``origins`` (m, 3): in uniform random directions, or along ``dirs`` (m, 3) unit.
 
     Returns:
         points (k, 3) float64 of the kept returns, their open3d geometry ids (k,) int64,
@@ -122,14 +148,15 @@ def _cast(scene, origins: np.ndarray, rng: np.random.Generator, noise_m: float, 
     """
     import open3d as o3d
 
-    dirs = rng.normal(size=origins.shape)
-    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    if dirs is None:
+        dirs = rng.normal(size=origins.shape)
+        dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
     ans = scene.cast_rays(o3d.core.Tensor(np.hstack([origins, dirs]).astype(np.float32)))
     t = ans["t_hit"].numpy().astype(np.float64)
     normals = ans["primitive_normals"].numpy()
     cos = np.abs(np.sum(normals * dirs, axis=1))
     keep_p = (1.0 - dropout) * np.clip(cos / params.grazing_cos, 0.0, 1.0)  # grazing returns fade out
-    keep = np.isfinite(t) & (rng.random(len(t)) < keep_p)
+    keep = np.isfinite(t) & (t <= max_range) & (rng.random(len(t)) < keep_p)
     r = t[keep] + rng.normal(size=int(keep.sum())) * (noise_m + noise_per_m * t[keep])
     return (origins[keep] + dirs[keep] * r[:, None], ans["geometry_ids"].numpy()[keep].astype(np.int64),
             cos[keep], normals[keep, 2] > 0.9)
