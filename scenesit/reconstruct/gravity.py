@@ -1,9 +1,11 @@
 """Find the floor, the up axis and the units of a scan; map it to the world frame.
 
 The floor is a large plane with (nearly) every other point on one side of it, its normal
-within a few degrees of the input's likely up axis (+Z or +Y). RANSAC runs on a random
-subset of the points whose local normal is near that axis, so a floor that is only a few
-per cent of a real scan (under a table) is still found. The units come from the scene's
+within a few degrees of the input's likely up axis (+Z or +Y; -Y for a camera frame).
+RANSAC runs on a random subset of the points whose local normal is near that axis, so a
+floor that is only a few per cent of a real scan (under a table) is still found. Every draw
+comes from one fixed seed and the RANSAC is our own single-threaded one (``ransac_plane``),
+so a scan aligns the same way, bit for bit, whatever the thread count or machine load. The units come from the scene's
 height above the floor (rooms are 2-3 m tall, furniture 0.4-2 m).
 """
 from __future__ import annotations
@@ -39,6 +41,7 @@ class GravityParams:
     max_below_fraction: float = 0.02  # sampled points allowed below the floor (noise, reflections)
     min_floor_span_frac: float = 0.5  # floor inliers span this fraction of the scene's width
     typical_height: float = 2.2  # metres: height of a typical scene above its floor, for the units
+    ransac_iterations: int = 400  # plane hypotheses per RANSAC plane
 
 
 @dataclass
@@ -162,17 +165,13 @@ def _find_floor(pts: np.ndarray, threshold: float, axes: tuple[str, ...], rng: n
 def _planes(pts: np.ndarray, subset: np.ndarray, threshold: float, rng: np.random.Generator,
             params: GravityParams) -> list[_Floor]:
     """Sequential RANSAC planes in ``pts[subset]`` that pass the floor tests on all of ``pts``."""
-    import open3d as o3d
-
     min_inliers = max(30, int(params.min_floor_fraction * len(pts)))
     remaining = np.flatnonzero(subset)
     found: list[_Floor] = []
-    o3d.utility.random.seed(int(rng.integers(1 << 30)))
     for _ in range(params.planes_per_axis):
         if len(remaining) < min_inliers:
             break
-        pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts[remaining]))
-        model, idx = pcd.segment_plane(threshold, 3, 400)
+        model, idx = ransac_plane(pts[remaining], threshold, rng, iterations=params.ransac_iterations)
         if len(idx) < min_inliers:
             break
         remaining = np.delete(remaining, idx)
@@ -180,6 +179,45 @@ def _planes(pts: np.ndarray, subset: np.ndarray, threshold: float, rng: np.rando
         if floor is not None and floor.inliers >= min_inliers:
             found.append(floor)
     return found
+
+
+def ransac_plane(points: np.ndarray, threshold: float, rng: np.random.Generator, *,
+                 iterations: int = 400) -> tuple[np.ndarray, np.ndarray]:
+    """The plane through three of ``points`` with the most inliers: seeded, single-threaded.
+
+    Deterministic by construction (the same points and ``rng`` state give the same plane on
+    any machine, thread count or load), unlike Open3D's ``segment_plane``, whose parallel
+    hypotheses race for the best model. Ties go to the first hypothesis drawn.
+
+    Args:
+        points: (n, 3) float64, any frame and units.
+        threshold: inlier distance, the units of ``points``.
+        rng: draws the (iterations, 3) point triples.
+        iterations: plane hypotheses.
+
+    Returns:
+        (4,) float64 plane ``a x + b y + c z + d = 0`` with unit (a, b, c), and the (k,) int64
+        indices of its inliers; ((0, 0, 1, 0), empty) when no triple spans a plane.
+    """
+    n = len(points)
+    if n < 3:
+        return np.array([0.0, 0.0, 1.0, 0.0]), np.zeros(0, dtype=np.int64)
+    tri = rng.integers(0, n, size=(iterations, 3))
+    a, b, c = points[tri[:, 0]], points[tri[:, 1]], points[tri[:, 2]]
+    normals = np.cross(b - a, c - a)
+    length = np.linalg.norm(normals, axis=1)
+    ok = length > 1e-12 * max(float(np.abs(points).max()), 1.0) ** 2
+    if not ok.any():
+        return np.array([0.0, 0.0, 1.0, 0.0]), np.zeros(0, dtype=np.int64)
+    normals = normals[ok] / length[ok, None]
+    offsets = -np.einsum("ij,ij->i", normals, a[ok])
+    counts = np.zeros(len(normals), dtype=np.int64)
+    for start in range(0, n, 8192):  # bounded memory: (8192, iterations) distances at a time
+        block = points[start:start + 8192]
+        counts += (np.abs(block @ normals.T + offsets) < threshold).sum(axis=0)
+    best = int(np.argmax(counts))
+    model = np.append(normals[best], offsets[best])
+    return model, np.flatnonzero(np.abs(points @ model[:3] + model[3]) < threshold)
 
 
 def _floor_from_plane(pts: np.ndarray, model: np.ndarray, threshold: float,
