@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
+from scenesit.affordance.split import SplitParams, split_instance
 from scenesit.affordance.surfaces import ObjectAnalysis, Occupancy, SurfaceParams, analyze_object
 
 _MAX_GRID_VOXELS = 40_000_000  # a larger clustering grid means stray far-away points: coarsen
@@ -39,6 +40,17 @@ class SegmentParams:
     wall_min_coverage: float = 0.3  # fraction of its (length x height) extent holding points
     wall_max_behind: float = 0.03  # fraction of the other points allowed on its far side
     ceiling_min_z: float = 1.8  # a ceiling is a horizontal plane above this
+    structure_z: float = 2.1  # everything above this is structure (ceilings, upper walls, tall cabinets)
+    patch_voxel: float = 0.05  # downsampling voxel of the local wall-patch search
+    patch_normal_deg: float = 20.0  # points of a wall patch have normals this close to its plane's ...
+    patch_offset: float = 0.03  # ... and lie this close to the plane
+    patch_min_height: float = 1.2  # a local wall patch spans at least this much height ...
+    patch_top: float = 2.05  # ... and reaches this high (higher than seats and shelves) ...
+    patch_min_length: float = 0.4  # ... and is this long;
+    patch_long: float = 1.3  # or it is this long (longer than a shelf), ...
+    patch_long_height: float = 0.9  # ... spans this much height ...
+    patch_long_top: float = 1.5  # ... and reaches this high (higher than a sofa's back)
+    max_patch_planes: int = 80  # planes voted for in the local wall-patch search
     voxel: float = 0.04  # clustering voxel (smallest)
     max_voxel: float = 0.05  # largest one, for sparse scans (pieces stand 10 cm apart)
     voxel_per_spacing: float = 2.0  # voxel = this x the median point spacing, within limits
@@ -102,12 +114,14 @@ def segment_and_analyze(world, params: SegmentParams = SegmentParams()) -> _Segm
     """``segment_objects`` plus each instance's surface analysis (used by ``detect``)."""
     points = np.ascontiguousarray(world.points, dtype=np.float64).reshape(-1, 3)
     floor = points[:, 2] < _floor_band(points, params)
+    normals = _normals(world, points, np.flatnonzero(~floor), params)
     wall = np.zeros(len(points), dtype=bool)
-    wall[~floor] = _structure_mask(points[~floor], params)
+    wall[~floor] = _structure_mask(points[~floor], params) | _wall_patches(points[~floor], normals[~floor], params)
+    wall |= ~floor & (points[:, 2] > params.structure_z)
     rest = np.flatnonzero(~floor & ~wall)
     labels, occupancy = _cluster(points[rest], params)
-    normals = _normals(world, points, rest, params)
     labels = _merge_floating(points[rest], labels, params)
+    labels = _split_touching(points[rest], normals[rest], labels, occupancy.voxel, params)
     segments, analyses = [], []
     order = _instance_order(points[rest], labels)
     for new_id, lab in enumerate(order):
@@ -148,6 +162,131 @@ def _structure_mask(points: np.ndarray, p: SegmentParams) -> np.ndarray:
             mask |= _plane_band(points, pool[inliers], normal, offset, p)
         pool = np.delete(pool, inliers, axis=0)
     return mask | _ceiling_mask(points, p)
+
+
+def _wall_patches(points: np.ndarray, normals: np.ndarray, p: SegmentParams) -> np.ndarray:
+    """(n,) bool: points on local wall patches (pieces of wall between doorways, in alcoves).
+
+    Sequential Hough voting on a downsampled cloud of the points with horizontal normals:
+    the most voted vertical plane (normal azimuth, offset) is refitted to its inliers
+    (normals within ``patch_normal_deg``, within ``patch_offset`` of it), its inliers are
+    split into patches connected on the plane, and the inliers leave the pool; repeated
+    while a plane has enough votes. A patch tall enough and reaching above any seat or
+    shelf is structure; the points within its noise band, inside its extent, are removed.
+    Unlike the room-bounding planes of ``_structure_mask``, a patch may have the room on
+    both sides (a multi-room scan), and there may be any number of them.
+    """
+    mask = np.zeros(len(points), dtype=bool)
+    norm = np.linalg.norm(normals, axis=1)
+    vertical = np.flatnonzero((np.abs(normals[:, 2]) < 0.3 * np.maximum(norm, 1e-9)) & (norm > 0.5))
+    if len(vertical) < p.min_plane_voxels:
+        return mask
+    keys = np.floor(points[vertical] / p.patch_voxel).astype(np.int64)
+    _, first = np.unique(keys, axis=0, return_index=True)
+    pool_idx = vertical[np.sort(first)]
+    pool = points[pool_idx]
+    n2 = normals[pool_idx, :2] / np.linalg.norm(normals[pool_idx, :2], axis=1, keepdims=True)
+    theta = np.mod(np.arctan2(n2[:, 1], n2[:, 0]), np.pi)  # a plane's normal azimuth, sign free
+    tol = np.radians(p.patch_normal_deg)
+    for _ in range(p.max_patch_planes):
+        if len(pool) < 40:
+            break
+        normal, offset = _hough_plane(pool[:, :2], theta, p)
+        inl = np.zeros(0, dtype=np.int64)
+        for band in (3.0 * p.patch_offset, 1.5 * p.patch_offset, p.patch_offset):  # refit, narrowing
+            dang = np.abs(np.mod(theta - np.arctan2(normal[1], normal[0]) + np.pi / 2, np.pi) - np.pi / 2)
+            inl = np.flatnonzero((dang < tol) & (np.abs(pool[:, :2] @ normal[:2] + offset) < band))
+            if len(inl) < 40:
+                break
+            mean = pool[inl, :2].mean(axis=0)
+            _, _, vt = np.linalg.svd(pool[inl, :2] - mean, full_matrices=False)
+            normal = np.array([-vt[0, 1], vt[0, 0], 0.0])
+            offset = float(-normal[:2] @ mean)
+        if len(inl) < 40:
+            break
+        for member in _plane_patches(pool[inl], normal, p):
+            mask |= _near_plane(points, member, normal, offset, p)
+        keep = np.ones(len(pool), dtype=bool)
+        keep[inl] = False
+        pool, theta = pool[keep], theta[keep]
+    return mask
+
+
+def _hough_plane(xy: np.ndarray, theta: np.ndarray, p: SegmentParams) -> tuple[np.ndarray, float]:
+    """The most voted vertical plane of points with normal azimuths ``theta`` (radians, [0, pi)).
+
+    Returns:
+        normal (3,) unit horizontal and offset (the plane is ``x . normal + offset = 0``).
+    """
+    n_theta = int(round(180.0 / 2.0))
+    t_bin = np.minimum((theta / np.pi * n_theta).astype(np.int64), n_theta - 1)
+    centers = (np.arange(n_theta) + 0.5) * np.pi / n_theta
+    d = xy[:, 0] * np.cos(centers[t_bin]) + xy[:, 1] * np.sin(centers[t_bin])
+    d_lo = float(d.min())
+    d_bin = ((d - d_lo) / (2.0 * p.patch_offset)).astype(np.int64)
+    hist = np.zeros((n_theta, int(d_bin.max()) + 1))
+    np.add.at(hist, (t_bin, d_bin), 1.0)
+    # Neighbouring azimuth bins wrap around (0 and 180 degrees are the same plane, offset negated:
+    # close enough to ignore for a vote).
+    smooth = ndimage.uniform_filter(hist, size=(3, 3), mode=("wrap", "constant"))
+    ti, di = np.unravel_index(int(np.argmax(smooth)), hist.shape)
+    normal = np.array([np.cos(centers[ti]), np.sin(centers[ti]), 0.0])
+    return normal, float(-(d_lo + (di + 0.5) * 2.0 * p.patch_offset))
+
+
+def _plane_patches(member: np.ndarray, normal: np.ndarray, p: SegmentParams) -> list[np.ndarray]:
+    """The wall patches among a plane's inliers: parts connected on the plane, tall, high and long enough."""
+    loc = member @ _plane_axes(normal).T
+    lo = loc.min(axis=0)
+    ij = np.floor((loc - lo) / p.patch_voxel).astype(np.int64)
+    img = np.zeros(ij.max(axis=0) + 1, dtype=bool)
+    img[ij[:, 0], ij[:, 1]] = True
+    closed = ndimage.binary_closing(np.pad(img, 2), structure=np.ones((3, 3)), iterations=2)[2:-2, 2:-2] | img
+    labels, n = ndimage.label(closed, structure=np.ones((3, 3)))
+    point_label = labels[ij[:, 0], ij[:, 1]]
+    out = []
+    for k in range(1, n + 1):
+        part = point_label == k
+        if np.count_nonzero(part) < 20:
+            continue
+        (l_lo, z_lo), (l_hi, z_hi) = np.percentile(loc[part], [1, 99], axis=0)
+        length = l_hi - l_lo
+        tall = z_hi - z_lo >= p.patch_min_height and z_hi >= p.patch_top and length >= p.patch_min_length
+        long = length >= p.patch_long and z_hi - z_lo >= p.patch_long_height and z_hi >= p.patch_long_top
+        if tall or long:
+            out.append(member[part])
+    return out
+
+
+def _near_plane(points: np.ndarray, inliers: np.ndarray, normal: np.ndarray, offset: float,
+                p: SegmentParams) -> np.ndarray:
+    """(n,) bool: points within the plane's noise band (3 sigma of its inliers), inside their extent."""
+    resid = inliers @ normal + offset
+    sigma = 1.4826 * float(np.median(np.abs(resid - np.median(resid))))
+    band = float(np.clip(3.0 * sigma, p.min_band, p.plane_dist))
+    near = np.flatnonzero(np.abs(points @ normal + offset) < band)
+    axes = _plane_axes(normal)
+    loc_in = inliers @ axes.T
+    lo, hi = loc_in.min(axis=0) - p.patch_voxel, loc_in.max(axis=0) + p.patch_voxel
+    loc = points[near] @ axes.T
+    out = np.zeros(len(points), dtype=bool)
+    out[near[np.all((loc >= lo) & (loc <= hi), axis=1)]] = True
+    return out
+
+
+def _split_touching(points: np.ndarray, normals: np.ndarray, labels: np.ndarray, voxel: float,
+                    p: SegmentParams) -> np.ndarray:
+    """Split each instance made of touching objects (``split.split_instance``); new labels (n,)."""
+    out = labels.copy()
+    next_label = int(labels.max()) + 1 if len(labels) else 0
+    params = SplitParams(voxel=max(voxel, SplitParams().voxel))
+    for lab in [int(v) for v in np.unique(labels) if v >= 0]:
+        idx = np.flatnonzero(labels == lab)
+        sub = split_instance(points[idx], normals[idx], params)
+        for k in range(1, int(sub.max()) + 1 if len(sub) else 0):
+            out[idx[sub == k]] = next_label
+            next_label += 1
+    return out
 
 
 def _vertical_plane(pool: np.ndarray, rng: np.random.Generator, p: SegmentParams,

@@ -31,9 +31,19 @@ class SurfaceParams:
     max_cell: float = 0.07  # largest one (sparse scans)
     cell_per_spacing: float = 3.0  # cell = this x the median point spacing of the object, within limits
     min_peak_points: int = 25  # fewer horizontal points at one height is not a surface
-    seat_z: tuple[float, float] = (0.28, 0.67)  # seat heights (0.30-0.65 with noise margin)
+    straight_max_fill: float = 0.75  # a long patch filling less of its rectangle than this ...
+    straight_min_length: float = 1.0  # ... (this long at least) may be an L or U: split into straight parts ...
+    straight_min_side: float = 0.3  # ... each at least this deep ...
+    straight_min_part: float = 0.5  # ... and this long
+    seat_z: tuple[float, float] = (0.28, 0.87)  # seat heights (0.30-0.85 with noise margin)
+    low_seat_top: float = 0.6  # a seat higher than this (a bar stool, a high chair) ...
+    high_seat_max_side: float = 0.6  # ... is at most this long (a larger top that high is a table or counter)
     min_side: float = 0.22  # smallest seen seat side (a place is 0.30; scans see seats in part)
     full_side: float = 0.30  # seats seen smaller than this get a lower confidence
+    partial_min_side: float = 0.08  # a strip this deep (seat top mostly hidden) ...
+    partial_width: tuple[float, float] = (0.35, 0.65)  # ... this wide, with a backrest behind it, ...
+    partial_depth: float = 0.40  # ... is a seat this deep, guessed ...
+    partial_confidence: float = 0.35  # ... with this confidence
     clear_above: tuple[float, float] = (0.07, 0.25)  # above the seat, this band must be empty
     clear_core: float = 0.6  # fraction of each side of the seat that must be clear (central part)
     max_blocked: float = 0.3  # largest fraction of blocked central columns
@@ -260,9 +270,77 @@ def _patches(slab: np.ndarray, cell: float, p: SurfaceParams) -> list[Surface]:
             continue
         center, axes, half = _rectangle(pts[:, :2])
         fill = min(1.0, cells * cell ** 2 / max(4 * half[0] * half[1], 1e-9))
-        out.append(Surface(height=float(np.median(pts[:, 2])), center=center, axes=axes, half=half,
-                           fill=fill, rectangularity=_hull_area(pts[:, :2]) / max(4 * half[0] * half[1], 1e-9),
-                           xy=pts[:, :2]))
+        parts = [pts]
+        if fill < p.straight_max_fill and 2 * half.max() >= p.straight_min_length:
+            parts = _straight_parts(pts, center, axes, cell, p) or [pts]
+        for part in parts:
+            out.append(_surface(part, cell, cells if len(parts) == 1 else None))
+    return out
+
+
+def _surface(pts: np.ndarray, cell: float, cells: int | None = None) -> Surface:
+    """The Surface of a patch's points ((k, 3)); ``cells``: its occupied cells (None: count them)."""
+    center, axes, half = _rectangle(pts[:, :2])
+    if cells is None:
+        cells = len(np.unique(np.floor(pts[:, :2] / cell).astype(np.int64), axis=0))
+    area = max(4 * half[0] * half[1], 1e-9)
+    return Surface(height=float(np.median(pts[:, 2])), center=center, axes=axes, half=half,
+                   fill=min(1.0, cells * cell ** 2 / area), rectangularity=_hull_area(pts[:, :2]) / area,
+                   xy=pts[:, :2])
+
+
+def _straight_parts(pts: np.ndarray, center: np.ndarray, axes: np.ndarray, cell: float,
+                    p: SurfaceParams) -> list[np.ndarray]:
+    """The straight parts of an L- or U-shaped patch (a sectional sofa's seat), or [] when it has one.
+
+    Greedy: the largest axis-aligned rectangle of occupied cells (in the patch's rectangle
+    frame) is a part; its cells are removed and the next largest is looked for, while a
+    rectangle at least ``straight_min_side`` by ``straight_min_length`` remains.
+    """
+    loc = (pts[:, :2] - center) @ axes.T
+    lo = loc.min(axis=0)
+    ij = np.floor((loc - lo) / cell).astype(np.int64)
+    img = np.zeros(ij.max(axis=0) + 1, dtype=bool)
+    img[ij[:, 0], ij[:, 1]] = True
+    img = ndimage.binary_closing(np.pad(img, 2), structure=np.ones((3, 3)), iterations=2)[2:-2, 2:-2] | img
+    owner = np.full(img.shape, -1, dtype=np.int64)
+    rects = []
+    for k in range(3):
+        r = _largest_rectangle(img)
+        if r is None:
+            break
+        i0, i1, j0, j1 = r
+        sides = sorted(((i1 - i0) * cell, (j1 - j0) * cell))
+        if sides[0] < p.straight_min_side or sides[1] < p.straight_min_part:
+            break
+        owner[i0:i1, j0:j1] = k
+        img[i0:i1, j0:j1] = False
+        rects.append(r)
+    if len(rects) < 2:
+        return []
+    # Cells left over (corners, ragged edges) go to the nearest part.
+    _, idx = ndimage.distance_transform_edt(owner < 0, return_indices=True)
+    nearest = owner[idx[0], idx[1]]
+    lab = nearest[ij[:, 0], ij[:, 1]]
+    return [pts[lab == k] for k in range(len(rects)) if np.count_nonzero(lab == k) >= p.min_peak_points]
+
+
+def _largest_rectangle(img: np.ndarray) -> tuple[int, int, int, int] | None:
+    """(i0, i1, j0, j1) of the largest all-True axis-aligned rectangle of a 2-D bool image, or None."""
+    best, out = 0, None
+    heights = np.zeros(img.shape[1], dtype=np.int64)
+    for i in range(img.shape[0]):
+        heights = np.where(img[i], heights + 1, 0)
+        stack: list[int] = []
+        for j in range(len(heights) + 1):
+            h = heights[j] if j < len(heights) else 0
+            while stack and heights[stack[-1]] >= h:
+                top = stack.pop()
+                left = stack[-1] + 1 if stack else 0
+                area = heights[top] * (j - left)
+                if area > best:
+                    best, out = int(area), (i - int(heights[top]) + 1, i + 1, left, j)
+            stack.append(j)
     return out
 
 
@@ -302,14 +380,21 @@ def _rectangle(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParams) -> SeatRegion | None:
     """The seat region of a surface, or None when it is not sittable."""
-    if not p.seat_z[0] <= s.height <= p.seat_z[1] or 2 * s.half.min() < p.min_side:
+    shallow = 2 * s.half.min() < p.min_side  # only a strip seen (the rest hidden, e.g. under a table)
+    if not p.seat_z[0] <= s.height <= p.seat_z[1] or 2 * s.half.min() < p.partial_min_side:
         return None
+    if shallow and not p.partial_width[0] <= 2 * s.half.max() <= p.partial_width[1]:
+        return None
+    if s.height > p.low_seat_top and 2 * s.half.max() > p.high_seat_max_side:
+        return None  # a counter or table top
     if np.count_nonzero(points[:, 2] < s.height - p.support_below) < 5 and not _support_seen(s, occ, p):
         return None  # nothing holds it up
     near = _near_points(s, points, p.back_reach + 0.05)
     rel, dz = near[:, :2] - s.center, near[:, 2] - s.height
     slab = s.xy - s.center
     back_dir = _backrest_direction(s, slab, rel, dz, p)
+    if shallow and back_dir is None:
+        return None  # a strip without a backrest is no evidence of a seat
     if back_dir is None:  # no backrest: the width runs along the long side
         depth_axis = s.axes[1 - int(np.argmax(s.half))]
     else:
@@ -329,15 +414,20 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
         armrests = arm_lo is not None and arm_hi is not None
         l_lo = l_lo if arm_lo is None else arm_lo
         l_hi = l_hi if arm_hi is None else arm_hi
+        if shallow:  # guess the hidden front part: a usual seat depth in front of the backrest
+            d_lo = min(d_lo, d_hi - p.partial_depth)
     width, depth = l_hi - l_lo, d_hi - d_lo
     if min(width, depth) < p.min_side:
         return None
+    if s.height > p.low_seat_top and max(width, depth) > p.high_seat_max_side:
+        return None  # high seats are single places (bar stools, high chairs)
     xy = s.center + np.array([0.5 * (l_lo + l_hi), 0.5 * (d_lo + d_hi)]) @ frame
     if not _clear_above(s, xy, frame[0], width, depth, occ, p):
         return None
     return SeatRegion(surface=s, width_axis=frame[0].copy(), width=float(width), depth=float(depth),
                       center=np.array([xy[0], xy[1], s.height]), backrest_dir=back_dir,
-                      armrests=armrests, confidence=_confidence(s, width, depth, p))
+                      armrests=armrests,
+                      confidence=p.partial_confidence if shallow else _confidence(s, width, depth, p))
 
 
 def _confidence(s: Surface, width: float, depth: float, p: SurfaceParams) -> float:

@@ -1,0 +1,231 @@
+"""Split an instance made of touching objects: over-segment into surfaces, then grow and merge.
+
+Connected components of an occupancy grid keep apart only what air separates; real rooms
+have chairs pushed under tables, side tables against sofas, sofas in corners beside
+curtains and radiators, stools at counters. Such an instance is over-segmented on its
+voxel grid (``voxel`` metres) and the pieces are grown and merged again:
+
+1. *Seeds*: connected groups of "flat" voxels (most of their points have up-facing normals)
+   of at least ``min_seed_area``: seat boards, cushions, table tops, shelf boards, the tops
+   of backs and armrests.
+2. *Merge seeds* that belong to one object: boards stacked over the same footprint
+   (footprint IoU at least ``stack_iou``: a shelf, a table's lower board), and narrow tops
+   (at most ``narrow_top`` across: a back's or an armrest's top) that stand beside and above
+   a seat-height seed, within ``beside_gap``.
+3. *Grow*: every voxel joins the merged seed nearest along the voxel graph (geodesic
+   distance, 26-neighbourhood), so legs, backrests and aprons go with the surface they hang
+   from, and a touching neighbour is cut where the two growths meet.
+4. A seat-height object keeps nothing higher than ``max_rise`` above its seed (a curtain or
+   a wall remnant above a sofa's back); those voxels, and objects of fewer than
+   ``min_object_points`` points, join the neighbouring object or stand alone.
+
+Only an instance with two or more merged seeds is split; others are left whole.
+
+Failure cases: a part nearer (along the grid) to a neighbour's surface than to its own
+goes to the neighbour (the top of a chair's back that leans on a table's edge); a seat seen
+only from below or entirely hidden gives no seed, so its legs and back join the neighbour
+they touch (the partial-seat search in ``surfaces.py`` still looks at them); two seats at
+the same height that touch edge to edge (a chair against a sofa's end) make one seed and one
+object (the seat surfaces are then split into straight parts).
+
+Everything is in the world frame (metres, +Z up, floor z = 0).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+_OFFSETS = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)
+                     if (i, j, k) > (0, 0, 0)], dtype=np.int64)  # 13: each neighbour pair once
+
+
+@dataclass(frozen=True)
+class SplitParams:
+    """Thresholds of the touching-object split (lengths in metres)."""
+
+    voxel: float = 0.04  # grid edge (at least the clustering voxel)
+    flat_cos: float = 0.9  # a point is flat when |normal z| exceeds this (about 25 deg)
+    flat_share: float = 0.5  # a voxel is flat when this share of its points is
+    min_seed_area: float = 0.03  # square metres: a smaller flat group is not a seed
+    stack_iou: float = 0.5  # seeds one above the other with this footprint IoU are one object
+    narrow_top: float = 0.3  # a seed at most this wide (short side) is a back's or an arm's top ...
+    beside_gap: float = 0.3  # ... when it stands this close beside a seat-height seed ...
+    top_rise: tuple[float, float] = (0.08, 0.7)  # ... and this much higher (with all seeds stacked on it)
+    arm_rise: float = 0.3  # a smaller seat-height seed this much higher than one ...
+    arm_gap: float = 0.12  # ... this close beside it is a broad armrest's top
+    seat_band: tuple[float, float] = (0.25, 0.9)  # heights of seat-height seeds
+    max_rise: float = 0.85  # a seat-height object keeps nothing higher above its seed (below surfaces.max_rise_above_seat)
+    min_object_points: int = 80  # a smaller object joins its neighbour
+
+
+def split_instance(points: np.ndarray, normals: np.ndarray, p: SplitParams = SplitParams()) -> np.ndarray:
+    """Object label per point of one instance: 0..k-1 (k = 1 when nothing needs splitting).
+
+    Args:
+        points: (n, 3) float64, world frame, metres: the instance's points.
+        normals: (n, 3) float64, unit (sign ignored; zero rows count as not flat).
+        p: thresholds.
+
+    Returns:
+        (n,) int64 object labels, numbered by their first point.
+    """
+    n = len(points)
+    if n < 2 * p.min_object_points:
+        return np.zeros(n, dtype=np.int64)
+    origin = points.min(axis=0)
+    keys = np.floor((points - origin) / p.voxel).astype(np.int64)
+    shape = keys.max(axis=0) + 1
+    lin = np.ravel_multi_index(keys.T, shape)
+    vox, inverse = np.unique(lin, return_inverse=True)
+    flat_pt = np.abs(normals[:, 2]) > p.flat_cos
+    share = np.bincount(inverse, weights=flat_pt, minlength=len(vox)) / np.bincount(inverse, minlength=len(vox))
+    ijk = np.column_stack(np.unravel_index(vox, shape))
+    grid_flat = np.zeros(shape, dtype=bool)
+    grid_flat[tuple(ijk[share >= p.flat_share].T)] = True
+    seeds, n_seeds = ndimage.label(grid_flat, structure=np.ones((3, 3, 3)))
+    vox_seed = seeds[tuple(ijk.T)]
+    area = np.bincount(vox_seed, minlength=n_seeds + 1) * p.voxel ** 2
+    big = np.flatnonzero(area >= p.min_seed_area)
+    big = big[big > 0]
+    if len(big) < 2:
+        return np.zeros(n, dtype=np.int64)
+    z_of = {int(s): float(np.median(points[vox_seed[inverse] == s, 2])) for s in big}
+    xy_of = {int(s): ijk[vox_seed == s, :2] for s in big}
+    group = _merge_seeds([int(s) for s in big], z_of, xy_of, p)
+    if len(set(group.values())) < 2:
+        return np.zeros(n, dtype=np.int64)
+    source_group = np.full(len(vox), -1, dtype=np.int64)
+    for s, g in group.items():
+        source_group[vox_seed == s] = g
+    vox_obj = _grow(ijk, shape, source_group)
+    # Seat-height objects keep nothing far above their surface (curtains, wall remnants).
+    group_z = {g: min(z_of[s] for s in group if group[s] == g) for g in set(group.values())}
+    vz = origin[2] + (ijk[:, 2] + 0.5) * p.voxel
+    next_obj = max(group.values()) + 1
+    for g, z in group_z.items():
+        if p.seat_band[0] <= z <= p.seat_band[1]:
+            vox_obj[(vox_obj == g) & (vz > z + p.max_rise)] = next_obj
+    labels = vox_obj[inverse]
+    labels = _absorb_small(points, labels, p)
+    _, first, inv = np.unique(labels, return_index=True, return_inverse=True)
+    order = np.argsort(np.argsort(first))
+    return order[inv].astype(np.int64)
+
+
+def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.ndarray],
+                 p: SplitParams) -> dict[int, int]:
+    """Seed -> group: stacked boards and narrow tops beside a seat join one group."""
+    parent = {s: s for s in seeds}
+
+    def find(s: int) -> int:
+        while parent[s] != s:
+            s = parent[s]
+        return s
+
+    cells = {s: set(map(tuple, xy_of[s])) for s in seeds}
+    width = {s: _short_side(xy_of[s]) * p.voxel for s in seeds}
+    for a in seeds:
+        for b in seeds:
+            if a >= b:
+                continue
+            inter = len(cells[a] & cells[b])
+            if inter and inter / len(cells[a] | cells[b]) >= p.stack_iou and abs(z_of[a] - z_of[b]) > 0.1:
+                parent[find(b)] = find(a)
+    stacked_top = {}
+    for s in seeds:
+        stacked_top[find(s)] = max(stacked_top.get(find(s), -np.inf), z_of[s])
+    # A smaller seat-height seed a little higher than one beside it is an armrest's top (broad arms).
+    for arm in sorted(seeds, key=lambda v: -z_of[v]):
+        for seat in seeds:
+            rise = z_of[arm] - z_of[seat]
+            if seat == arm or not p.seat_band[0] <= z_of[seat] <= p.seat_band[1] or len(cells[arm]) > len(cells[seat]):
+                continue
+            if stacked_top[find(arm)] - z_of[seat] > p.top_rise[1]:
+                continue  # a stack of boards (a shelf) beside the seat
+            if p.top_rise[0] <= rise <= p.arm_rise and _gap(xy_of[arm], xy_of[seat]) * p.voxel <= p.arm_gap:
+                parent[find(arm)] = find(seat)
+                break
+    for top in seeds:
+        if width[top] > p.narrow_top or find(top) != top or stacked_top.get(top, -np.inf) > z_of[top]:
+            continue
+        best, best_rise = None, -np.inf
+        for seat in seeds:
+            rise = z_of[top] - z_of[seat]
+            if seat == top or not p.seat_band[0] <= z_of[seat] <= p.seat_band[1] or width[seat] <= p.narrow_top:
+                continue
+            if stacked_top[top] - z_of[seat] > p.top_rise[1]:
+                continue  # the top of a stack of boards (a shelf), not of a back or an arm
+            if not p.top_rise[0] <= rise <= p.top_rise[1]:
+                continue
+            gap = _gap(xy_of[top], xy_of[seat]) * p.voxel
+            if gap <= p.beside_gap and rise > best_rise:  # a back's top rather than a table's edge
+                best, best_rise = seat, rise
+        if best is not None:
+            parent[find(top)] = find(best)
+    roots = sorted({find(s) for s in seeds})
+    return {s: roots.index(find(s)) for s in seeds}
+
+
+def _short_side(ij: np.ndarray) -> float:
+    """Short side (in cells) of the principal-axis bounding box of 2-D cells."""
+    if len(ij) < 3:
+        return 1.0
+    c = ij - ij.mean(axis=0)
+    _, _, vt = np.linalg.svd(c.astype(np.float64), full_matrices=False)
+    loc = c @ vt.T
+    return float(np.min(np.percentile(loc, 98, axis=0) - np.percentile(loc, 2, axis=0)) + 1.0)
+
+
+def _gap(a: np.ndarray, b: np.ndarray) -> float:
+    """Smallest distance (cells) between two sets of 2-D cells."""
+    from scipy.spatial import cKDTree
+
+    d, _ = cKDTree(b).query(a, k=1)
+    return float(max(d.min() - 1.0, 0.0))
+
+
+def _grow(ijk: np.ndarray, shape, source_group: np.ndarray) -> np.ndarray:
+    """(v,) int64: the group of the nearest source voxel along the 26-neighbour voxel graph."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    lin = np.ravel_multi_index(ijk.T, shape)
+    rows, cols, weights = [], [], []
+    for off in _OFFSETS:
+        nb = ijk + off
+        ok = np.all((nb >= 0) & (nb < shape), axis=1)
+        nb_lin = np.ravel_multi_index(nb[ok].T, shape)
+        pos = np.searchsorted(lin, nb_lin)
+        pos = np.minimum(pos, len(lin) - 1)
+        hit = lin[pos] == nb_lin
+        src = np.flatnonzero(ok)[hit]
+        rows.append(src)
+        cols.append(pos[hit])
+        weights.append(np.full(len(src), float(np.linalg.norm(off))))
+    rows, cols, weights = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
+    graph = coo_matrix((weights, (rows, cols)), shape=(len(lin), len(lin))).tocsr()
+    sources = np.flatnonzero(source_group >= 0)
+    dist, _, nearest = dijkstra(graph, directed=False, indices=sources, min_only=True, return_predecessors=True)
+    out = np.full(len(lin), -1, dtype=np.int64)
+    reached = np.isfinite(dist)
+    out[reached] = source_group[nearest[reached]]
+    return out
+
+
+def _absorb_small(points: np.ndarray, labels: np.ndarray, p: SplitParams) -> np.ndarray:
+    """Objects with fewer than ``min_object_points`` points (and points of none, -1) join the nearest object."""
+    from scipy.spatial import cKDTree
+
+    out = labels.copy()
+    counts = np.bincount(out[out >= 0], minlength=1)
+    big = np.flatnonzero(counts >= p.min_object_points)
+    if len(big) == 0:
+        return np.zeros_like(out)
+    small_pts = ~np.isin(out, big)  # unreached points (-1) too
+    if np.any(small_pts):
+        keep = np.flatnonzero(~small_pts)
+        _, near = cKDTree(points[keep]).query(points[small_pts], k=1)
+        out[small_pts] = out[keep[near]]
+    return out
