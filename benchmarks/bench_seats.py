@@ -1,12 +1,18 @@
 """Seat detection benchmark: recall, precision, errors and speed on unseen synth rooms.
 
-``python -m benchmarks.bench_seats [N_ROOMS]`` scans two sets of rooms, 200,000 points each:
-seeds 1000.. (the benchmark set of earlier rounds) and seeds 2000.. (a fresh set, first run
-when it was added), neither used by the tests nor while tuning the detector (those use
-dev seeds 500-799). It matches detected seats to the truth (same object, center within
-10 cm, forward within 20 deg) and times ``detect`` alone. Bundled rooms
-(``scenes/*/truth.json`` next to their ``scan.ply``) are scored too (by center and forward
-only: no per-point labels there).
+``python -m benchmarks.bench_seats [N_ROOMS] [--realism all|easy|hard]`` scans sets of rooms,
+200,000 points each: easy seeds 1000.. (the benchmark set of earlier rounds) and 2000.. (a
+fresh set, first run when it was added), and hard seeds 3000.. (``generate_room(seed,
+"hard")``, scanned along one walking path; first run when it was added), none used by the
+tests nor while tuning the detector (those use dev seeds 500-799). It matches detected seats
+to the truth (same object, center within 10 cm, forward within 20 deg) and times ``detect``
+alone. Hard rooms are also scored per seat category (truth ``tags``: bar stools,
+sectional places, chairs tucked under tables): recall and errors of the category's seats
+matched against all detections. Seats detected on a bed are counted apart (a bed is not a
+seat in the truth, nor a wrong answer). Bundled rooms (``scenes/*/truth.json`` next to their
+``scan.ply``) are scored too (by center and forward only: no per-point labels there).
+``--realism all`` (the default) writes ``benchmarks/results/seats.md``; ``easy`` or ``hard``
+alone print their section and write nothing.
 """
 from __future__ import annotations
 
@@ -16,7 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
-_SEED_SETS = ((1000, "benchmark set"), (2000, "fresh set"))  # (first seed, name)
+_SEED_SETS = ((1000, "benchmark set"), (2000, "fresh set"))  # (first seed, name) of easy rooms
+_HARD_SEED0 = 3000  # first seed of the hard rooms
+_CATEGORIES = (("bar stools", "bar_stool"), ("sectional places", "sectional"),
+               ("seats under tables", "under_table"), ("seats with a cushion", "cushion"),
+               ("seats in a corner", "in_corner"))  # (row name, truth tag)
 _N_POINTS = 200_000
 _COMMAND = "python -m benchmarks.bench_seats"
 
@@ -45,6 +55,64 @@ def _synth(seed0: int, n_rooms: int):
         labels = object_labels({s.id: s.point_indices for s in detection.segments}, scan.labels)
         total.add(match_seats(detection.seats, room.seats, labels))
     return total, np.array(times)
+
+
+def _hard(seed0: int, n_rooms: int):
+    """(overall MatchResult, {tag: MatchResult}, detections on beds, detection times) over hard rooms."""
+    from rich.progress import track
+
+    from scenesit.affordance import MatchResult, detect, match_seats, object_labels
+    from scenesit.synth import generate_room, scan_room
+
+    total, per_tag, on_beds, times = MatchResult(), {t: MatchResult() for _, t in _CATEGORIES}, 0, []
+    for seed in track(range(seed0, seed0 + n_rooms), description=f"hard seat benchmark {seed0}..", transient=True):
+        room = generate_room(seed, "hard")
+        scan = scan_room(room, np.random.default_rng([seed, 1]), n_points=_N_POINTS)
+        t0 = time.perf_counter()
+        detection = detect(_world(scan.points))
+        times.append(time.perf_counter() - t0)
+        labels = object_labels({s.id: s.point_indices for s in detection.segments}, scan.labels)
+        beds = {p.id for p in room.pieces if p.kind == "bed"}
+        seats = [d for d in detection.seats if labels.get(d.object_id, -1) not in beds]
+        on_beds += len(detection.seats) - len(seats)
+        total.add(match_seats(seats, room.seats, labels))
+        for _, tag in _CATEGORIES:
+            subset = [t for t in room.seats if tag in t.tags]
+            if subset:
+                per_tag[tag].add(match_seats(seats, subset, labels))
+    return total, per_tag, on_beds, np.array(times)
+
+
+def _hard_lines(seed0: int, n_rooms: int) -> list[str]:
+    """The markdown lines of the hard set, overall and per category."""
+    import platform
+
+    total, per_tag, on_beds, times = _hard(seed0, n_rooms)
+    lines = [f"### hard rooms: seeds {seed0}-{seed0 + n_rooms - 1} (`generate_room(seed, \"hard\")`)", "",
+             "Multi-room and L-shaped plans, furniture against walls and each other, clutter, one walking "
+             "scan path (`scenesit.synth.hard`, `scenesit.synth.walk`).", "",
+             "| seats | true | detected | recall | precision | center error median / 95th | forward error median / 95th |",
+             "|---|---|---|---|---|---|---|", "| all | " + _row(total, precision=True)]
+    for name, tag in _CATEGORIES:
+        lines.append(f"| {name} (`{tag}`) | " + _row(per_tag[tag], precision=False))
+    lines += ["", f"Seats detected on beds (not counted): {on_beds}. detect() per {_N_POINTS:,}-point room, "
+              f"median / max: {np.median(times):.2f} / {times.max():.2f} s "
+              f"({platform.processor() or platform.machine()}, 1 thread).", "",
+              "| kind | true | matched | recall |", "|---|---|---|---|"]
+    for kind, (n, m) in sorted(total.per_kind.items()):
+        lines.append(f"| {kind} | {n} | {m} | {100 * m / max(n, 1):.1f} % |")
+    return lines + [""]
+
+
+def _row(r, *, precision: bool) -> str:
+    """Table cells (after the first) of one MatchResult."""
+    ce, fe = np.array(r.center_err), np.array(r.forward_err_deg)
+    err = (lambda a, scale, unit: f"{scale * np.median(a):.1f} / {scale * np.percentile(a, 95):.1f} {unit}"
+           if len(a) else "-")
+    det = str(r.n_detected) if precision else "-"
+    prec = f"{100 * r.precision:.1f} %" if precision else "-"
+    return (f"{r.n_true} | {det} | {100 * r.recall:.1f} % | {prec} | {err(ce, 100, 'cm')} | "
+            f"{err(fe, 1, 'deg')} |")
 
 
 def _bundled() -> list[str]:
@@ -85,15 +153,25 @@ def _set_lines(name: str, seed0: int, n_rooms: int) -> list[str]:
     return lines + [""]
 
 
-def main(n_rooms: int = 50) -> str:
-    """Run the benchmark; returns its markdown section."""
+def main(n_rooms: int = 50, realism: str = "all") -> str:
+    """Run the benchmark; returns its markdown section.
+
+    Args:
+        n_rooms: rooms per seed set.
+        realism: "all" (easy sets, the hard set, bundled rooms), "easy" or "hard".
+    """
+    if realism not in ("all", "easy", "hard"):
+        raise ValueError(f"`realism` should be all, easy or hard: got {realism!r}")
     lines = [f"## Seat detection (`{_COMMAND}`)", "",
-             f"{n_rooms} synth rooms per set, {_N_POINTS:,} scan points each (`scenesit.synth.scan_room`: "
-             "panoramic viewpoints, one in front of each seating object, the rest spread over the free floor); "
-             "a match: same object, center within 10 cm, forward within 20 deg.", ""]
-    for seed0, name in _SEED_SETS:
-        lines += _set_lines(name, seed0, n_rooms)
-    bundled = _bundled()
+             f"{n_rooms} synth rooms per set, {_N_POINTS:,} scan points each (easy rooms: `scenesit.synth.scan_room` "
+             "panoramic viewpoints, one in front of each seating object, the rest spread over the free floor; "
+             "hard rooms: one walking path); a match: same object, center within 10 cm, forward within 20 deg.", ""]
+    if realism in ("all", "hard"):
+        lines += _hard_lines(_HARD_SEED0, n_rooms)
+    if realism in ("all", "easy"):
+        for seed0, name in _SEED_SETS:
+            lines += _set_lines(name, seed0, n_rooms)
+    bundled = _bundled() if realism == "all" else []
     if bundled:
         lines += ["Bundled rooms (scenes/*/scan.ply vs truth.json):", "",
                   "| room | true seats | found | detected |", "|---|---|---|---|"] + bundled
@@ -101,6 +179,17 @@ def main(n_rooms: int = 50) -> str:
 
 
 if __name__ == "__main__":
+    import argparse
+
     from benchmarks.run import write_section
 
-    write_section("seats", main(*(int(a) for a in sys.argv[1:])))
+    parser = argparse.ArgumentParser(description="seat detection benchmark")
+    parser.add_argument("n_rooms", nargs="?", type=int, default=50, help="rooms per seed set")
+    parser.add_argument("--realism", choices=("all", "easy", "hard"), default="all",
+                        help="all (default: writes results/seats.md), or one set printed only")
+    args = parser.parse_args()
+    section = main(args.n_rooms, args.realism)
+    if args.realism == "all":
+        write_section("seats", section)
+    else:
+        print(section)
