@@ -3,7 +3,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-debs="libusb-1.0-0 libegl1 libgl1 libgl1-mesa-dri libgomp1"
+# chromium: the headless browser the report.html test (tests/populate/test_report_html.py) drives.
+debs="libusb-1.0-0 libegl1 libgl1 libgl1-mesa-dri libgomp1 chromium"
 missing=""
 for p in $debs; do
   dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"
