@@ -9,7 +9,7 @@ voxel grid (``voxel`` metres) and the pieces are grown and merged again:
    of at least ``min_seed_area``: seat boards, cushions, table tops, shelf boards, the tops
    of backs and armrests.
 2. *Merge seeds* that belong to one object: boards stacked over the same footprint
-   (footprint IoU at least ``stack_iou``: a shelf, a table's lower board), and narrow tops
+   (similar areas, overlapping by ``stack_iou``: a shelf, a table's lower board), and narrow tops
    (at most ``narrow_top`` across: a back's or an armrest's top) that stand beside and above
    a seat-height seed, within ``beside_gap``.
 3. *Grow*: every voxel joins the merged seed nearest along the voxel graph (geodesic
@@ -49,7 +49,7 @@ class SplitParams:
     flat_cos: float = 0.9  # a point is flat when |normal z| exceeds this (about 25 deg)
     flat_share: float = 0.5  # a voxel is flat when this share of its points is
     min_seed_area: float = 0.03  # square metres: a smaller flat group is not a seed
-    stack_iou: float = 0.5  # seeds one above the other with this footprint IoU are one object
+    stack_iou: float = 0.5  # seeds one above the other, of similar areas (this ratio), overlapping by this share, are one object
     narrow_top: float = 0.3  # a seed at most this wide (short side) is a back's or an arm's top ...
     beside_gap: float = 0.3  # ... when it stands this close beside a seat-height seed ...
     top_rise: tuple[float, float] = (0.08, 0.7)  # ... and this much higher (with all seeds stacked on it)
@@ -104,8 +104,9 @@ def split_instance(points: np.ndarray, normals: np.ndarray, p: SplitParams = Spl
     group_z = {g: min(z_of[s] for s in group if group[s] == g) for g in set(group.values())}
     vz = origin[2] + (ijk[:, 2] + 0.5) * p.voxel
     next_obj = max(group.values()) + 1
+    group_top = {g: max(z_of[s] for s in group if group[s] == g) for g in set(group.values())}
     for g, z in group_z.items():
-        if p.seat_band[0] <= z <= p.seat_band[1]:
+        if p.seat_band[0] <= z <= p.seat_band[1] and group_top[g] - z <= p.top_rise[1]:  # not a shelf's stack
             vox_obj[(vox_obj == g) & (vz > z + p.max_rise)] = next_obj
     labels = vox_obj[inverse]
     labels = _absorb_small(points, labels, p)
@@ -125,13 +126,16 @@ def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.n
         return s
 
     cells = {s: set(map(tuple, xy_of[s])) for s in seeds}
+    ring = [(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)]
+    grown = {s: {(a + i, b + j) for a, b in cells[s] for i, j in ring} for s in seeds}
     width = {s: _short_side(xy_of[s]) * p.voxel for s in seeds}
     for a in seeds:
         for b in seeds:
             if a >= b:
                 continue
-            inter = len(cells[a] & cells[b])
-            if inter and inter / len(cells[a] | cells[b]) >= p.stack_iou and abs(z_of[a] - z_of[b]) > 0.1:
+            inter = len(cells[a] & grown[b])
+            small, large = sorted((len(cells[a]), len(cells[b])))
+            if inter >= p.stack_iou * small and small >= p.stack_iou * large and abs(z_of[a] - z_of[b]) > 0.1:
                 parent[find(b)] = find(a)
     stacked_top = {}
     for s in seeds:

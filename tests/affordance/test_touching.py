@@ -1,0 +1,122 @@
+"""Touching objects split apart, high seats, L-shaped sofas, partially seen seats, real scans."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from scenesit.affordance import detect, match_seats
+from scenesit.synth import make_chair, make_piece
+
+_REAL = Path(__file__).resolve().parents[3] / "shared" / "realdata"
+
+
+def _scan(meshes, make_world, make_floor, *, n=80_000, seed=3, keep=None):
+    """Surface samples of the meshes plus a floor (4 x 4 m); ``keep(points) -> mask`` drops some."""
+    mesh = trimesh.util.concatenate(list(meshes))
+    pts, face = trimesh.sample.sample_surface(mesh, n, seed=seed)
+    normals = mesh.face_normals[face]
+    if keep is not None:
+        mask = keep(pts)
+        pts, normals = pts[mask], normals[mask]
+    rng = np.random.default_rng(seed)
+    floor = np.column_stack([rng.uniform(-2, 2, (30_000, 2)), np.zeros(30_000)])
+    world = make_world(np.vstack([pts, floor]) + rng.normal(0.0, 0.002, (len(pts) + len(floor), 3)))
+    world.normals = np.vstack([normals, np.tile([0.0, 0.0, 1.0], (len(floor), 1))])
+    return world, len(pts)
+
+
+def test_chair_pushed_against_a_table_is_split_and_found(make_world, make_floor):
+    chair = make_chair("plain", np.random.default_rng(7))  # faces +X
+    table = make_piece("table", np.random.default_rng(8))
+    front = chair.mesh.bounds[1, 0]
+    table = table.moved((front - table.mesh.bounds[0, 0] - 0.12, 0.0), 0.0)  # the seat runs under the top
+    world, _ = _scan([chair.mesh, table.mesh], make_world, make_floor)
+    detection = detect(world)
+    result = match_seats(detection.seats, chair.seats, {o.id: chair.id for o in detection.objects})
+    assert result.n_matched == 1, [(s.kind, s.center.round(2), s.forward.round(2)) for s in detection.seats]
+    assert len(detection.seats) == 1
+    seat_obj = detection.seats[0].object_id
+    table_xy = table.mesh.bounds[:, :2].mean(axis=0)
+    assert np.linalg.norm(detection.objects[seat_obj].bbox_max[:2] - detection.objects[seat_obj].bbox_min[:2]) < 1.2
+    assert any(o.kind == "table" and np.linalg.norm(0.5 * (o.bbox_min[:2] + o.bbox_max[:2]) - table_xy) < 0.3
+               for o in detection.objects if o.id != seat_obj)
+
+
+def test_bar_stool_at_075_is_a_seat(make_world, make_floor):
+    stool = make_piece("stool", np.random.default_rng(2), style="stool_round", seat_height=0.75)
+    world, _ = _scan([stool.mesh], make_world, make_floor)
+    seats = detect(world).seats
+    assert len(seats) == 1
+    assert seats[0].kind == "stool" and abs(seats[0].height - 0.75) < 0.04
+    assert np.linalg.norm(seats[0].center[:2] - stool.seats[0].center[:2]) < 0.05
+
+
+def test_l_sectional_gives_places_along_both_arms(make_world, make_floor):
+    rng = np.random.default_rng(5)
+    long_arm = make_piece("sofa", rng, places=3, style="sofa_slab", seat_height=0.44)
+    short_arm = make_piece("sofa", np.random.default_rng(6), places=2, style="sofa_slab", seat_height=0.44)
+    depth = long_arm.mesh.bounds[1, 0] - long_arm.mesh.bounds[0, 0]
+    width = long_arm.mesh.bounds[1, 1] - long_arm.mesh.bounds[0, 1]
+    a = long_arm.moved((0.0, 0.0), 0.0)  # faces +X, along Y
+    # The short arm faces +Y, its back end against the long arm's front at the -Y end.
+    b = short_arm.moved((depth / 2 + (short_arm.mesh.bounds[1, 1] - short_arm.mesh.bounds[0, 1]) / 2,
+                         -width / 2 + depth / 2), np.pi / 2)
+    world, _ = _scan([a.mesh, b.mesh], make_world, make_floor, n=120_000)
+    seats = detect(world).seats
+    facing_x = [s for s in seats if s.forward @ np.array([1.0, 0.0, 0.0]) > 0.9]
+    facing_y = [s for s in seats if s.forward @ np.array([0.0, 1.0, 0.0]) > 0.9]
+    assert len(facing_x) >= 2 and len(facing_y) >= 1, [(s.center.round(2), s.forward.round(2)) for s in seats]
+
+
+def test_partially_seen_seat_has_lower_confidence(make_world, make_floor):
+    chair = make_chair("plain", np.random.default_rng(7))  # faces +X, back at -X
+    seat = chair.seats[0]
+    world_full, _ = _scan([chair.mesh], make_world, make_floor)
+    full = detect(world_full).seats
+    # Hide the seat top's front part (as a table top above it would): only a 12 cm strip stays.
+    back_x = seat.center[0] - seat.size[1] / 2
+
+    def keep(p):
+        board = (p[:, 2] > seat.height - 0.10) & (p[:, 2] < seat.height + 0.03)  # top, underside, edges
+        return ~(board & (p[:, 0] > back_x + 0.12))
+
+    world_part, _ = _scan([chair.mesh], make_world, make_floor, keep=keep)
+    part = detect(world_part).seats
+    assert len(full) == 1 and len(part) == 1, [(s.center.round(2), s.confidence) for s in part]
+    assert part[0].confidence < full[0].confidence - 0.2
+    assert np.linalg.norm(part[0].center[:2] - seat.center[:2]) < 0.12
+    assert part[0].forward @ seat.forward > 0.9
+
+
+def _real_detect(path: Path):
+    from scenesit.reconstruct import prepare
+
+    return detect(prepare(path, up="z", units="m"))
+
+
+@pytest.mark.skipif(not (_REAL / "scannet_scene0451_01" / "scene0451_01_labelled.npy").exists(),
+                    reason="real scan scene0451_01 not present")
+def test_real_scene0451_chairs_sofa_and_no_table_seat():
+    from benchmarks.bench_realdata import score_scene0451
+
+    scene = _REAL / "scannet_scene0451_01"
+    seats = _real_detect(scene / "scene0451_01.ply").seats
+    score = score_scene0451(seats, np.load(scene / "scene0451_01_labelled.npy"))
+    found = [c for c, (d, _) in score["chairs"].items() if d <= 0.15]
+    assert len(found) >= 2, score["chairs"]  # the two chairs pushed under the table are still missed
+    assert score["sofa_places"] >= 2
+    assert score["on_table"] == 0
+
+
+@pytest.mark.skipif(not (_REAL / "scannet_crops").exists(), reason="real ScanNet crops not present")
+@pytest.mark.parametrize("name, kind, min_seats", [
+    ("scene0011_00_pruned.ply", "chair", 1),  # a bar chair, seat about 0.68 m
+    ("scene0025_00_pruned.ply", "sofa", 2),
+    ("scene0050_01_pruned.ply", "sofa", 2),
+])
+def test_real_crops(name, kind, min_seats):
+    seats = _real_detect(_REAL / "scannet_crops" / name).seats
+    assert len([s for s in seats if s.kind == kind]) >= min_seats, [(s.kind, s.center.round(2)) for s in seats]
