@@ -44,7 +44,12 @@ class Seat:
         size: (2,) float64, metres: (width, depth) of the place.
         height: seat surface height above the floor, metres.
         has_backrest: whether a backrest stands behind the place.
-        confidence: detector confidence in [0, 1] (1 for ground truth).
+        confidence: detector confidence in [0, 1] (1 for ground truth): how completely the seat
+            was seen. A seat whose surface was seen whole scores 0.5 + 0.5 x the share of its
+            rectangle that holds points (times its smallest seen side / 0.30 m when smaller);
+            a seat guessed from partial evidence (a backrest over a strip of seat, the rest
+            hidden, e.g. under a table: its depth assumed 0.40 m) scores 0.35. Consumers may
+            skip seats below 0.5 when only sure ones are wanted.
         center_input: (3,) float64, the center in the input's own frame (None if unknown).
         tags: optional details of the place, for benchmarks that report categories apart
             (written to JSON only when non-empty; detectors may leave it empty). Ground truth
