@@ -6,12 +6,17 @@
    ``Spine2``). Joints that map to nothing (fingers, clavicles, toes, neck) are ignored, noted
    in the report; a file without both legs is refused.
 2. Axes: the file's up, left and forward come from its rest pose (hips to torso; right to left
-   hip), so Y-up or Z-up files both work.
+   hip), so Y-up or Z-up files both work. A rest pose that is no standing skeleton (every
+   bone's offset along one axis, as Bandai-Namco-style files with 6 channels on every joint
+   have: the "rest" is a straight line, hips below the feet) is not used: the posed skeleton
+   of the first frame is, its up the file axis nearest to feet-to-hips, its bones' directions
+   read in each joint's own frame.
 3. Rotations: each mapped body takes the file joint's *world* rotation, corrected by the rest
    pose difference of its bone (e.g. a T-pose arm against our arms-down zero pose); the local
    rotation against its parent is then split into our hinge axes (rotations our joints lack are
    dropped) and clamped to our joint limits.
-4. Scale: from the rest-pose hip height (hips above the lowest foot point) against ours.
+4. Scale: from the hip height (hips above the lowest foot point) against ours, in the rest
+   pose or, when that is unusable, in the first frame.
 5. Foot contacts (not for our own skeleton, which is already physical): frames where a foot is
    low and slow are pinned flat to the floor at the contact's mean place by leg IK, with short
    blends in and out, after the body is lowered or raised onto the floor.
@@ -164,47 +169,110 @@ def _file_axes(bvh: Bvh, mapping: dict[str, int], rest: np.ndarray) -> np.ndarra
     """(3, 3) linear map from file axes to ours (rows: the file's forward, left, up)."""
     top = mapping.get("torso", mapping.get("head"))
     up = rest[top] - rest[mapping["pelvis"]] if top is not None else None
-    left = rest[mapping["left_thigh"]] - rest[mapping["right_thigh"]]
     if up is None or np.linalg.norm(up) < 1e-9:   # no spine: legs point down
         up = rest[mapping["pelvis"]] - (rest[mapping["left_shin"]] + rest[mapping["right_shin"]]) / 2
+    return _axes_from(up, rest[mapping["left_thigh"]] - rest[mapping["right_thigh"]])
+
+
+def _axes_from(up: np.ndarray, left: np.ndarray) -> np.ndarray:
     up = up / np.linalg.norm(up)
     left = left - (left @ up) * up
     left /= np.linalg.norm(left)
     return np.stack([np.cross(left, up), left, up])
 
 
-def _bone(bvh: Bvh, rest: np.ndarray, mapping: dict[str, int], body: str) -> np.ndarray | None:
-    """File-frame rest direction of the bone a mapped body drives (toward its mapped child)."""
+def _hip_height(bvh: Bvh, mapping: dict[str, int], pos: np.ndarray, up: np.ndarray) -> float:
+    """Height of the hips above the lowest foot point along unit ``up``, file units (joints at ``pos``)."""
+    feet = [mapping[k] for k in ("left_foot", "right_foot", "left_toe", "right_toe") if k in mapping]
+    low = [pos[j] for j in feet] + [pos[mapping[k]] for k in ("left_shin", "right_shin")]
+    return float(up @ pos[mapping["pelvis"]]) - min(float(up @ p) for p in low)
+
+
+def _rest_usable(bvh: Bvh, mapping: dict[str, int], rest: np.ndarray) -> bool:
+    """Whether the rest pose stands: hips well above the feet, the two hips apart."""
+    size = float(np.ptp(rest, axis=0).max())
+    hips = np.linalg.norm(rest[mapping["left_thigh"]] - rest[mapping["right_thigh"]])
+    if size <= 0 or hips < 1e-6 * size:
+        return False
+    return _hip_height(bvh, mapping, rest, _file_axes(bvh, mapping, rest)[2]) > 0.25 * size
+
+
+def _posed_axes(bvh: Bvh, mapping: dict[str, int], pos: np.ndarray) -> np.ndarray:
+    """File axes from a posed skeleton: up the file axis nearest to feet-to-hips, left across the hips."""
+    feet = [pos[mapping[k]] for k in ("left_shin", "right_shin")]
+    rise = pos[mapping["pelvis"]] - np.mean(feet, axis=0)
+    if np.linalg.norm(rise) < 1e-9:
+        raise InputError("BVH has no usable skeleton: neither its rest pose nor its first frame has the hips "
+                         "above the feet")
+    k = int(np.argmax(np.abs(rise)))
+    up = np.sign(rise[k]) * np.eye(3)[k]
+    left = pos[mapping["left_thigh"]] - pos[mapping["right_thigh"]]
+    if np.linalg.norm(left - (left @ up) * up) < 1e-9:
+        raise InputError("BVH has no usable skeleton: its left and right hips coincide in the first frame")
+    return _axes_from(up, left)
+
+
+def _bone(bvh: Bvh, rest: np.ndarray, mapping: dict[str, int], body: str,
+          frame_rot: np.ndarray | None = None) -> np.ndarray | None:
+    """Direction of the bone a mapped body drives (toward its mapped child), in its joint's own
+    frame: read off the rest pose (``rest``, rotations zero), or off a posed frame (``rest`` its
+    joint positions and ``frame_rot`` (J, 3, 3) its world rotations)."""
     j = mapping[body]
     if body == "torso":
         child = mapping.get("head")
-        return rest[child] - rest[j] if child is not None else None
-    side, part = body.split("_", 1)
-    child = mapping.get(f"{side}_{_BONE_CHILD[part]}")
+    else:
+        side, part = body.split("_", 1)
+        child = mapping.get(f"{side}_{_BONE_CHILD[part]}")
     if child is not None:
-        return rest[child] - rest[j]
+        d = rest[child] - rest[j]
+        return d if frame_rot is None else frame_rot[j].T @ d
+    if body == "torso":
+        return None
     end = bvh.joints[j].end_site
     return end if end is not None and np.linalg.norm(end) > 1e-9 else None
 
 
-def _scale(bvh: Bvh, mapping: dict[str, int], rest: np.ndarray, conv: np.ndarray) -> float:
-    """Metres per file unit, from the rest pose's hip height above its lowest foot point."""
+def _leg_scale(mapping: dict[str, int], pos: np.ndarray, conv: np.ndarray) -> float:
+    """Metres per file unit from a posed skeleton: its thigh + shin bone lengths against ours
+    (pose-invariant, unlike the hip height of a walking frame, knees bent)."""
+    if _hip_height_simple(mapping, pos, conv[2]) <= 1e-9:
+        raise InputError("BVH has no usable skeleton: its hips are at or below its feet in the rest pose and in "
+                         "the first frame: cannot find its scale")
+    legs = [np.linalg.norm(pos[mapping[f"{s}_thigh"]] - pos[mapping[f"{s}_shin"]])
+            + np.linalg.norm(pos[mapping[f"{s}_shin"]] - pos[mapping[f"{s}_foot"]])
+            for s in ("left", "right") if f"{s}_foot" in mapping]
+    if not legs or min(legs) <= 1e-9:
+        raise InputError("BVH has no usable skeleton: its legs have no length in the first frame")
+    return (hc.THIGH_LENGTH + hc.SHIN_LENGTH) / float(np.mean(legs))
+
+
+def _hip_height_simple(mapping: dict[str, int], pos: np.ndarray, up: np.ndarray) -> float:
+    return float(up @ pos[mapping["pelvis"]]) - min(float(up @ pos[mapping[k]]) for k in ("left_shin", "right_shin"))
+
+
+def _scale(bvh: Bvh, mapping: dict[str, int], rest: np.ndarray, conv: np.ndarray,
+           frame_rot: np.ndarray | None = None) -> float:
+    """Metres per file unit, from the hip height above the lowest foot point (joints at ``rest``;
+    ``frame_rot`` (J, 3, 3) their world rotations when it is a posed frame)."""
     feet = [mapping[k] for k in ("left_foot", "right_foot", "left_toe", "right_toe") if k in mapping]
-    low = [rest[j] + (bvh.joints[j].end_site if bvh.joints[j].end_site is not None else 0.0) for j in feet]
+    low = [rest[j] + (0.0 if bvh.joints[j].end_site is None else bvh.joints[j].end_site if frame_rot is None
+                      else frame_rot[j] @ bvh.joints[j].end_site) for j in feet]
     low += [rest[mapping[k]] for k in ("left_shin", "right_shin")]
     hip_height = float(conv[2] @ rest[mapping["pelvis"]]) - min(float(conv[2] @ p) for p in low)
     if hip_height <= 1e-9:
-        raise InputError("BVH rest pose has its hips at or below its feet: cannot find its scale")
+        raise InputError("BVH has no usable skeleton: its hips are at or below its feet in the rest pose and in "
+                         "the first frame: cannot find its scale")
     return _ZERO_POSE_PELVIS_HEIGHT / hip_height
 
 
 def _world_rotations(bvh: Bvh, mapping: dict[str, int], rest: np.ndarray, conv: np.ndarray,
-                     rot_g: np.ndarray) -> dict[str, np.ndarray]:
-    """Our body -> (F, 3, 3) world rotation, our frame, for every mapped body (rest-pose bones aligned)."""
+                     rot_g: np.ndarray, frame_rot: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Our body -> (F, 3, 3) world rotation, our frame, for every mapped body (reference-pose
+    bones aligned; the reference is the rest pose, or the posed frame whose rotations are ``frame_rot``)."""
     world = {}
     for body in ["pelvis"] + [b.name for b in hc.BODIES[1:] if b.name in mapping]:
         fix = np.eye(3)
-        d0 = _bone(bvh, rest, mapping, body) if body not in ("pelvis", "head") else None
+        d0 = _bone(bvh, rest, mapping, body, frame_rot) if body not in ("pelvis", "head") else None
         if d0 is not None:
             part = body if body == "torso" else body.split("_", 1)[1]
             fix = _min_rotation(conv @ d0, np.array(_OUR_BONE[part], dtype=float)).T
@@ -241,14 +309,20 @@ def retarget(bvh: Bvh, *, name: str = "bvh", fix_contacts: bool | None = None) -
         (clip at the file's frame rate, report).
 
     Raises:
-        InputError: no mappable legs, or a rest pose without hip height.
+        InputError: no mappable legs, or no usable skeleton (the hips not above the feet
+            in the rest pose nor in the first frame).
     """
     mapping = map_joints(bvh)
     rest = bvh.rest_positions()
-    conv = _file_axes(bvh, mapping, rest)
-    scale = _scale(bvh, mapping, rest, conv)
     rot_g, pos_g = bvh.global_transforms()                        # (F, J, 3, 3), (F, J, 3)
-    world = _world_rotations(bvh, mapping, rest, conv, rot_g)
+    frame_rot = None
+    if _rest_usable(bvh, mapping, rest):
+        conv = _file_axes(bvh, mapping, rest)
+    else:  # no standing rest pose (bones all along one axis): the first frame's posed skeleton
+        rest, frame_rot = pos_g[0], rot_g[0]
+        conv = _posed_axes(bvh, mapping, rest)
+    scale = _scale(bvh, mapping, rest, conv, frame_rot) if frame_rot is None else _leg_scale(mapping, rest, conv)
+    world = _world_rotations(bvh, mapping, rest, conv, rot_g, frame_rot)
     # The file's floor is its up = 0 plane (CMU, Mixamo); contact fixing corrects a floor elsewhere.
     root_pos = scale * pos_g[:, mapping["pelvis"]] @ conv.T
     qpos = np.hstack([root_pos, mat_to_quat(world["pelvis"]), _joint_angles(world, bvh.frames.shape[0])])
