@@ -6,7 +6,7 @@ import pytest
 
 from scenesit.cli import build_parser
 
-VERBS = ("make-room", "reconstruct", "detect-seats", "build-scene", "play-clip", "render")
+VERBS = ("make-room", "reconstruct", "detect-seats", "build-scene", "play-clip", "render", "populate-room")
 
 
 def _run(*args: str) -> subprocess.CompletedProcess:
