@@ -1,6 +1,6 @@
 """The paper's training stages for the four subtasks, in order, resumable at any point.
 
-1. walk stage 1 (velocity imitation), left turn, right turn and sit from the clip's first frame
+1. sit, walk stage 1 (velocity imitation), left turn and right turn from the clip's first frame
    (with reference-state starts);
 2. walk stage 2 (toward targets), fine-tuned from walk stage 1;
 3. left and right turn after walk (start states: end states of the stage-2 walk), fine-tuned;
@@ -45,16 +45,16 @@ class Stage:
 
 
 STAGES: tuple[Stage, ...] = (
-    Stage("walk-stage1", "walk", 6_000_000, "walk-stage1", overrides={"extra": {"stage": 1}}),
-    Stage("left-turn-stage1", "left-turn", 4_000_000, "left-turn-stage1"),
-    Stage("right-turn-stage1", "right-turn", 4_000_000, "right-turn-stage1"),
-    Stage("sit-stage1", "sit", 5_000_000, "sit-stage1"),
-    Stage("walk-stage2", "walk", 5_000_000, "walk", init_from="walk-stage1", overrides={"extra": {"stage": 2}}),
-    Stage("left-turn-stage2", "left-turn", 3_000_000, "left-turn", init_from="left-turn-stage1",
+    Stage("sit-stage1", "sit", 4_000_000, "sit-stage1"),
+    Stage("walk-stage1", "walk", 5_000_000, "walk-stage1", overrides={"extra": {"stage": 1}}),
+    Stage("left-turn-stage1", "left-turn", 3_000_000, "left-turn-stage1"),
+    Stage("right-turn-stage1", "right-turn", 3_000_000, "right-turn-stage1"),
+    Stage("walk-stage2", "walk", 3_000_000, "walk", init_from="walk-stage1", overrides={"extra": {"stage": 2}}),
+    Stage("left-turn-stage2", "left-turn", 2_000_000, "left-turn", init_from="left-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}),
-    Stage("right-turn-stage2", "right-turn", 3_000_000, "right-turn", init_from="right-turn-stage1",
+    Stage("right-turn-stage2", "right-turn", 2_000_000, "right-turn", init_from="right-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}),
-    Stage("sit-stage2", "sit", 3_000_000, "sit", init_from="sit-stage1",
+    Stage("sit-stage2", "sit", 2_000_000, "sit", init_from="sit-stage1",
           bank_from=("left-turn-stage2", "right-turn-stage2"), overrides={"bank_prob": 0.8}),
 )
 """Every stage, in training order."""

@@ -68,11 +68,12 @@ class ActorCritic(nn.Module):
         obs_size: observation size.
         act_size: action size.
         hidden: hidden layer widths (both networks).
-        action_std: the fixed standard deviation of every action dimension.
+        action_std: the (initial) standard deviation of every action dimension.
+        learn_std: learn a state-independent log standard deviation instead of keeping it fixed.
     """
 
     def __init__(self, obs_size: int, act_size: int, hidden: tuple[int, ...] = (256, 256),
-                 action_std: float = 0.1) -> None:
+                 action_std: float = 0.1, learn_std: bool = False) -> None:
         super().__init__()
         self.obs_size, self.act_size, self.hidden = obs_size, act_size, tuple(hidden)
         self.norm = RunningNorm(obs_size)
@@ -81,7 +82,11 @@ class ActorCritic(nn.Module):
         with torch.no_grad():  # start near the reference: small residuals
             self.actor[-1].weight.mul_(0.01)
             self.actor[-1].bias.zero_()
-        self.register_buffer("log_std", torch.full((act_size,), math.log(action_std)))
+        log_std = torch.full((act_size,), math.log(action_std))
+        if learn_std:
+            self.log_std = nn.Parameter(log_std)
+        else:
+            self.register_buffer("log_std", log_std)
 
     def distribution(self, obs: torch.Tensor) -> torch.distributions.Normal:
         """The action distribution at raw observations (b, obs_size)."""

@@ -48,17 +48,19 @@ class Args:
     """Control steps per world per iteration (batch = n_envs * n_steps)."""
     epochs: int = 5
     minibatches: int = 4
-    lr: float = 1e-4
-    gamma: float = 0.95
+    lr: float = 3e-4
+    gamma: float = 0.97
     lam: float = 0.95
     clip: float = 0.2
     vf_coef: float = 0.5
     max_grad_norm: float = 1.0
-    target_kl: float = 0.03
+    target_kl: float = 0.02
     """Stop an iteration's epochs once the mean approximate KL of an epoch exceeds this."""
     hidden: tuple[int, ...] = (256, 256)
-    action_std: float = 0.1
-    """Fixed standard deviation of the Gaussian, radians of PD-target residual."""
+    action_std: float = 0.05
+    """Standard deviation of the Gaussian (initial, if learned), radians of PD-target residual."""
+    learn_std: bool = False
+    """Learn a state-independent log standard deviation (the paper keeps it fixed)."""
     threads: int = 1
     """Physics stepping threads."""
     torch_threads: int = 1
@@ -120,7 +122,7 @@ def train(args: Args, *, progress: bool = True) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     ckpt_path, log_path = out / "checkpoint.pt", out / "log.csv"
     env = VecEnv(TASKS[args.task], args.n_envs, config=_task_config(args), threads=args.threads, seed=args.seed)
-    net = ActorCritic(env.obs_size, env.act_size, args.hidden, args.action_std)
+    net = ActorCritic(env.obs_size, env.act_size, args.hidden, args.action_std, args.learn_std)
     if args.init_from:
         net.load_state_dict(load_net(args.init_from).state_dict())
     opt = torch.optim.Adam(net.parameters(), lr=args.lr, eps=1e-5)

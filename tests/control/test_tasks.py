@@ -1,0 +1,147 @@
+"""Subtask tasks on real MuJoCo worlds: shapes, batched features, each reward term by hand, falls."""
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from scenesit.control.batch import BatchEnv, pelvis_on_seat
+from scenesit.control.features import (chair_feature, chair_feature_batch, proprioception, proprioception_batch,
+                                       walk_goal_batch, walk_goal_feature)
+from scenesit.control.tasks import TASKS, LeftTurn, Walk
+from scenesit.control.vec_env import VecEnv
+from scenesit.control.worlds import floor_world
+
+
+@pytest.mark.parametrize("name, obs_size", [("walk", 52), ("left-turn", 50), ("right-turn", 50)])
+def test_reset_step_shapes(name: str, obs_size: int) -> None:
+    env = VecEnv(TASKS[name], 3, seed=0)
+    obs = env.reset()
+    assert obs.shape == (3, obs_size) and np.all(np.isfinite(obs))
+    obs, reward, term, trunc, info = env.step(np.zeros((3, 21)))
+    assert obs.shape == (3, obs_size) and reward.shape == (3,) and term.dtype == bool and trunc.dtype == bool
+    terms = [v for k, v in info.items() if k.startswith("reward/")]
+    np.testing.assert_allclose(np.sum(terms, axis=0), reward)   # the reward is the sum of its named terms
+    env.close()
+
+
+def test_batched_features_match_single() -> None:
+    """The array forms used in training equal the per-humanoid features on a real, moving state."""
+    env = VecEnv(Walk, 2, seed=3)
+    env.reset()
+    for _ in range(10):
+        env.step(np.random.default_rng(0).normal(0, 0.2, (2, 21)))
+    w, d = env.batch.world(0), env.batch.datas[0]
+    sim = env.batch.sim
+    np.testing.assert_allclose(proprioception_batch(sim.qpos, sim.qvel, sim.feet)[0],
+                               proprioception(w.model, d, w.idx), atol=1e-12)
+    seat = np.array([1.0, -2.0, 0.45])
+    np.testing.assert_allclose(chair_feature_batch(sim.qpos[:1], seat[None], np.array([2.5]))[0],
+                               chair_feature(w.model, d, w.idx, seat, 2.5), atol=1e-12)
+    np.testing.assert_allclose(walk_goal_batch(sim.qpos[:1], np.array([[3.0, 4.0]]))[0],
+                               walk_goal_feature(w.model, d, w.idx, np.array([3.0, 4.0])), atol=1e-12)
+    env.close()
+
+
+def _at_reference(task_cls, row: int):
+    """A one-world env whose humanoid is put exactly in the reference state of ``row`` at time ``row``."""
+    env = VecEnv(task_cls, 1, seed=0, config=task_cls.with_overrides(rsi=0.0, start_yaw_noise=0.0))
+    env.reset()
+    task = env.task
+    env.batch.set_state(0, task.ref.qpos[row], task.ref.qvel[row])
+    task.t[0], task.offset[0] = row, 0
+    task.reset_goal(0, env.batch.world(0), env.batch.sim, env.rng)
+    return env, task
+
+
+def test_similarity_terms_by_hand() -> None:
+    env, task = _at_reference(Walk, 20)
+    sim = env.batch.sim
+    terms = task.similarity_terms(sim)
+    assert terms["pose"][0] == pytest.approx(0.5) and terms["velocity"][0] == pytest.approx(0.05)
+    sim.qpos[0, 7 + 3] += 0.3                       # one joint off by 0.3 rad
+    sim.qvel[0, 6 + 5] += 0.2                       # one joint velocity off by 0.2 rad/s
+    terms = task.similarity_terms(sim)
+    assert terms["pose"][0] == pytest.approx(0.5 * math.exp(-1.0 * 0.09))
+    assert terms["velocity"][0] == pytest.approx(0.05 * math.exp(-10.0 * 0.04))
+    sim.qpos[0, 7 + 3] += 2 * math.pi               # angles compare modulo a turn
+    assert task.similarity_terms(sim)["pose"][0] == pytest.approx(0.5 * math.exp(-0.09))
+    env.close()
+
+
+def test_walk_goal_terms_by_hand() -> None:
+    env, task = _at_reference(Walk, 10)
+    sim = env.batch.sim
+    assert task.goal_terms(sim)["root_velocity"][0] == pytest.approx(0.5)   # eq. 4 at the clip's velocity
+    yaw = math.atan2(2 * sim.qpos[0, 3] * sim.qpos[0, 6], 1 - 2 * sim.qpos[0, 6] ** 2)
+    sim.qvel[0, 0] += 0.1 * math.cos(yaw)         # 0.1 m/s faster along the heading
+    sim.qvel[0, 1] += 0.1 * math.sin(yaw)
+    assert task.goal_terms(sim)["root_velocity"][0] == pytest.approx(0.5 * math.exp(-10 * 0.01), rel=1e-6)
+    task.stage = 2                                  # eq. 5: progress toward the target
+    task.target[0] = sim.qpos[0, :2] + [2.0, 0.0]
+    task.dist[0] = 2.0 + 0.01                       # 1 cm closer in one control step: V = -0.6 m/s
+    assert task.goal_terms(sim)["progress"][0] == pytest.approx(0.1 / (1 + math.exp(10 * -0.6)), rel=1e-6)
+    env.close()
+
+
+def test_turn_goal_term_by_hand() -> None:
+    env, task = _at_reference(LeftTurn, 100)
+    sim = env.batch.sim
+    task.heading0[0] = task.ref.root_ypr[0, 0]
+    assert task.goal_terms(sim)["root_rotation"][0] == pytest.approx(0.1)
+    task.heading0[0] += 0.2                         # the reference heading 0.2 rad further round
+    assert task.goal_terms(sim)["root_rotation"][0] == pytest.approx(0.1 * math.exp(-10 * 0.04), rel=1e-6)
+    env.close()
+
+
+def test_fall_terminates() -> None:
+    """A humanoid dropped lying on the floor falls at once (a body geom on the floor, head low)."""
+    env = VecEnv(Walk, 1, seed=0)
+    env.reset()
+    qpos = env.batch.sim.qpos[0].copy()
+    qpos[2] = 0.15
+    qpos[3:7] = [math.cos(math.pi / 4), 0.0, math.sin(math.pi / 4), 0.0]   # pitched 90 degrees
+    env.batch.set_state(0, qpos, np.zeros(27))
+    _, _, term, trunc, info = env.step(np.zeros((1, 21)))
+    assert term[0] and not trunc[0] and info["episode_length"][0] == 1
+    env.close()
+
+
+def test_batch_threads_match_one_thread() -> None:
+    """Stepping on two threads gives the same states as on one."""
+    out = []
+    for threads in (1, 2):
+        env = VecEnv(Walk, 4, seed=7, threads=threads)
+        env.reset()
+        for k in range(5):
+            env.step(np.full((4, 21), 0.05 * k))
+        out.append(env.batch.sim.qpos.copy())
+        env.close()
+    np.testing.assert_array_equal(out[0], out[1])
+
+
+def test_pelvis_on_seat_footprint() -> None:
+    """The success contact: pelvis on a box seat counts inside the footprint, not outside it."""
+    from scenesit.control.worlds import seat_world
+    from scenesit.schema import Seat
+    box = np.array([[x, y, z] for x in (-0.25, 0.25) for y in (-0.25, 0.25) for z in (0.0, 0.45)])
+    seat = Seat(id=0, object_id=0, kind="stool", center=np.array([0.0, 0.0, 0.45]), forward=np.array([1.0, 0.0, 0.0]),
+                size=np.array([0.5, 0.5]), height=0.45, has_backrest=False)
+    world = seat_world([box], seat, kind="stool")
+    env = BatchEnv([world], 1)
+    from scenesit.sim.humanoid import sitting_qpos
+    env.set_state(0, sitting_qpos(seat.center, 0.0), np.zeros(27))
+    for _ in range(30):
+        env.step(env.ctrl.copy())
+    args = (world.idx.pelvis_geoms, world.seat_geoms, world.seat_center, world.seat_forward, world.seat_size)
+    assert env.sim.on_seat[0] and pelvis_on_seat(env.datas[0], *args)
+    assert not pelvis_on_seat(env.datas[0], world.idx.pelvis_geoms, world.seat_geoms, world.seat_center + [0.5, 0, 0],
+                              world.seat_forward, world.seat_size)
+    env.close()
+
+
+def test_floor_world_has_one_humanoid() -> None:
+    w = floor_world()
+    assert w.model.nq == 28 and mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_GEOM, "floor") == w.floor_geom
