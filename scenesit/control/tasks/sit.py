@@ -47,7 +47,8 @@ class Sit(Task):
 
     @classmethod
     def default_config(cls) -> TaskConfig:
-        return TaskConfig(max_steps=435, rsi=0.3, extra={"chairs": 12, "chair_seed": 0})
+        # The clip leans the trunk forward to 75 degrees while lowering: only past horizontal is a fall.
+        return TaskConfig(max_steps=435, rsi=0.3, fall_up_z=0.0, extra={"chairs": 12, "chair_seed": 0})
 
     def worlds(self, rng: np.random.Generator) -> list[World]:
         from scenesit.control.worlds import TRAIN_STYLES, procedural_chair_worlds

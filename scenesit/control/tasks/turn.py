@@ -29,7 +29,8 @@ class LeftTurn(Task):
 
     @classmethod
     def default_config(cls) -> TaskConfig:
-        return TaskConfig(max_steps=252)   # the clip (3.2 s) and 1 s standing after it
+        # The clip (3.2 s) and 1 s standing after it; falls end early as in walk.
+        return TaskConfig(max_steps=252, fall_head_z=1.0, fall_up_z=0.5)
 
     def reset_goal(self, i: int, world: World, sim: SimBatch, rng: np.random.Generator) -> None:
         del world, rng  # Unused.

@@ -40,7 +40,8 @@ class Walk(Task):
 
     @classmethod
     def default_config(cls) -> TaskConfig:
-        return TaskConfig(max_steps=600, extra={"stage": 1})
+        # Standing tasks end early once the fall is beyond recovery (the clip's head stays above 1.5 m).
+        return TaskConfig(max_steps=600, fall_head_z=1.0, fall_up_z=0.5, extra={"stage": 1})
 
     def reset_goal(self, i: int, world: World, sim: SimBatch, rng: np.random.Generator) -> None:
         del world  # Unused.
