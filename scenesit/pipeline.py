@@ -303,9 +303,9 @@ def _populate(room: Path, tmp: Path, out: Path, *, humans, seed, video, cap_huma
                                 notes=[f"no seats found in {room.name}: nobody to seat"], **base)
         report.save(tmp / "report.json")
         return report
-    n = len(seats.seats) if humans is None else int(humans)
+    n = None if humans is None else int(humans)  # None: one per reachable seat
     notes = [SEATING_NOTE] if controller == "hold-pose" else []
-    if n > len(seats.seats):
+    if n is not None and n > len(seats.seats):
         if not cap_humans:
             raise ScenesitError(f"--humans {n} but the room has {len(seats.seats)} seats: ask for at most "
                                 f"{len(seats.seats)}, or pass --cap-humans")
@@ -314,6 +314,9 @@ def _populate(room: Path, tmp: Path, out: Path, *, humans, seed, video, cap_huma
         n = len(seats.seats)
     with _stages(progress, timings, "populate-room") as stage:
         plan, model, data, people = _plan_stage(stage, spec, seats.seats, n, seed, controller)
+        if plan.unreachable:
+            notes.append(f"seats {', '.join(map(str, plan.unreachable))} left out: no free floor leads to them")
+            say(notes[-1])
         result = _simulate_stage(stage, model, data, people, plan, duration_s)
         files, reports = _write_stage(stage, tmp, spec, seats, plan, people, result, controller)
         if video:

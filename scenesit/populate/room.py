@@ -19,7 +19,7 @@ from scenesit.populate.freespace import FreeSpace, GridParams, free_space
 from scenesit.populate.planner import Route, route
 from scenesit.populate.seating import Assignment, assign, cost_matrix, seat_fields
 from scenesit.populate.simulate import Person
-from scenesit.populate.spawn import SpawnParams, spawn_points
+from scenesit.populate.spawn import SpawnParams, main_region, reachable, spawn_points
 from scenesit.schema import Seat
 from scenesit.sim.humanoid import HumanoidIndex, add_humanoids, set_pose
 
@@ -34,6 +34,7 @@ class RoomPlan:
         starts: (n, 3) float64 x, y (world, metres), yaw (radians: towards the first waypoint).
         assignment: seat of each person (indices into ``seats``) and path costs.
         routes: each person's route to their seat's front point.
+        unreachable: ids of the seats left out: no way to them from the open floor.
     """
 
     space: FreeSpace
@@ -41,33 +42,47 @@ class RoomPlan:
     starts: np.ndarray
     assignment: Assignment
     routes: list[Route]
+    unreachable: list[int]
 
 
-def plan_room(scene_model: mujoco.MjModel, seats: Sequence[Seat], n: int, rng: np.random.Generator, *,
+def plan_room(scene_model: mujoco.MjModel, seats: Sequence[Seat], n: int | None, rng: np.random.Generator, *,
               grid: GridParams = GridParams(), spawn: SpawnParams = SpawnParams()) -> RoomPlan:
     """Plan a run in a scene without humanoids.
+
+    Seats that cannot be reached from the room's main open floor (``spawn.main_region``: e.g. a
+    chair pushed in under a table, its front point under the top) are left out of the assignment.
 
     Args:
         scene_model: the compiled scene (``load_scene(...)[0].compile()``).
         seats: its seats.
-        n: people, 1..len(seats).
+        n: people, 1..len(seats); None: one per reachable seat.
         rng: seeded generator (start points).
         grid, spawn: settings.
 
     Raises:
-        NoSeatsError: no seats. ScenesitError: n out of range, no room to stand, seats unreachable.
+        NoSeatsError: no seats. ScenesitError: n out of range or above the reachable seats, no
+            room to stand.
     """
     seats = list(seats)
     if not seats:
         raise NoSeatsError("the room has no seats: nobody can sit")
-    if not 1 <= n <= len(seats):
+    if n is not None and not 1 <= n <= len(seats):
         raise ScenesitError(f"{n} people for {len(seats)} seats: ask for 1 to {len(seats)}")
     space = free_space(scene_model, grid)
     fields = seat_fields(space, seats)
-    if all(f is None for f in fields):
-        raise ScenesitError("no seat has free floor in front of it: nobody can reach one")
+    region = main_region(space)
+    open_seats = [k for k, f in enumerate(fields) if reachable(f, region)]
+    shut = [seats[k].id for k in range(len(seats)) if k not in open_seats]
+    if not open_seats:
+        raise ScenesitError(f"none of the {len(seats)} seats can be reached from the open floor")
+    n = len(open_seats) if n is None else n
+    if n > len(open_seats):
+        raise ScenesitError(f"{n} people but only {len(open_seats)} of {len(seats)} seats can be reached from the "
+                            f"open floor (no free floor in front of seat {', '.join(map(str, shut))})")
     starts_xy = spawn_points(space, fields, n, rng, spawn)
-    assignment = assign(cost_matrix(space, fields, starts_xy))
+    costs = np.full((n, len(seats)), np.inf)
+    costs[:, open_seats] = cost_matrix(space, [fields[k] for k in open_seats], starts_xy)
+    assignment = assign(costs)
     routes = []
     for p, s in zip(starts_xy, assignment.seat_of):
         r = route(space, p, field=fields[s])
@@ -76,7 +91,7 @@ def plan_room(scene_model: mujoco.MjModel, seats: Sequence[Seat], n: int, rng: n
         routes.append(r)
     yaws = [_heading(p, r.waypoints[0]) for p, r in zip(starts_xy, routes)]
     starts = np.column_stack([starts_xy, yaws])
-    return RoomPlan(space=space, seats=seats, starts=starts, assignment=assignment, routes=routes)
+    return RoomPlan(space=space, seats=seats, starts=starts, assignment=assignment, routes=routes, unreachable=shut)
 
 
 def populate_model(spec: mujoco.MjSpec, plan: RoomPlan, make_controller: Callable[[int], PersonController],

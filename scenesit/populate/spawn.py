@@ -1,9 +1,9 @@
 """Start positions: standing people at free, reachable floor, apart from each other.
 
-Candidates are the grid cells with ``GridParams.spawn_radius`` of clearance (so nobody starts
-inside or against furniture or a wall) from which every seat's front point that is reachable at
-all can be reached, and at least ``keep_off_seats`` from any front point (people start away from
-the seats, not on the way into one). They are drawn in a seeded random order and kept when at
+Candidates are the grid cells of the *main region*: the largest connected area of cells with
+``GridParams.spawn_radius`` of clearance (so nobody starts inside or against furniture or a wall,
+and everybody starts on the same open floor), at least ``keep_off_seats`` from every seat's front
+point (people start away from the seats, not on the way into one). They are drawn in a seeded random order and kept when at
 least ``separation`` from every start already kept (people do not overlap).
 """
 from __future__ import annotations
@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+from scipy import ndimage
 
 from scenesit.errors import ScenesitError
 from scenesit.populate.freespace import FreeSpace
@@ -26,14 +27,29 @@ class SpawnParams:
     keep_off_seats: float = 0.8  # from every seat's front point
 
 
+def main_region(space: FreeSpace) -> np.ndarray:
+    """(nx, ny) bool: the largest 8-connected area of cells with ``spawn_radius`` of clearance (all
+    False when there is none)."""
+    ok = space.clearance >= space.params.spawn_radius
+    labels, count = ndimage.label(ok, structure=np.ones((3, 3), dtype=bool))
+    if count == 0:
+        return ok
+    sizes = np.bincount(labels.ravel())[1:]
+    return labels == 1 + int(np.argmax(sizes))
+
+
+def reachable(field: CostField | None, region: np.ndarray) -> bool:
+    """Whether a seat's cost field reaches the main region (then every cell of it reaches the seat)."""
+    return field is not None and bool(np.isfinite(field.cost[region]).any())
+
+
 def spawn_points(space: FreeSpace, fields: Sequence[CostField | None], n: int, rng: np.random.Generator,
                  params: SpawnParams = SpawnParams()) -> np.ndarray:
     """Draw n start points.
 
     Args:
         space: the grid.
-        fields: the seats' cost fields (``seating.seat_fields``); a start must reach every seat
-            that has one with a finite cost somewhere.
+        fields: the seats' cost fields (``seating.seat_fields``): starts keep off their goals.
         n: number of people.
         rng: the random generator (seeded by the caller).
         params: separation settings.
@@ -44,11 +60,8 @@ def spawn_points(space: FreeSpace, fields: Sequence[CostField | None], n: int, r
     Raises:
         ScenesitError: fewer than n such points fit in the room.
     """
-    ok = space.clearance >= space.params.spawn_radius
-    goals = [f for f in fields if f is not None and np.isfinite(f.cost).sum() > 1]
-    for f in goals:
-        ok &= np.isfinite(f.cost)
-    cand = np.argwhere(ok)
+    goals = [f for f in fields if f is not None]
+    cand = np.argwhere(main_region(space))
     xy = space.to_world(cand)
     for f in goals:
         xy = xy[np.linalg.norm(xy - f.goal, axis=1) >= params.keep_off_seats]

@@ -109,3 +109,15 @@ def test_plan_room_assigns_distinct_seats_and_faces_the_path(scene):
         plan_room(model, seats, 5, np.random.default_rng(0))
     tight = plan_room(model, seats, 2, np.random.default_rng(0), grid=GridParams(body_radius=0.3))
     assert len(tight.routes) == 2
+
+
+def test_a_seat_without_free_floor_in_front_is_left_out(scene):
+    model, seats, _ = scene
+    shut = seats[0].__class__(9, 1, "sofa", [0.0, -1.6, 0.45], [0, -1, 0], [0.5, 0.4], 0.45, False)  # facing the wall
+    plan = plan_room(model, [*seats, shut], None, np.random.default_rng(0))
+    assert plan.unreachable == [9] and len(plan.routes) == 4
+    assert 4 not in plan.assignment.seat_of
+    with pytest.raises(ScenesitError, match="5 people but only 4 of 5 seats can be reached .* seat 9"):
+        plan_room(model, [*seats, shut], 5, np.random.default_rng(0))
+    with pytest.raises(ScenesitError, match="none of the 1 seats can be reached"):
+        plan_room(model, [shut], None, np.random.default_rng(0))

@@ -128,9 +128,11 @@ def test_an_interrupted_run_leaves_nothing_half_written(room_dir, tmp_path):
     env = dict(os.environ, OMP_NUM_THREADS="1")
     proc = subprocess.Popen([sys.executable, "-m", "scenesit.cli", "populate-room", str(room_dir), "--out", str(out),
                              "--duration", "600", "--no-video"], stderr=subprocess.PIPE, text=True, env=env)
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 180  # start-up imports torch (other verbs): slow on a loaded machine
     while not any((p / "scene").is_dir() for p in tmp_path.glob(".run.*")) and time.monotonic() < deadline:
+        assert proc.poll() is None, proc.stderr.read()
         time.sleep(0.1)
+    assert any(tmp_path.glob(".run.*")), "the run never started writing"
     time.sleep(1.0)  # well into the simulation
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
