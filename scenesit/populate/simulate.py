@@ -19,10 +19,8 @@ import numpy as np
 
 from scenesit.conventions import CONTROL_HZ, CTRL_DT
 from scenesit.populate import traffic
-from scenesit.populate.controller import PersonController, SupportsWaiting
+from scenesit.populate.controller import PersonController
 from scenesit.populate.freespace import FreeSpace
-from scenesit.populate.planner import Disc, route
-from scenesit.populate.seating import front_point
 from scenesit.populate.success import SitDetector, SuccessParams, on_seat
 from scenesit.schema import Seat
 from scenesit.sim.humanoid import HumanoidIndex
@@ -129,25 +127,48 @@ class SimResult:
 
 
 class _Contacts:
-    """Owner of each geom (person index, -1: none) and which geoms are furniture or walls."""
+    """Each step's contacts, and the deepest person-person and person-solid (furniture, wall) ones."""
 
     def __init__(self, model: mujoco.MjModel, people: Sequence[Person]) -> None:
-        self.owner = np.full(model.ngeom, -1, dtype=np.int64)
+        self.owner = np.full(model.ngeom, -1, dtype=np.int64)  # person index of each geom, -1: none
         for k, p in enumerate(people):
             self.owner[p.idx.geoms] = k
         names = [model.geom(g).name for g in range(model.ngeom)]
         self.solid = np.array([n.startswith(("object_", "wall_")) for n in names], dtype=bool)
+        self.max_pp = self.max_pf = self.last_pp = self.last_pf = 0.0  # metres
 
-    def depths(self, geoms: np.ndarray, dist: np.ndarray) -> tuple[float, float]:
-        """(deepest person-person, deepest person-solid) penetration, metres, of one step's contacts."""
-        if len(geoms) == 0:
-            return 0.0, 0.0
+    def read(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """(ncon, 2) int geom pairs and (ncon, 3) world points of this step; updates the depths."""
+        geoms = np.array(data.contact.geom[:data.ncon], dtype=np.int64).reshape(-1, 2)
+        points = np.array(data.contact.pos[:data.ncon]).reshape(-1, 3)
+        depth = np.maximum(-np.array(data.contact.dist[:data.ncon]), 0.0)
         o1, o2 = self.owner[geoms[:, 0]], self.owner[geoms[:, 1]]
-        depth = np.maximum(-dist, 0.0)
         between = (o1 >= 0) & (o2 >= 0) & (o1 != o2)
         solid = ((o1 >= 0) & self.solid[geoms[:, 1]]) | ((o2 >= 0) & self.solid[geoms[:, 0]])
-        return (float(depth[between].max()) if between.any() else 0.0,
-                float(depth[solid].max()) if solid.any() else 0.0)
+        self.last_pp = float(depth[between].max()) if between.any() else 0.0
+        self.last_pf = float(depth[solid].max()) if solid.any() else 0.0
+        self.max_pp, self.max_pf = max(self.max_pp, self.last_pp), max(self.max_pf, self.last_pf)
+        return geoms, points
+
+
+class _Recorder:
+    """Frames of the run: whole-model qpos, pelvis positions and subtask ids per control step."""
+
+    def __init__(self, people: Sequence[Person], t0: float) -> None:
+        self.people, self.t0 = people, t0
+        self.names: list[str] = []
+        self.qpos, self.time, self.pelvis, self.subtask = [], [], [], []
+
+    def __call__(self, data: mujoco.MjData) -> None:
+        self.qpos.append(data.qpos.copy())
+        self.time.append(float(data.time) - self.t0)
+        self.pelvis.append(np.array([data.xpos[p.idx.pelvis_body] for p in self.people]).reshape(-1, 3))
+        self.subtask.append([self._name_id(p.controller.subtask) for p in self.people])
+
+    def _name_id(self, name: str) -> int:
+        if name not in self.names:
+            self.names.append(name)
+        return self.names.index(name)
 
 
 def simulate(model: mujoco.MjModel, data: mujoco.MjData, people: Sequence[Person],
@@ -170,141 +191,54 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, people: Sequence[Person
         raise ValueError(f"physics timestep {model.opt.timestep} s should divide the control step {CTRL_DT} s")
     contacts = _Contacts(model, people)
     detectors = [SitDetector(params.success) for _ in people]
-    outcomes = [PersonOutcome(waypoints=np.asarray(p.waypoints, dtype=np.float64).reshape(-1, 2)) for p in people]
-    state = _Traffic(people, params.traffic)
+    outcomes = [PersonOutcome(waypoints=np.asarray(p.waypoints, dtype=np.float64).reshape(-1, 2),
+                              final_xy=np.array(data.xpos[p.idx.pelvis_body][:2])) for p in people]
+    rule = traffic.Traffic(people, params.traffic)
     for p in people:
         p.controller.reset(model, data, p.idx, p.seat, np.asarray(p.waypoints, dtype=np.float64).reshape(-1, 2))
-    names: list[str] = []
-    frames_q, frames_t, frames_pelvis, frames_sub = [], [], [], []
     check_every = max(1, int(round(CONTROL_HZ / params.traffic.check_hz)))
-    n_steps = int(round(params.duration_s * CONTROL_HZ))
-    max_pp = max_pf = last_pp = last_pf = 0.0
-    done_at: float | None = None
-    start_wall, t0 = time.perf_counter(), float(data.time)
-
-    def record() -> None:
-        frames_q.append(data.qpos.copy())
-        frames_t.append(float(data.time) - t0)
-        frames_pelvis.append(np.array([data.xpos[p.idx.pelvis_body] for p in people]).reshape(-1, 3))
-        frames_sub.append([_name_id(names, p.controller.subtask) for p in people])
-
-    record()
-    prev_xy = np.array([data.xpos[p.idx.pelvis_body][:2] for p in people]).reshape(-1, 2)
-    steps = 0
-    for step in range(n_steps):
+    start_wall, t0, done_at = time.perf_counter(), float(data.time), None
+    record = _Recorder(people, t0)
+    record(data)
+    for step in range(int(round(params.duration_s * CONTROL_HZ))):
         for p in people:
             data.ctrl[p.idx.actuators] = p.controller.act(model, data, p.idx)
         mujoco.mj_step(model, data, nstep=n_sub)
-        steps += n_sub
         t = float(data.time) - t0
-        geoms = np.array(data.contact.geom[:data.ncon], dtype=np.int64).reshape(-1, 2)
-        points = np.array(data.contact.pos[:data.ncon]).reshape(-1, 3)
-        last_pp, last_pf = contacts.depths(geoms, np.array(data.contact.dist[:data.ncon]))
-        max_pp, max_pf = max(max_pp, last_pp), max(max_pf, last_pf)
-        for k, (p, det, out) in enumerate(zip(people, detectors, outcomes)):
-            pelvis = data.xpos[p.idx.pelvis_body]
-            touching = on_seat(geoms, points, p.idx.pelvis_geoms, p.seat_geoms, p.seat, params.success)
-            if det.update(t, touching) and not out.success:
-                out.success, out.time_to_sit = True, det.time_to_sit
-            out.min_dist = min(out.min_dist, float(np.linalg.norm(pelvis - p.seat.center)))
-            if out.fell_at is None and pelvis[2] < params.fall_height and not touching:
-                out.fell_at = t
-            name = p.controller.subtask
-            if not out.subtasks or out.subtasks[-1] != name:
-                out.subtasks.append(name)
-                out.subtask_starts.append(round(t - CTRL_DT, 4))
-            out.walked_m += float(np.linalg.norm(pelvis[:2] - prev_xy[k]))
-            prev_xy[k] = pelvis[:2]
+        geoms, points = contacts.read(data)
+        for p, det, out in zip(people, detectors, outcomes):
+            _observe(p, det, out, data, geoms, points, t, params)
         if (step + 1) % check_every == 0:
-            state.check(model, data, t, outcomes, space)
-        record()
+            rule.check(model, data, t, outcomes, space)
+        record(data)
         if on_progress is not None:
             on_progress(t)
         if params.stop_when_seated and all(o.success for o in outcomes):
             done_at = t if done_at is None else done_at
             if t - done_at >= params.linger_s:
                 break
-    state.finish(float(data.time) - t0, outcomes)
-    for p, out in zip(people, outcomes):
-        out.final_xy = np.array(data.xpos[p.idx.pelvis_body][:2])
-    return SimResult(time=np.array(frames_t), qpos=np.array(frames_q), fps=float(CONTROL_HZ),
-                     pelvis=np.array(frames_pelvis), subtask=np.array(frames_sub, dtype=np.int16),
-                     subtask_names=names, people=outcomes, max_penetration_people=max_pp,
-                     max_penetration_furniture=max_pf, final_penetration_people=last_pp,
-                     final_penetration_furniture=last_pf, physics_steps=steps,
+    rule.finish(float(data.time) - t0, outcomes)
+    return SimResult(time=np.array(record.time), qpos=np.array(record.qpos), fps=float(CONTROL_HZ),
+                     pelvis=np.array(record.pelvis), subtask=np.array(record.subtask, dtype=np.int16),
+                     subtask_names=record.names, people=outcomes, max_penetration_people=contacts.max_pp,
+                     max_penetration_furniture=contacts.max_pf, final_penetration_people=contacts.last_pp,
+                     final_penetration_furniture=contacts.last_pf, physics_steps=n_sub * (len(record.time) - 1),
                      wall_s=time.perf_counter() - start_wall)
 
 
-def _name_id(names: list[str], name: str) -> int:
-    if name not in names:
-        names.append(name)
-    return names.index(name)
-
-
-class _Traffic:
-    """The traffic rule's state across checks (see ``traffic``): who waits since when, detours."""
-
-    def __init__(self, people: Sequence[Person], params: traffic.TrafficParams) -> None:
-        self.people, self.params = people, params
-        n = len(people)
-        self.next = np.zeros(n, dtype=np.int64)
-        self.waiting_since: list[float | None] = [None] * n
-        self.last_try = np.full(n, -np.inf)
-        self.ignore: list[set[int]] = [set() for _ in range(n)]
-        self.ignore_until = np.full(n, -np.inf)
-
-    def check(self, model: mujoco.MjModel, data: mujoco.MjData, t: float, outcomes: list[PersonOutcome],
-              space: FreeSpace | None) -> None:
-        xy = np.array([data.xpos[p.idx.pelvis_body][:2] for p in self.people]).reshape(-1, 2)
-        moving = np.array([not o.success and o.fell_at is None for o in outcomes])
-        for i, (p, out) in enumerate(zip(self.people, outcomes)):
-            if not moving[i]:
-                self._set_waiting(i, False, t, out)
-                continue
-            self.next[i] = traffic.next_waypoint(xy[i], out.waypoints, self.next[i], self.params)
-            heading = out.waypoints[self.next[i]] - xy[i] if len(out.waypoints) else np.zeros(2)
-            if np.linalg.norm(heading) < self.params.reach:
-                heading = np.zeros(2)  # arrived: turning and sitting, nobody to yield to
-            ignore = self.ignore[i] if t < self.ignore_until[i] else set()
-            block = [j for j in traffic.blockers(i, xy, heading, moving, self.params) if j not in ignore]
-            if not block:
-                self._set_waiting(i, False, t, out)
-                continue
-            self._set_waiting(i, True, t, out)
-            if space is not None and t - max(self.waiting_since[i], self.last_try[i]) >= self.params.replan_after_s:
-                self.last_try[i] = t
-                self._detour(i, xy, block, moving, space, t, out)
-
-    def _detour(self, i: int, xy: np.ndarray, block: list[int], moving: np.ndarray, space: FreeSpace,
-                t: float, out: PersonOutcome) -> None:
-        keep = self.params.blocker_radius + space.params.body_radius
-        seated = [j for j in range(len(self.people)) if j != i and not moving[j]]
-        discs = [Disc(center=tuple(xy[j]), radius=keep) for j in sorted(set(block) | set(seated))]
-        found = route(space, xy[i], front_point(self.people[i].seat), blocked=discs)
-        if found is None:
-            return
-        out.waypoints, out.replans = found.waypoints, out.replans + 1
-        self.next[i] = 0
-        self.people[i].controller.set_waypoints(found.waypoints)
-        self.ignore[i], self.ignore_until[i] = set(block), t + self.params.replan_after_s
-        self._set_waiting(i, False, t, out)
-
-    def _set_waiting(self, i: int, waiting: bool, t: float, out: PersonOutcome) -> None:
-        since = self.waiting_since[i]
-        if waiting == (since is not None):
-            return
-        if waiting:
-            self.waiting_since[i] = t
-        else:
-            out.waited_s += t - since
-            self.waiting_since[i] = None
-        ctrl = self.people[i].controller
-        if isinstance(ctrl, SupportsWaiting):
-            ctrl.set_waiting(waiting)
-
-    def finish(self, t: float, outcomes: list[PersonOutcome]) -> None:
-        """Close open waits at the end time ``t`` (seconds)."""
-        for i, out in enumerate(outcomes):
-            if self.waiting_since[i] is not None:
-                out.waited_s += t - self.waiting_since[i]
-                self.waiting_since[i] = None
+def _observe(p: Person, det: SitDetector, out: PersonOutcome, data: mujoco.MjData, geoms: np.ndarray,
+             points: np.ndarray, t: float, params: SimParams) -> None:
+    """Update one person's outcome after a control step (t seconds) from its pelvis and the contacts."""
+    pelvis = data.xpos[p.idx.pelvis_body]
+    touching = on_seat(geoms, points, p.idx.pelvis_geoms, p.seat_geoms, p.seat, params.success)
+    if det.update(t, touching) and not out.success:
+        out.success, out.time_to_sit = True, det.time_to_sit
+    out.min_dist = min(out.min_dist, float(np.linalg.norm(pelvis - p.seat.center)))
+    if out.fell_at is None and pelvis[2] < params.fall_height and not touching:
+        out.fell_at = t
+    name = p.controller.subtask
+    if not out.subtasks or out.subtasks[-1] != name:
+        out.subtasks.append(name)
+        out.subtask_starts.append(round(t - CTRL_DT, 4))
+    out.walked_m += float(np.linalg.norm(pelvis[:2] - out.final_xy))
+    out.final_xy = np.array(pelvis[:2])

@@ -10,13 +10,24 @@ already sitting, whose legs are in front of their seats); when one exists i take
 waiting, otherwise i keeps waiting and tries again each ``replan_after_s``.
 
 Waiting reaches the controller through ``set_waiting`` when it has one (``SupportsWaiting``);
-a re-plan through ``set_waypoints``.
+a re-plan through ``set_waypoints``. ``blockers`` and ``next_waypoint`` are the rule as pure
+functions; ``Traffic`` keeps its state through a run (the simulation loop calls it).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Sequence
 
+import mujoco
 import numpy as np
+
+from scenesit.populate.controller import SupportsWaiting
+from scenesit.populate.freespace import FreeSpace
+from scenesit.populate.planner import Disc, route
+from scenesit.populate.seating import front_point
+
+if TYPE_CHECKING:
+    from scenesit.populate.simulate import Person, PersonOutcome
 
 
 @dataclass(frozen=True)
@@ -73,3 +84,76 @@ def next_waypoint(position_xy: np.ndarray, waypoints: np.ndarray, current: int,
     while k < len(waypoints) - 1 and np.linalg.norm(waypoints[k] - position_xy) < params.reach:
         k += 1
     return k
+
+
+class Traffic:
+    """The rule's state across a run: who waits since when, where each heads, detours taken.
+
+    ``people`` are ``simulate.Person`` (their ``idx``, ``seat`` and ``controller`` are read);
+    ``check`` updates the ``simulate.PersonOutcome`` of each (``waypoints``, ``waited_s``, ``replans``).
+    """
+
+    def __init__(self, people: Sequence[Person], params: TrafficParams) -> None:
+        self.people, self.params = people, params
+        n = len(people)
+        self.next = np.zeros(n, dtype=np.int64)
+        self.waiting_since: list[float | None] = [None] * n
+        self.last_try = np.full(n, -np.inf)
+        self.ignore: list[set[int]] = [set() for _ in range(n)]
+        self.ignore_until = np.full(n, -np.inf)
+
+    def check(self, model: mujoco.MjModel, data: mujoco.MjData, t: float, outcomes: list[PersonOutcome],
+              space: FreeSpace | None) -> None:
+        xy = np.array([data.xpos[p.idx.pelvis_body][:2] for p in self.people]).reshape(-1, 2)
+        moving = np.array([not o.success and o.fell_at is None for o in outcomes])
+        for i, (p, out) in enumerate(zip(self.people, outcomes)):
+            if not moving[i]:
+                self._set_waiting(i, False, t, out)
+                continue
+            self.next[i] = next_waypoint(xy[i], out.waypoints, self.next[i], self.params)
+            heading = out.waypoints[self.next[i]] - xy[i] if len(out.waypoints) else np.zeros(2)
+            if np.linalg.norm(heading) < self.params.reach:
+                heading = np.zeros(2)  # arrived: turning and sitting, nobody to yield to
+            ignore = self.ignore[i] if t < self.ignore_until[i] else set()
+            block = [j for j in blockers(i, xy, heading, moving, self.params) if j not in ignore]
+            if not block:
+                self._set_waiting(i, False, t, out)
+                continue
+            self._set_waiting(i, True, t, out)
+            if space is not None and t - max(self.waiting_since[i], self.last_try[i]) >= self.params.replan_after_s:
+                self.last_try[i] = t
+                self._detour(i, xy, block, moving, space, t, out)
+
+    def _detour(self, i: int, xy: np.ndarray, block: list[int], moving: np.ndarray, space: FreeSpace,
+                t: float, out: PersonOutcome) -> None:
+        keep = self.params.blocker_radius + space.params.body_radius
+        seated = [j for j in range(len(self.people)) if j != i and not moving[j]]
+        discs = [Disc(center=tuple(xy[j]), radius=keep) for j in sorted(set(block) | set(seated))]
+        found = route(space, xy[i], front_point(self.people[i].seat), blocked=discs)
+        if found is None:
+            return
+        out.waypoints, out.replans = found.waypoints, out.replans + 1
+        self.next[i] = 0
+        self.people[i].controller.set_waypoints(found.waypoints)
+        self.ignore[i], self.ignore_until[i] = set(block), t + self.params.replan_after_s
+        self._set_waiting(i, False, t, out)
+
+    def _set_waiting(self, i: int, waiting: bool, t: float, out: PersonOutcome) -> None:
+        since = self.waiting_since[i]
+        if waiting == (since is not None):
+            return
+        if waiting:
+            self.waiting_since[i] = t
+        else:
+            out.waited_s += t - since
+            self.waiting_since[i] = None
+        ctrl = self.people[i].controller
+        if isinstance(ctrl, SupportsWaiting):
+            ctrl.set_waiting(waiting)
+
+    def finish(self, t: float, outcomes: list[PersonOutcome]) -> None:
+        """Close open waits at the end time ``t`` (seconds)."""
+        for i, out in enumerate(outcomes):
+            if self.waiting_since[i] is not None:
+                out.waited_s += t - self.waiting_since[i]
+                self.waiting_since[i] = None
