@@ -97,13 +97,15 @@ def generate_hard_room(seed: int, params: HardParams = HardParams(), *, plan_sty
     plan = draw_plan(rng, plan_style, wall_thickness=params.wall_thickness)
     height = float(rng.uniform(*params.wall_height_range))
     placed: list[_Group] = []
-    cache: dict = {}  # id(piece) -> the grid cells it stands over (placed pieces only live on)
+    cache: dict = {}  # id(piece) -> (piece, the grid cells it stands over)
     keep_free = [np.array([d.lo, d.hi]) + np.array([[-1.0], [1.0]]) * params.door_clear_m for d in plan.doors]
     for room in plan.rooms:
-        for build in _menu(rng, room, plan):
-            group = _place(rng, build, room, plan, placed, keep_free, params, cache)
-            if group is not None:
-                placed.append(group)
+        for options in _menu(rng, room, plan):
+            for build in options:  # the first alternative that finds a place
+                group = _place(rng, build, room, plan, placed, keep_free, params, cache)
+                if group is not None:
+                    placed.append(group)
+                    break
     pieces = _finish(rng, [p for g in placed for p in g.pieces], plan, params)
     size = plan.bounds[1] - plan.bounds[0]
     floor, wall = (np.array(c[int(rng.integers(len(c)))], np.uint8) for c in (_FLOOR_COLORS, _WALL_COLORS))
@@ -113,25 +115,26 @@ def generate_hard_room(seed: int, params: HardParams = HardParams(), *, plan_sty
 
 # --- what goes in each room ---------------------------------------------------------------
 
-def _menu(rng: np.random.Generator, room: Rect, plan: FloorPlan) -> list[Callable[[np.random.Generator], _Group]]:
-    """Group builders for one room, most important first."""
+def _menu(rng: np.random.Generator, room: Rect, plan: FloorPlan) -> list[tuple[Callable[[np.random.Generator], _Group], ...]]:
+    """Group builders for one room, most important first; each entry lists alternatives in order."""
     area = float(np.prod(room.size))
     if room.name == "kitchen":
-        menu = [_wall_counter, _bar] if rng.random() < 0.75 else [_wall_counter, _dining]
+        menu = [(_wall_counter,), (_bar, _dining)] if rng.random() < 0.75 else [(_wall_counter,), (_dining, _bar)]
         if area > 14 and rng.random() < 0.4:
-            menu.append(_dining)
+            menu.append((_dining,))
     elif room.name == "bedroom":
-        menu = [_bed, _desk] if rng.random() < 0.7 else [_bed]
+        menu = [(_bed,), (_desk,)] if rng.random() < 0.7 else [(_bed,)]
         if rng.random() < 0.3:
-            menu.append(_armchair)
-        menu.append(_shelf)
+            menu.append((_armchair,))
+        menu.append((_shelf,))
     else:
-        menu = [_sectional if rng.random() < 0.5 else _corner_sofa]
+        sofas = (_sectional, _corner_sofa, _wall_sofa) if rng.random() < 0.5 else (_corner_sofa, _wall_sofa)
+        menu = [sofas]
         if rng.random() < 0.6:
-            menu.append(_armchair)
+            menu.append((_armchair,))
         if plan.style in ("single", "two_rooms") and rng.random() < 0.6 or area > 20:
-            menu.append(_bar if plan.style == "single" and rng.random() < 0.5 else _dining)
-        menu.append(_shelf)
+            menu.append((_bar, _dining) if plan.style == "single" and rng.random() < 0.5 else (_dining,))
+        menu.append((_shelf,))
     return menu
 
 
@@ -177,6 +180,21 @@ def _corner_sofa(rng: np.random.Generator) -> _Group:
         table = table.moved((lo[0] - tlo[0] + 0.002, y), 0.0)
         pieces += [table] + _on_top(rng, table, ("lamp", "book", "cup"), 2)
     return _Group(pieces, _front_zone(sofa.seats, 0.6), snap=np.array([0.0, end]))
+
+
+def _wall_sofa(rng: np.random.Generator) -> _Group:
+    """A sofa with its back to a wall (anywhere along it) and side tables against one or both arms."""
+    sofa = make_piece("sofa", rng)
+    pieces = _with_cushions(rng, sofa)
+    lo, hi = sofa.footprint
+    for end in (-1.0, 1.0):
+        if rng.random() < 0.5:
+            table = hh.make_side_table(rng)
+            tlo, thi = table.footprint
+            y = (lo[1] - thi[1] - 0.002) if end < 0 else (hi[1] - tlo[1] + 0.002)
+            table = table.moved((lo[0] - tlo[0] + 0.002, y), 0.0)
+            pieces += [table] + _on_top(rng, table, ("lamp", "book", "cup"), 2)
+    return _Group(pieces, _front_zone(sofa.seats, 0.6))
 
 
 def _sectional(rng: np.random.Generator) -> _Group:
@@ -392,7 +410,7 @@ def walkable_grid(pieces: list[FurniturePiece], plan: FloorPlan, *, radius: floa
         plan: the floor plan.
         radius: metres.
         cell: metres.
-        cache: optional dict ``id(piece) -> occupied cells`` kept between calls on the same grid.
+        cache: optional dict ``id(piece) -> (piece, occupied cells)`` kept between calls on the same grid.
 
     Returns:
         free: (nx, ny) bool.
@@ -409,13 +427,13 @@ def walkable_grid(pieces: list[FurniturePiece], plan: FloorPlan, *, radius: floa
     for p in pieces:
         if p.kind == "other":
             continue
-        key = id(p)
-        if cache is None or key not in cache:
+        hit = None if cache is None else cache.get(id(p))
+        if hit is not None and hit[0] is p:  # the entry holds the piece: its id cannot be reused meanwhile
+            cells = hit[1]
+        else:
             cells = _projection_cells(p, lo, cell, gx.shape)
             if cache is not None:
-                cache[key] = cells
-        else:
-            cells = cache[key]
+                cache[id(p)] = (p, cells)
         occupied[cells[:, 0], cells[:, 1]] = True
     if occupied.any():
         free &= ndimage.distance_transform_edt(~occupied) * cell > radius

@@ -182,7 +182,7 @@ def _viewpoints(room: Room, rng: np.random.Generator, n_views: int | None, param
         raise ValueError(f"`n_views` should be >= 1: got {n_views!r}")
     half = room.size / 2 - params.wall_margin_m
     cand = rng.uniform(-half, half, (2000, 2))
-    free = np.ones(len(cand), dtype=bool)
+    free = np.ones(len(cand), dtype=bool) if room.plan is None else room.plan.free(cand, params.wall_margin_m)
     for p in room.pieces:
         lo, hi = p.footprint - np.array([[params.furniture_margin_m], [-params.furniture_margin_m]])
         free &= ~np.all((cand >= lo) & (cand <= hi), axis=1)

@@ -3,7 +3,8 @@
 The path starts in the first room of the plan, wanders through each room in turn (2-4
 waypoints a room, drawn over its free floor) and goes on to the next through the doorway,
 never coming back; it keeps ``WalkParams.clearance_m`` from walls and furniture (on the
-floor grid of ``scenesit.synth.hard.walkable_grid``). Viewpoints lie along it every
+floor grid of ``scenesit.synth.hard.walkable_grid``; less, down to 0.2 m, where that is
+needed to get through). Viewpoints lie along it every
 ``step_m`` at 1.2-1.7 m. From most of them the sensor is aimed at a piece of furniture
 within ``aim_range_m`` (as a person scanning points it at things), from the rest it looks
 along the walking direction swung left and right by up to ``sweep_deg``; its field of view
@@ -50,13 +51,19 @@ def walk_path(room: Room, rng: np.random.Generator, params: WalkParams = WalkPar
 
     if room.plan is None:
         raise ValueError("`room` should be a hard room (with a floor plan) to walk through")
-    free, origin = walkable_grid(room.pieces, room.plan, radius=params.clearance_m, cell=params.cell_m)
-    labels, n = ndimage.label(free, structure=np.ones((3, 3)))
-    if n == 0:
-        raise ValueError(f"room {room.seed} has no free floor {params.clearance_m} m from walls and furniture")
-    main = labels == (np.argmax(np.bincount(labels.ravel())[1:]) + 1)
-    cells = np.argwhere(main)
-    xy = cells * params.cell_m + origin
+    cache: dict = {}
+    for clearance in np.arange(params.clearance_m, 0.15, -0.05):  # narrower where furniture leaves less room
+        free, origin = walkable_grid(room.pieces, room.plan, radius=float(clearance), cell=params.cell_m, cache=cache)
+        labels, n = ndimage.label(free, structure=np.ones((3, 3)))
+        if n == 0:
+            continue
+        main = labels == (np.argmax(np.bincount(labels.ravel())[1:]) + 1)
+        cells = np.argwhere(main)
+        xy = cells * params.cell_m + origin
+        if all(np.any(r.contains(xy)) for r in room.plan.rooms):
+            break
+    else:
+        raise ValueError(f"room {room.seed} has no free floor that joins its rooms")
     targets: list[int] = []
     for k, r in enumerate(room.plan.rooms):
         inside = np.flatnonzero(r.contains(xy))
