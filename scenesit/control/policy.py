@@ -17,6 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from scenesit.control.distributions import DiagGaussian, Hybrid
 from scenesit.errors import InputError
 
 POLICIES_DIR = Path(__file__).resolve().parent.parent / "policies"
@@ -88,10 +89,9 @@ class ActorCritic(nn.Module):
         else:
             self.register_buffer("log_std", log_std)
 
-    def distribution(self, obs: torch.Tensor) -> torch.distributions.Normal:
+    def distribution(self, obs: torch.Tensor) -> DiagGaussian:
         """The action distribution at raw observations (b, obs_size)."""
-        mean = self.actor(self.norm(obs))
-        return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean))
+        return DiagGaussian(self.actor(self.norm(obs)), self.log_std)
 
     def value(self, obs: torch.Tensor) -> torch.Tensor:
         """(b,) state values at raw observations."""
@@ -101,7 +101,26 @@ class ActorCritic(nn.Module):
     def act(self, obs: np.ndarray, *, deterministic: bool = True) -> np.ndarray:
         """(b, act_size) actions for raw observations (b, obs_size): the mean, or a sample."""
         d = self.distribution(torch.as_tensor(obs, dtype=torch.float32))
-        return (d.mean if deterministic else d.sample()).numpy().astype(np.float64)
+        return (d.mode if deterministic else d.sample()).numpy().astype(np.float64)
+
+
+class HybridActorCritic(ActorCritic):
+    """The meta controller's network: K choice logits and a 2-d Gaussian walk target, and a critic.
+
+    Actions are (b, 3): [choice index, target x, target y] (``distributions.Hybrid``); the target's
+    standard deviation is fixed, like the subtasks' (``action_std``, metres).
+    """
+
+    def __init__(self, obs_size: int, n_choices: int, hidden: tuple[int, ...] = (256, 256),
+                 action_std: float = 0.3, learn_std: bool = False, param_size: int = 2) -> None:
+        super().__init__(obs_size, n_choices + param_size, hidden, action_std, learn_std)
+        self.n_choices, self.param_size = n_choices, param_size
+        self.log_std.data = self.log_std.data[:param_size].clone()
+
+    def distribution(self, obs: torch.Tensor) -> Hybrid:
+        """The hybrid action distribution at raw observations (b, obs_size)."""
+        out = self.actor(self.norm(obs))
+        return Hybrid(out[:, :self.n_choices], out[:, self.n_choices:], self.log_std)
 
 
 @dataclass
@@ -127,7 +146,7 @@ def save_net(net: ActorCritic, path: str | Path, *, name: str, extra: dict | Non
     """Write a network's weights and shapes to ``path`` (atomically)."""
     from scenesit.atomic import atomic_path
     payload = {"name": name, "obs_size": net.obs_size, "act_size": net.act_size, "hidden": list(net.hidden),
-               "state_dict": net.state_dict(), **(extra or {})}
+               "n_choices": getattr(net, "n_choices", 0), "state_dict": net.state_dict(), **(extra or {})}
     with atomic_path(path) as tmp:
         torch.save(payload, tmp)
 
@@ -140,7 +159,11 @@ def load_net(path: str | Path) -> ActorCritic:
     """
     try:
         payload = torch.load(Path(path), map_location="cpu", weights_only=False)
-        net = ActorCritic(payload["obs_size"], payload["act_size"], tuple(payload["hidden"]))
+        if payload.get("n_choices"):
+            k = int(payload["n_choices"])
+            net = HybridActorCritic(payload["obs_size"], k, tuple(payload["hidden"]), param_size=payload["act_size"] - k)
+        else:
+            net = ActorCritic(payload["obs_size"], payload["act_size"], tuple(payload["hidden"]))
         net.load_state_dict(payload["state_dict"])
     except FileNotFoundError as exc:
         raise InputError(f"policy file not found: {path}") from exc

@@ -158,7 +158,7 @@ def train(args: Args, *, progress: bool = True) -> Path:
                 with torch.no_grad():
                     dist = net.distribution(obs)
                     action = dist.sample()
-                    logp_buf[t] = dist.log_prob(action).sum(-1)
+                    logp_buf[t] = dist.log_prob(action)
                     val_buf[t] = net.value(obs)
                 obs_buf[t], act_buf[t] = obs, action
                 next_obs, reward, term, trunc, info = env.step(action.numpy())
@@ -202,7 +202,7 @@ def train(args: Args, *, progress: bool = True) -> Path:
                 for s in range(0, batch, mb):
                     idx = perm[s:s + mb]
                     dist = net.distribution(b_obs[idx])
-                    logp = dist.log_prob(b_act[idx]).sum(-1)
+                    logp = dist.log_prob(b_act[idx])
                     ratio = (logp - b_logp[idx]).exp()
                     a = b_adv[idx]
                     a = (a - a.mean()) / (a.std() + 1e-8)

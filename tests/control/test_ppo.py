@@ -18,7 +18,7 @@ def test_running_norm_matches_numpy() -> None:
     norm.update(a)
     norm.update(b)
     both = np.concatenate([a, b])
-    np.testing.assert_allclose(norm.mean.numpy(), both.mean(0), atol=1e-6)
+    np.testing.assert_allclose(norm.mean.numpy(), both.mean(0), rtol=1e-5)  # 1e-4 prior count
     np.testing.assert_allclose(norm.var.numpy(), both.var(0), rtol=1e-4)
 
 
@@ -30,11 +30,11 @@ def test_clipped_objective_step_lowers_loss_on_a_fixed_batch() -> None:
     with torch.no_grad():
         d = net.distribution(obs)
         act = d.sample()
-        old_logp = d.log_prob(act).sum(-1)
+        old_logp = d.log_prob(act)
     adv = torch.randn(256)
 
     def loss() -> torch.Tensor:
-        ratio = (net.distribution(obs).log_prob(act).sum(-1) - old_logp).exp()
+        ratio = (net.distribution(obs).log_prob(act) - old_logp).exp()
         return torch.max(-adv * ratio, -adv * ratio.clamp(0.8, 1.2)).mean()
 
     opt = torch.optim.Adam(net.parameters(), lr=1e-3)
