@@ -32,7 +32,7 @@ class Args:
     """Training settings (``scenesit train`` fills them from its flags)."""
 
     task: str = "walk"
-    """Subtask: walk, left-turn, right-turn, sit."""
+    """Subtask: walk, left-turn, right-turn, sit; or meta (``task_overrides={"zones": [1, 2]}``)."""
     out: str = "training/walk"
     """Run folder."""
     samples: int = 2_000_000
@@ -75,6 +75,18 @@ def _task_config(args: Args):
     if "extra" in overrides:
         overrides["extra"] = {**base.extra, **overrides["extra"]}
     return cls.with_overrides(**overrides)
+
+
+def _make_env_and_net(args: Args):
+    """The environment and a fresh network of ``args.task`` (a subtask, or "meta" over shipped subtasks)."""
+    if args.task == "meta":
+        from scenesit.control.meta import SUBTASKS, MetaEnv
+        from scenesit.control.policy import HybridActorCritic
+        env = MetaEnv(args.n_envs, zones=tuple(args.task_overrides.get("zones", (1,))), threads=args.threads,
+                      seed=args.seed)
+        return env, HybridActorCritic(env.obs_size, len(SUBTASKS), args.hidden, args.action_std, args.learn_std)
+    env = VecEnv(TASKS[args.task], args.n_envs, config=_task_config(args), threads=args.threads, seed=args.seed)
+    return env, ActorCritic(env.obs_size, env.act_size, args.hidden, args.action_std, args.learn_std)
 
 
 def _write_curve(log_path: Path, png_path: Path, title: str) -> None:
@@ -121,8 +133,7 @@ def train(args: Args, *, progress: bool = True) -> Path:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     ckpt_path, log_path = out / "checkpoint.pt", out / "log.csv"
-    env = VecEnv(TASKS[args.task], args.n_envs, config=_task_config(args), threads=args.threads, seed=args.seed)
-    net = ActorCritic(env.obs_size, env.act_size, args.hidden, args.action_std, args.learn_std)
+    env, net = _make_env_and_net(args)
     if args.init_from:
         net.load_state_dict(load_net(args.init_from).state_dict())
     opt = torch.optim.Adam(net.parameters(), lr=args.lr, eps=1e-5)

@@ -1,0 +1,64 @@
+"""The meta environment: spawn zones, one decision = 30 control steps, reward and episode bookkeeping."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from scenesit.control.meta import DECISION_STEPS, SUBTASKS, ZONES, MetaEnv, spawn_pose
+from scenesit.control.policy import ActorCritic
+from scenesit.control.worlds import seat_world
+from scenesit.schema import Seat
+
+
+@pytest.fixture(scope="module")
+def box_world():
+    box = np.array([[x, y, z] for x in (-0.25, 0.25) for y in (-0.25, 0.25) for z in (0.0, 0.45)])
+    seat = Seat(id=0, object_id=0, kind="stool", center=np.array([0.0, 0.0, 0.45]),
+                forward=np.array([0.0, 1.0, 0.0]), size=np.array([0.5, 0.5]), height=0.45, has_backrest=False)
+    return seat_world([box], seat, kind="stool")
+
+
+def _nets() -> dict:
+    sizes = {"walk": 52, "left-turn": 50, "right-turn": 50, "sit": 57}
+    return {s: ActorCritic(sizes[s], 21, (16, 16)) for s in SUBTASKS}
+
+
+@pytest.mark.parametrize("zone", [1, 2, 3])
+def test_spawn_protocol(box_world, zone: int) -> None:
+    rng = np.random.default_rng(zone)
+    lo, hi = ZONES[zone]
+    for _ in range(200):
+        x, y, yaw = spawn_pose(box_world, zone, rng)
+        r = math.hypot(x, y)
+        phi = math.degrees(abs(math.remainder(math.atan2(y, x) - math.pi / 2, 2 * math.pi)))  # from forward (+Y)
+        toward = math.atan2(-y, -x)
+        assert 1.75 <= r <= 2.25 and lo - 1e-9 <= phi <= hi + 1e-9
+        assert abs(math.degrees(math.remainder(yaw - toward, 2 * math.pi))) <= 15.0 + 1e-9
+
+
+def test_one_decision_is_thirty_control_steps(box_world) -> None:
+    env = MetaEnv(2, policies=_nets(), worlds=[box_world], seed=0)
+    env.reset()
+    t0 = env.batch.datas[0].time
+    obs, reward, term, trunc, info = env.step(np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]))
+    assert DECISION_STEPS == 30
+    assert env.batch.datas[0].time - t0 == pytest.approx(30 * 4 / 240)
+    assert obs.shape == (2, 57) and reward.shape == (2,)
+    assert list(env.choice) == [0, 1] and list(env.clock) == [30, 30]
+    env.step(np.array([[0.0, 1.0, 0.0], [2.0, 0.0, 0.0]]))   # walk again continues its clock; a new turn restarts
+    assert list(env.clock) == [60, 30]
+    env.close()
+
+
+def test_walk_target_is_in_the_heading_frame(box_world) -> None:
+    env = MetaEnv(1, policies=_nets(), worlds=[box_world], seed=3)
+    env.reset()
+    q = env.batch.sim.qpos[0]
+    yaw = math.atan2(2 * (q[3] * q[6] + q[4] * q[5]), 1 - 2 * (q[5] ** 2 + q[6] ** 2))
+    start = q[:2].copy()
+    env.step(np.array([[0.0, 2.0, 0.5]]))
+    expected = start + [2.0 * math.cos(yaw) - 0.5 * math.sin(yaw), 2.0 * math.sin(yaw) + 0.5 * math.cos(yaw)]
+    np.testing.assert_allclose(env.target[0], expected, atol=1e-9)
+    env.close()
