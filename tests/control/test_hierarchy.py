@@ -1,0 +1,84 @@
+"""The subtask driver sees what training saw; the rule-timed controller switches subtasks as documented."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from scenesit.control.hierarchy import ScriptedHierarchy, SubtaskDriver, seat_front
+from scenesit.control.policy import ActorCritic, Policy
+from scenesit.control.tasks import Sit, Walk
+from scenesit.control.vec_env import VecEnv
+from scenesit.control.worlds import seat_world
+from scenesit.schema import Seat
+
+_SIZES = {"walk": 52, "left-turn": 50, "right-turn": 50, "sit": 57}
+
+
+def _policy(name: str) -> Policy:
+    return Policy(name=name, net=ActorCritic(_SIZES[name], 21, (16, 16)), metadata={"subtask": name})
+
+
+def _stool():
+    box = np.array([[x, y, z] for x in (-0.25, 0.25) for y in (-0.25, 0.25) for z in (0.0, 0.45)])
+    seat = Seat(id=0, object_id=0, kind="stool", center=np.array([0.0, 0.0, 0.45]), forward=np.array([1.0, 0.0, 0.0]),
+                size=np.array([0.5, 0.5]), height=0.45, has_backrest=False)
+    return seat_world([box], seat, kind="stool"), seat
+
+
+def test_driver_observation_matches_training() -> None:
+    world, seat = _stool()
+    env = VecEnv(Sit, 1, worlds=[world], seed=2)
+    env.reset()
+    for _ in range(3):
+        env.step(np.zeros((1, 21)))
+    driver = SubtaskDriver(_policy("sit"))
+    obs = driver.observe(world.model, env.batch.datas[0], world.idx, seat=seat)
+    np.testing.assert_allclose(obs, env.observe()[0], atol=1e-12)
+    env.close()
+    walk = VecEnv(Walk, 1, seed=4)
+    walk.reset()
+    w = walk.batch.world(0)
+    obs = SubtaskDriver(_policy("walk")).observe(w.model, walk.batch.datas[0], w.idx, target_xy=walk.task.target[0])
+    np.testing.assert_allclose(obs, walk.observe()[0], atol=1e-12)
+    walk.close()
+
+
+def test_driver_targets_are_reference_plus_residual() -> None:
+    world, seat = _stool()
+    env = VecEnv(Sit, 1, worlds=[world], seed=2)
+    env.reset()
+    policy = _policy("sit")
+    driver = SubtaskDriver(policy)
+    d = env.batch.datas[0]
+    residual = policy.act(driver.observe(world.model, d, world.idx, seat=seat))[0]
+    targets = driver.act(world.model, d, world.idx, seat=seat)
+    lo, hi = world.model.actuator_ctrlrange[world.idx.actuators].T
+    np.testing.assert_allclose(targets, np.clip(driver.ref.joints[1] + residual, lo, hi))
+    assert driver.t == 1
+    env.close()
+
+
+def test_scripted_switches_walk_turn_sit() -> None:
+    """At the seat's front facing away from the seat's forward, it turns (the shorter way), then sits."""
+    world, seat = _stool()
+    env = VecEnv(Sit, 1, worlds=[world], seed=2)
+    env.reset()
+    d = env.batch.datas[0]
+    front = seat_front(seat)
+    ctrl = ScriptedHierarchy({n: _policy(n) for n in _SIZES})
+    from scenesit.sim.humanoid import standing_qpos
+    env.batch.set_state(0, standing_qpos(front[0], front[1], math.pi / 2), np.zeros(27))  # facing +Y; seat faces +X
+    ctrl.reset(world.model, d, world.idx, seat, front[None])
+    assert ctrl.subtask == "right-turn"            # +Y -> +X is a quarter turn clockwise
+    env.batch.set_state(0, standing_qpos(front[0], front[1], 0.0), np.zeros(27))
+    ctrl.reset(world.model, d, world.idx, seat, front[None])
+    assert ctrl.subtask == "sit"
+    env.batch.set_state(0, standing_qpos(3.0, 0.0, math.pi), np.zeros(27))
+    ctrl.reset(world.model, d, world.idx, seat, np.array([[2.0, 0.0], front]))
+    assert ctrl.subtask == "walk"
+    ctrl.act(world.model, d, world.idx)
+    assert ctrl.history == ["walk"] and ctrl.drivers["walk"].t == 1
+    ctrl.set_waiting(True)
+    assert ctrl.subtask == "wait"
+    env.close()
