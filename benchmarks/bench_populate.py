@@ -1,0 +1,86 @@
+"""populate-room over generated rooms: seated people, one person a seat, nobody inside furniture or another.
+
+For each seed, ``make_room`` writes a procedural room and its simulated scan; ``populate_room``
+builds the scene from the scan (detected seats, not the truth), spawns one person per seat and
+simulates them for 20 s with the chosen controller. Per room: seats found, people, seated (the
+DESIGN.md success rule), whether any seat got two people, the deepest person-person and
+person-furniture contact at the end (over 2 cm counts as "inside"), falls, and the wall time.
+
+    .venv/bin/python -m benchmarks.bench_populate [--rooms 20] [--realism easy|hard] [--controller NAME]
+
+With ``hold-pose`` (the scripted baseline, until the learned controller lands) nobody sits; the
+rest of the figures (planning succeeds, nobody inside anything) still hold.
+"""
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+from scenesit.errors import ScenesitError
+from scenesit.pipeline import populate_room
+from scenesit.synth import make_room
+
+_INSIDE = 0.02
+"""Metres of penetration at the end that count as ending inside furniture or another person."""
+
+
+def _one(seed: int, realism: str, controller: str, tmp: Path) -> dict:
+    start = time.perf_counter()
+    make_room(seed, tmp / f"room{seed}", n_points=200_000, realism=realism)
+    try:
+        r = populate_room(tmp / f"room{seed}" / "scan.ply", tmp / f"run{seed}", video=False, controller=controller,
+                          seed=seed)
+    except ScenesitError as exc:
+        return {"seed": seed, "error": str(exc), "wall_s": time.perf_counter() - start}
+    seats = [p.seat for p in r.people]
+    return {"seed": seed, "seats": r.seats_found, "people": len(r.people), "seated": r.seated,
+            "shared_seat": len(seats) != len(set(seats)), "pp": r.sim.get("final_penetration_people_m", 0.0),
+            "pf": r.sim.get("final_penetration_furniture_m", 0.0),
+            "fell": sum(p.fell_at is not None for p in r.people), "wall_s": time.perf_counter() - start}
+
+
+def main(rooms: int = 20, realism: str = "easy", controller: str = "hold-pose", first_seed: int = 3000) -> str:
+    """Measure and return the markdown section."""
+    rows = ["| seed | seats | people | seated | a seat shared | deepest contact person-person / -furniture (cm) "
+            "| fell | wall (s) |", "|---|---|---|---|---|---|---|---|"]
+    results = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in range(first_seed, first_seed + rooms):
+            res = _one(seed, realism, controller, Path(tmp))
+            results.append(res)
+            if "error" in res:
+                rows.append(f"| {seed} | - | - | - | - | {res['error']} | - | {res['wall_s']:.0f} |")
+                continue
+            rows.append(f"| {seed} | {res['seats']} | {res['people']} | {res['seated']} | "
+                        f"{'yes' if res['shared_seat'] else 'no'} | {100 * res['pp']:.1f} / {100 * res['pf']:.1f} | "
+                        f"{res['fell']} | {res['wall_s']:.0f} |")
+    ok = [r for r in results if "error" not in r]
+    people = sum(r["people"] for r in ok)
+    seated = sum(r["seated"] for r in ok)
+    inside = sum(r["pp"] > _INSIDE or r["pf"] > _INSIDE for r in ok)
+    return "\n".join([
+        f"## populate-room over {rooms} generated rooms ({realism}, controller {controller})", "",
+        f"Command: `.venv/bin/python -m benchmarks.bench_populate --rooms {rooms} --realism {realism} "
+        f"--controller {controller}`. Seeds {first_seed}-{first_seed + rooms - 1}, 200k-point scans, one person "
+        "per detected seat, 20 s.", "",
+        *rows, "",
+        f"{len(ok)} of {rooms} rooms planned and simulated; {seated} of {people} people seated "
+        f"({100 * seated / max(people, 1):.1f} %); rooms with a shared seat: "
+        f"{sum(r['shared_seat'] for r in ok)}; rooms where someone ends inside furniture or another person "
+        f"(over {100 * _INSIDE:.0f} cm): {inside}.", ""])
+
+
+if __name__ == "__main__":
+    from benchmarks.run import write_section
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rooms", type=int, default=20)
+    parser.add_argument("--realism", choices=("easy", "hard"), default="easy")
+    parser.add_argument("--controller", default="hold-pose")
+    parser.add_argument("--first-seed", type=int, default=3000)
+    parser.add_argument("--print", action="store_true", help="print the section instead of storing it")
+    a = parser.parse_args()
+    text = main(a.rooms, a.realism, a.controller, a.first_seed)
+    print(text) if a.print else write_section("populate", text)
