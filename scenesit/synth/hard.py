@@ -410,7 +410,8 @@ def walkable_grid(pieces: list[FurniturePiece], plan: FloorPlan, *, radius: floa
         plan: the floor plan.
         radius: metres.
         cell: metres.
-        cache: optional dict ``id(piece) -> (piece, occupied cells)`` kept between calls on the same grid.
+        cache: optional dict kept between calls on the same plan and grid (``id(piece) -> (piece,
+            occupied cells)``, and the walls' free cells per radius).
 
     Returns:
         free: (nx, ny) bool.
@@ -422,7 +423,13 @@ def walkable_grid(pieces: list[FurniturePiece], plan: FloorPlan, *, radius: floa
     xs = np.arange(lo[0] + cell / 2, hi[0], cell)
     ys = np.arange(lo[1] + cell / 2, hi[1], cell)
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
-    free = plan.free(np.column_stack([gx.ravel(), gy.ravel()]), radius).reshape(gx.shape)
+    key = ("plan", float(radius), float(cell))  # the walls' part depends on the plan alone
+    if cache is not None and key in cache:
+        free = cache[key].copy()
+    else:
+        free = plan.free(np.column_stack([gx.ravel(), gy.ravel()]), radius).reshape(gx.shape)
+        if cache is not None:
+            cache[key] = free.copy()
     occupied = np.zeros(gx.shape, dtype=bool)
     for p in pieces:
         if p.kind == "other":
@@ -462,38 +469,49 @@ def _projection_cells(piece: FurniturePiece, lo: np.ndarray, cell: float, shape)
 
 
 def _reachable(pieces: list[FurniturePiece], plan: FloorPlan, params: HardParams, cache: dict | None = None) -> bool:
-    """Whether the free floor is one piece joining every room and every seat has free floor beside it."""
-    return not unreachable_seats(pieces, plan, params, cache) and _rooms_joined(pieces, plan, params, cache)
+    """Whether the free floor is one region reaching into every room and every seat has free floor beside it."""
+    free, origin = walkable_grid(pieces, plan, radius=params.body_radius_m, cell=params.grid_m, cache=cache)
+    main = _main_region(free, params.grid_m)
+    if main is None:
+        return False
+    xy = np.argwhere(main) * params.grid_m + origin
+    if not all(np.any(r.contains(xy, params.grid_m)) for r in plan.rooms):
+        return False
+    return not _far_seats([s for p in pieces for s in p.seats], xy)
 
 
 def unreachable_seats(pieces: list[FurniturePiece], plan: FloorPlan, params: HardParams = HardParams(),
                       cache: dict | None = None) -> list[Seat]:
-    """Seats with no cell of the largest free-floor region within 0.8 m (a person stands there)."""
+    """Seats with no cell of the largest free-floor region within 0.8 m (where a person stands to sit)."""
     from scipy import ndimage
 
     free, origin = walkable_grid(pieces, plan, radius=params.body_radius_m, cell=params.grid_m, cache=cache)
     labels, n = ndimage.label(free)
+    seats = [s for p in pieces for s in p.seats]
     if n == 0:
-        return [s for p in pieces for s in p.seats]
-    main = labels == (np.argmax(np.bincount(labels.ravel())[1:]) + 1)
-    ij = np.argwhere(main) * params.grid_m + origin
-    return [s for p in pieces for s in p.seats if np.min(np.linalg.norm(ij - s.center[:2], axis=1)) > 0.8]
+        return seats
+    main = labels == np.argmax(np.bincount(labels.ravel())[1:]) + 1
+    return _far_seats(seats, np.argwhere(main) * params.grid_m + origin)
 
 
-def _rooms_joined(pieces: list[FurniturePiece], plan: FloorPlan, params: HardParams, cache: dict | None = None) -> bool:
+def _far_seats(seats: list[Seat], xy: np.ndarray, reach: float = 0.8) -> list[Seat]:
+    """The seats with no point of ``xy`` (k, 2) within ``reach`` metres of their centre."""
+    if len(xy) == 0:
+        return list(seats)
+    return [s for s in seats if np.min(np.sum((xy - s.center[:2]) ** 2, axis=1)) > reach ** 2]
+
+
+def _main_region(free: np.ndarray, cell: float) -> np.ndarray | None:
+    """(nx, ny) bool of the largest free region, or None when there is none or a second one of 0.25 m^2 or more."""
     from scipy import ndimage
 
-    free, origin = walkable_grid(pieces, plan, radius=params.body_radius_m, cell=params.grid_m, cache=cache)
     labels, n = ndimage.label(free)
     if n == 0:
-        return False
-    main = np.argmax(np.bincount(labels.ravel())[1:]) + 1
-    for r in plan.rooms:
-        i0, j0 = np.floor((np.asarray(r.lo) - origin) / params.grid_m).astype(int)
-        i1, j1 = np.ceil((np.asarray(r.hi) - origin) / params.grid_m).astype(int)
-        if not np.any(labels[max(i0, 0):i1, max(j0, 0):j1] == main):
-            return False
-    return True
+        return None
+    sizes = np.bincount(labels.ravel())[1:] * cell ** 2
+    if np.sort(sizes)[-2:-1].sum() >= 0.25:  # a second region of walkable floor: something is cut off
+        return None
+    return labels == np.argmax(sizes) + 1
 
 
 # --- checks and ids -----------------------------------------------------------------------

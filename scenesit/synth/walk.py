@@ -1,7 +1,7 @@
 """One walking path through a hard room, as a person scanning it with a handheld RGB-D sensor walks.
 
-The path starts in the first room of the plan, wanders through each room in turn (2-4
-waypoints a room, drawn over its free floor) and goes on to the next through the doorway,
+The path starts in the first room of the plan, wanders through each room in turn (3-5
+waypoints a room, spread over its free floor) and goes on to the next through the doorway,
 never coming back; it keeps ``WalkParams.clearance_m`` from walls and furniture (on the
 floor grid of ``scenesit.synth.hard.walkable_grid``; less, down to 0.2 m, where that is
 needed to get through). Viewpoints lie along it every
@@ -28,7 +28,7 @@ class WalkParams:
     clearance_m: float = 0.35  # path to walls and furniture, metres
     cell_m: float = 0.1  # path grid cell, metres
     step_m: float = 0.3  # viewpoint spacing along the path, metres
-    waypoints_per_room: tuple[int, int] = (2, 4)  # drawn in this range (inclusive)
+    waypoints_per_room: tuple[int, int] = (3, 5)  # drawn in this range (inclusive), spread over the room
     height_range: tuple[float, float] = (1.2, 1.7)  # viewpoint heights, metres
     sweep_deg: float = 75.0  # largest swing of the view direction off the walking direction, degrees
     sweep_period_m: float = 2.5  # path length of one left-right swing, metres
@@ -70,7 +70,10 @@ def walk_path(room: Room, rng: np.random.Generator, params: WalkParams = WalkPar
         if len(inside) == 0:
             continue
         m = int(rng.integers(params.waypoints_per_room[0], params.waypoints_per_room[1] + 1))
-        picks = list(rng.choice(inside, size=min(m, len(inside)), replace=False))
+        picks = [int(rng.choice(inside))]
+        while len(picks) < min(m, len(inside)):  # spread out: drawn with weight (distance to the others)^2
+            d2 = np.min(np.sum((xy[inside, None, :] - xy[picks][None]) ** 2, axis=2), axis=1)
+            picks.append(int(inside[rng.choice(len(inside), p=d2 / d2.sum())]) if d2.sum() > 0 else int(inside[0]))
         start = targets[-1] if targets else int(picks[0])
         ordered = []
         while picks:  # nearest next, from where the walk enters the room
