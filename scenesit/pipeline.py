@@ -313,7 +313,7 @@ def _populate(room: Path, tmp: Path, out: Path, *, humans, seed, video, cap_huma
         say(notes[-1])
         n = len(seats.seats)
     with _stages(progress, timings, "populate-room") as stage:
-        plan, model, data, people = _plan_stage(stage, spec, seats.seats, n, seed, controller)
+        plan, model, data, people = _plan_stage(stage, spec, seats.seats, n, seed, controller, cap_humans)
         if plan.unreachable:
             notes.append(f"seats {', '.join(map(str, plan.unreachable))} left out: no free floor leads to them")
             say(notes[-1])
@@ -326,14 +326,14 @@ def _populate(room: Path, tmp: Path, out: Path, *, humans, seed, video, cap_huma
     return report
 
 
-def _plan_stage(stage, spec, seats, n, seed, controller):
+def _plan_stage(stage, spec, seats, n, seed, controller, cap):
     from scenesit.conventions import SIM_DT
     from scenesit.populate.controller import make_controller
     from scenesit.populate.room import plan_room, populate_model
 
     done = stage("plan", None)
     spec.option.timestep = SIM_DT  # exact 240 Hz (scene.xml stores it rounded)
-    plan = plan_room(spec.compile(), seats, n, np.random.default_rng(seed))
+    plan = plan_room(spec.compile(), seats, n, np.random.default_rng(seed), cap=cap)
     model, data, people = populate_model(spec, plan, lambda k: make_controller(controller))
     done()
     return plan, model, data, people

@@ -46,7 +46,7 @@ class RoomPlan:
 
 
 def plan_room(scene_model: mujoco.MjModel, seats: Sequence[Seat], n: int | None, rng: np.random.Generator, *,
-              grid: GridParams = GridParams(), spawn: SpawnParams = SpawnParams()) -> RoomPlan:
+              grid: GridParams = GridParams(), spawn: SpawnParams = SpawnParams(), cap: bool = False) -> RoomPlan:
     """Plan a run in a scene without humanoids.
 
     Seats that cannot be reached from the room's main open floor (``spawn.main_region``: e.g. a
@@ -58,6 +58,7 @@ def plan_room(scene_model: mujoco.MjModel, seats: Sequence[Seat], n: int | None,
         n: people, 1..len(seats); None: one per reachable seat.
         rng: seeded generator (start points).
         grid, spawn: settings.
+        cap: more people than reachable seats are capped to those (else refused).
 
     Raises:
         NoSeatsError: no seats. ScenesitError: n out of range or above the reachable seats, no
@@ -75,7 +76,7 @@ def plan_room(scene_model: mujoco.MjModel, seats: Sequence[Seat], n: int | None,
     shut = [seats[k].id for k in range(len(seats)) if k not in open_seats]
     if not open_seats:
         raise ScenesitError(f"none of the {len(seats)} seats can be reached from the open floor")
-    n = len(open_seats) if n is None else n
+    n = len(open_seats) if n is None or (cap and n > len(open_seats)) else n
     if n > len(open_seats):
         raise ScenesitError(f"{n} people but only {len(open_seats)} of {len(seats)} seats can be reached from the "
                             f"open floor (no free floor in front of seat {', '.join(map(str, shut))})")

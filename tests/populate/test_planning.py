@@ -119,5 +119,6 @@ def test_a_seat_without_free_floor_in_front_is_left_out(scene):
     assert 4 not in plan.assignment.seat_of
     with pytest.raises(ScenesitError, match="5 people but only 4 of 5 seats can be reached .* seat 9"):
         plan_room(model, [*seats, shut], 5, np.random.default_rng(0))
+    assert len(plan_room(model, [*seats, shut], 5, np.random.default_rng(0), cap=True).routes) == 4
     with pytest.raises(ScenesitError, match="none of the 1 seats can be reached"):
         plan_room(model, [shut], None, np.random.default_rng(0))
