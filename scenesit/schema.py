@@ -128,7 +128,8 @@ class SceneObject:
 
     Attributes:
         id: object index.
-        kind: chair, stool, sofa, bench, table, shelf, other, ...
+        kind: chair, stool, sofa, bench, table, shelf, other, ... (generated hard rooms add
+            bed and counter: objects without seats; ``other`` is clutter there).
         bbox_min, bbox_max: (3,) float64, world frame, metres: axis-aligned bounds.
         points: number of scan points assigned to it.
     """

@@ -10,7 +10,7 @@ import pytest
 from scenesit.conventions import SEAT_KINDS, n_places
 from scenesit.errors import InputError
 from scenesit.schema import SeatsDocument
-from scenesit.synth import generate_room, make_room, scan_room
+from scenesit.synth import PLAN_STYLES, draw_plan, generate_room, make_room, scan_room
 from scenesit.synth import household as hh
 from scenesit.synth.hard import unreachable_seats
 
@@ -55,6 +55,23 @@ def test_plans_have_many_walls_and_doorways(hard_rooms):
         for door in room.plan.doors:  # a doorway is open floor through the wall, about 0.85-1 m wide
             assert 0.85 <= max(door.size) <= 1.0
             assert room.plan.free(door.center[None])[0]
+
+
+@pytest.mark.parametrize("style", PLAN_STYLES)
+def test_every_plan_style_is_a_watertight_structure(style):
+    from types import SimpleNamespace
+
+    plan = draw_plan(np.random.default_rng(1), style)
+    structure = plan.structure(2.5)
+    assert structure.is_watertight and structure.bounds[0, 2] == pytest.approx(-0.1)
+    np.testing.assert_allclose(plan.bounds.mean(axis=0), 0.0, atol=1e-9)
+    walls = _wall_planes(SimpleNamespace(structure=structure, plan=plan))
+    assert len(walls) >= {"single": 4, "l_shape": 6, "two_rooms": 6, "flat": 8}[style]
+    assert len(plan.doors) == {"single": 0, "l_shape": 0, "two_rooms": 1, "flat": 2}[style]
+    inside = np.array([r.center for r in plan.rooms])
+    assert np.all(plan.free(inside, 0.5)) and not plan.free(plan.bounds[1:] + 0.05)[0]
+    with pytest.raises(ValueError, match="style"):
+        draw_plan(np.random.default_rng(0), "castle")
 
 
 def test_furniture_touches_but_never_cuts_walls_or_pieces(hard_rooms):
