@@ -4,7 +4,8 @@ Candidates are the grid cells of the *main region*: the largest connected area o
 ``GridParams.spawn_radius`` of clearance (so nobody starts inside or against furniture or a wall,
 and everybody starts on the same open floor), at least ``keep_off_seats`` from every seat's front
 point (people start away from the seats, not on the way into one). They are drawn in a seeded random order and kept when at
-least ``separation`` from every start already kept (people do not overlap).
+least ``separation`` from every start already kept (people do not overlap). A room too crowded
+for that tries again with both distances scaled by 0.85, then 0.7.
 """
 from __future__ import annotations
 
@@ -17,6 +18,10 @@ from scipy import ndimage
 from scenesit.errors import ScenesitError
 from scenesit.populate.freespace import FreeSpace
 from scenesit.populate.planner import CostField
+
+_RELAX = (1.0, 0.85, 0.7)
+"""Scales of ``separation`` and ``keep_off_seats`` tried in turn when a room is crowded (0.7 x 0.9 m
+still keeps two 0.25 m bodies apart)."""
 
 
 @dataclass(frozen=True)
@@ -60,17 +65,28 @@ def spawn_points(space: FreeSpace, fields: Sequence[CostField | None], n: int, r
     Raises:
         ScenesitError: fewer than n such points fit in the room.
     """
-    goals = [f for f in fields if f is not None]
-    cand = np.argwhere(main_region(space))
-    xy = space.to_world(cand)
-    for f in goals:
-        xy = xy[np.linalg.norm(xy - f.goal, axis=1) >= params.keep_off_seats]
-    xy = xy[rng.permutation(len(xy))]
+    goals = np.array([f.goal for f in fields if f is not None]).reshape(-1, 2)
+    region = space.to_world(np.argwhere(main_region(space)))
+    order = rng.permutation(len(region))
+    most = 0
+    for scale in _RELAX:  # a crowded room: closer together, closer to the seats, never overlapping
+        xy = region[order]
+        if len(goals):
+            xy = xy[np.min(np.linalg.norm(xy[:, None] - goals[None], axis=2), axis=1) >= scale * params.keep_off_seats]
+        kept = _greedy(xy, n, scale * params.separation)
+        if len(kept) == n:
+            return kept
+        most = max(most, len(kept))
+    raise ScenesitError(f"room for {most} people to stand apart on the free floor, not {n}: "
+                        "ask for fewer with --humans")
+
+
+def _greedy(xy: np.ndarray, n: int, separation: float) -> np.ndarray:
+    """(k <= n, 2) the first points of ``xy``, in order, at least ``separation`` from those kept."""
     kept: list[np.ndarray] = []
     for p in xy:
-        if all(np.linalg.norm(p - q) >= params.separation for q in kept):
+        if all(np.linalg.norm(p - q) >= separation for q in kept):
             kept.append(p)
             if len(kept) == n:
-                return np.array(kept)
-    raise ScenesitError(f"room for {len(kept)} people to stand apart on the free floor, not {n}: "
-                        "ask for fewer with --humans")
+                break
+    return np.array(kept).reshape(-1, 2)

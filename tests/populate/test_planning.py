@@ -11,7 +11,7 @@ from scenesit.populate.freespace import GridParams, free_space
 from scenesit.populate.planner import Disc, route
 from scenesit.populate.room import plan_room
 from scenesit.populate.seating import assign, front_point, seat_fields
-from scenesit.populate.spawn import spawn_points
+from scenesit.populate.spawn import SpawnParams, spawn_points
 from scenesit.sim.scene_io import load_scene
 
 
@@ -122,3 +122,17 @@ def test_a_seat_without_free_floor_in_front_is_left_out(scene):
     assert len(plan_room(model, [*seats, shut], 5, np.random.default_rng(0), cap=True).routes) == 4
     with pytest.raises(ScenesitError, match="none of the 1 seats can be reached"):
         plan_room(model, [shut], None, np.random.default_rng(0))
+
+
+def test_a_crowded_room_packs_people_closer_but_never_overlapping(scene):
+    _, seats, space = scene
+    fields = seat_fields(space, seats)
+    wide = SpawnParams(separation=2.0, keep_off_seats=0.8)
+    for n in range(2, 30):
+        pts = spawn_points(space, fields, n, np.random.default_rng(0), wide)
+        gap = min(np.linalg.norm(a - b) for a, b in itertools.combinations(pts, 2))
+        if gap < 2.0:  # the first count that needed the relaxed spacing
+            assert gap >= 0.7 * 2.0 - 1e-9
+            break
+    else:
+        pytest.fail("2 m spacing never needed relaxing in a 5 x 4 m room")
