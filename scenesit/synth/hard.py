@@ -6,13 +6,15 @@ doorways) furnished in groups that touch walls and each other:
 
 - living room: a sofa in a corner (back and one arm against walls) or an L-shaped sectional
   in a corner, a side table against a free arm, cushions and books on the seats; maybe an
-  armchair against a wall, a shelf, a dining table.
+  armchair against a wall, a TV on a low cabinet (a seat-high top that is no seat), a shelf,
+  a dining table.
 - kitchen: a counter along a wall with things on it, and a breakfast bar (counter with an
   overhang) with 2-4 bar stools pushed partly under it, facing it; or a dining table.
 - bedroom: a bed against a wall (often in a corner) with nightstands against it, a desk
   against a wall with its chair pushed under, maybe an armchair.
 - dining tables: chairs along the long sides (and ends), most pushed in so the seat is partly
-  under the table top (tag ``under_table``), some pulled out.
+  under the table top (tag ``under_table``), some pulled out; sometimes a backless bench
+  along one side instead, facing the table (its ``forward``: toward the table).
 
 "Touching" means ``HardParams.touch_m`` apart (2 mm: closer than any scan resolves), so
 pieces never intersect each other or the walls, which the tests check with exact booleans.
@@ -119,7 +121,7 @@ def _menu(rng: np.random.Generator, room: Rect, plan: FloorPlan) -> list[tuple[C
     """Group builders for one room, most important first; each entry lists alternatives in order."""
     area = float(np.prod(room.size))
     if room.name == "kitchen":
-        menu = [(_wall_counter,), (_bar, _dining)] if rng.random() < 0.75 else [(_wall_counter,), (_dining, _bar)]
+        menu = [(_bar, _dining), (_wall_counter,)] if rng.random() < 0.75 else [(_dining, _bar), (_wall_counter,)]
         if area > 14 and rng.random() < 0.4:
             menu.append((_dining,))
     elif room.name == "bedroom":
@@ -128,10 +130,12 @@ def _menu(rng: np.random.Generator, room: Rect, plan: FloorPlan) -> list[tuple[C
             menu.append((_armchair,))
         menu.append((_shelf,))
     else:
-        sofas = (_sectional, _corner_sofa, _wall_sofa) if rng.random() < 0.5 else (_corner_sofa, _wall_sofa)
+        sofas = (_sectional, _corner_sofa, _wall_sofa) if rng.random() < 0.4 else (_corner_sofa, _wall_sofa)
         menu = [sofas]
         if rng.random() < 0.6:
             menu.append((_armchair,))
+        if rng.random() < 0.5:
+            menu.append((_tv_stand,))
         if plan.style in ("single", "two_rooms") and rng.random() < 0.6 or area > 20:
             menu.append((_bar, _dining) if plan.style == "single" and rng.random() < 0.5 else (_dining,))
         menu.append((_shelf,))
@@ -197,6 +201,17 @@ def _wall_sofa(rng: np.random.Generator) -> _Group:
     return _Group(pieces, _front_zone(sofa.seats, 0.6))
 
 
+def _tv_stand(rng: np.random.Generator) -> _Group:
+    """A low cabinet against a wall (0.40-0.60 m, seat height: a hard negative) with a TV and things on it."""
+    stand = hh.make_tv_stand(rng)
+    lo, hi = stand.footprint
+    tv = hh.make_clutter("tv", rng, z0=stand.mesh.bounds[1, 2] + 0.002)
+    tv = tv.moved(((lo[0] + hi[0]) / 2 - 0.03, float(rng.uniform(-0.1, 0.1)) * (hi[1] - lo[1])), 0.0)
+    things = [t for t in _on_top(rng, stand, ("book", "vase", "box"), 2)
+              if _apart(t.footprint, tv.footprint, 0.01)]
+    return _Group([stand, tv] + things, [np.array([[hi[0], lo[1]], [hi[0] + 0.8, hi[1]]])])
+
+
 def _sectional(rng: np.random.Generator) -> _Group:
     sofa = hh.make_sectional(rng)
     return _Group(_with_cushions(rng, sofa), _front_zone(sofa.seats, 0.6), snap=np.array([0.0, -1.0]))
@@ -242,25 +257,28 @@ def _desk(rng: np.random.Generator) -> _Group:
 
 
 def _tucked_chair(rng: np.random.Generator, table: FurniturePiece, *, side: int, along: float,
-                  axis: int = 0) -> FurniturePiece:
-    """A chair at ``table`` (axis-aligned) facing it from its ``side`` (+1/-1) of ``axis`` (0: x, 1: y).
+                  axis: int = 0, seat: FurniturePiece | None = None) -> FurniturePiece:
+    """A chair (or ``seat``: a bench) at ``table`` (axis-aligned) facing it from its ``side`` (+1/-1) of ``axis``.
 
-    Pushed in (70 %: the seat 0.08 m to nearly its whole depth under the top, tag
-    ``under_table``) or pulled out 0.02-0.3 m; ``along`` is its position along the side,
-    metres from the table's centre.
+    Pushed in (70 %: the seat 0.08 m to nearly its whole depth, a bench to 60 % of it, under
+    the top; tag ``under_table``) or pulled out 0.02-0.3 m; ``along`` is its position along
+    the side, metres from the table's centre; ``axis`` 0 puts it at an x end, 1 at a y side.
     """
-    chair = make_chair(str(rng.choice(["plain", "high_back_slatted"])), rng, seat_height=rng.uniform(0.42, 0.5))
+    chair = seat if seat is not None else make_chair(str(rng.choice(["plain", "high_back_slatted"])), rng,
+                                                     seat_height=rng.uniform(0.42, 0.5))
     d = chair.mesh.extents[0]
-    tb = d - chair.seats[0].size[1]
+    back = d - chair.seats[0].size[1]
     pushed = rng.random() < 0.7
-    p = rng.uniform(0.08, d - tb - 0.03) if pushed else -rng.uniform(0.02, 0.3)
+    deepest = d - back - 0.03 if chair.seats[0].has_backrest else 0.6 * d
+    p = rng.uniform(0.08, deepest) if pushed else -rng.uniform(0.02, 0.3)
     lo, hi = table.footprint
     c = (lo + hi) / 2
     edge = hi[axis] if side > 0 else lo[axis]
     xy = c.copy()
     xy[axis] = edge + side * (d / 2 - p)
     xy[1 - axis] = c[1 - axis] + along
-    yaw = np.arctan2(*(-side * np.eye(2)[axis])[::-1]) + rng.uniform(-1, 1) * np.radians(3 if pushed else 10)
+    jitter = 0.0 if seat is not None else rng.uniform(-1, 1) * np.radians(3 if pushed else 10)
+    yaw = np.arctan2(*(-side * np.eye(2)[axis])[::-1]) + jitter
     return chair.moved(xy, float(yaw))
 
 
@@ -271,7 +289,13 @@ def _dining(rng: np.random.Generator) -> _Group:
     against = rng.random() < 0.35  # one end against a wall: no chair there
     chairs = []
     k = max(1, int((L - 0.2 + 0.06) // 0.58))
+    bench_side = int(rng.choice([-1, 1])) if L >= 1.45 and rng.random() < 0.3 else 0
     for side in (-1, 1):
+        if side == bench_side:  # a backless bench along this side, between the legs, facing the table
+            n = int((L - 0.2) // 0.6)
+            bench = make_piece("bench", rng, places=n, seat_height=float(rng.uniform(0.42, 0.48)))
+            chairs.append(_tucked_chair(rng, table, side=side, along=0.0, axis=1, seat=bench))
+            continue
         for along in (np.arange(k) - (k - 1) / 2) * (L - 0.2) / max(k, 1):
             if rng.random() < 0.9:
                 chairs.append(_tucked_chair(rng, table, side=side, along=float(along), axis=1))
@@ -482,7 +506,8 @@ def _reachable(pieces: list[FurniturePiece], plan: FloorPlan, params: HardParams
 
 def unreachable_seats(pieces: list[FurniturePiece], plan: FloorPlan, params: HardParams = HardParams(),
                       cache: dict | None = None) -> list[Seat]:
-    """Seats with no cell of the largest free-floor region within 0.8 m (where a person stands to sit)."""
+    """Seats with no cell of the largest free-floor region within 0.8 m (where a person stands to sit; 1 m
+    for the corner place of a sectional, reached past the chaise)."""
     from scipy import ndimage
 
     free, origin = walkable_grid(pieces, plan, radius=params.body_radius_m, cell=params.grid_m, cache=cache)
@@ -495,10 +520,15 @@ def unreachable_seats(pieces: list[FurniturePiece], plan: FloorPlan, params: Har
 
 
 def _far_seats(seats: list[Seat], xy: np.ndarray, reach: float = 0.8) -> list[Seat]:
-    """The seats with no point of ``xy`` (k, 2) within ``reach`` metres of their centre."""
+    """The seats with no point of ``xy`` (k, 2) within ``reach`` metres of their centre (1 m for a sectional's corner)."""
     if len(xy) == 0:
         return list(seats)
-    return [s for s in seats if np.min(np.sum((xy - s.center[:2]) ** 2, axis=1)) > reach ** 2]
+    far = []
+    for s in seats:
+        r = 1.0 if "sectional_corner" in s.tags else reach  # in the corner one steps past the chaise
+        if np.min(np.sum((xy - s.center[:2]) ** 2, axis=1)) > r ** 2:
+            far.append(s)
+    return far
 
 
 def _main_region(free: np.ndarray, cell: float) -> np.ndarray | None:

@@ -17,7 +17,8 @@ back on -X, to stand against a wall). Seat conventions added here:
 - Beds (kind ``bed``) and counters (kind ``counter``) are objects without seats: a bed is a
   place to lie, and the benchmark counts a seat found on it as neither right nor wrong
   (``benchmarks/bench_seats.py``). Side tables and nightstands are ``table`` objects,
-  0.50-0.65 m high, always with something (a lamp, books) on top.
+  0.50-0.65 m high, always with something (a lamp, books) on top; so are TV stands (low
+  cabinets 0.40-0.60 m high, a TV on top).
 - Clutter (kind ``other``): cushions, books, cups, bowls, boxes, lamps, laptops, vases,
   each its own object resting on a seat, a table, a counter or a bed.
 """
@@ -181,6 +182,14 @@ def make_side_table(rng: np.random.Generator, *, nightstand: bool = False) -> Fu
     return _piece("table", "side", parts, [], rng, str(rng.choice(["wood", "white"])))
 
 
+def make_tv_stand(rng: np.random.Generator) -> FurniturePiece:
+    """A low TV cabinet (kind ``table``, style "tv_stand"), back on -X: 1.0-1.8 m long, 0.40-0.60 m high."""
+    L, d, h = _u(rng, 1.0, 1.8), _u(rng, 0.35, 0.45), _u(rng, 0.40, 0.60)
+    parts = [box([-d / 2, -L / 2, 0.05], [d / 2, L / 2, h])]
+    parts += [leg.translate([0, 0, 0]) for leg in _legs(rng, d / 2, L / 2, 0.055, inset=0.02)]
+    return _piece("table", "tv_stand", parts, [], rng, str(rng.choice(["wood", "white"])))
+
+
 def make_dining_table(rng: np.random.Generator, *, length: float | None = None, width: float | None = None,
                       style: str = "dining") -> FurniturePiece:
     """A rectangular table (dining table or desk), long axis X, legs inset 0.04 m at the corners.
@@ -199,7 +208,8 @@ def make_clutter(kind: str, rng: np.random.Generator, *, z0: float = 0.0) -> Fur
     """A small object (kind ``other``) centred on the origin, resting at height ``z0`` metres.
 
     Args:
-        kind: ``cushion`` (a box standing up, 0.12-0.16 m thick along X) or one of ``CLUTTER_KINDS``.
+        kind: ``cushion`` (a box standing up, 0.12-0.16 m thick along X), ``tv`` (a flat screen
+            on a foot, facing +X) or one of ``CLUTTER_KINDS``.
         rng: the random source.
         z0: height of its underside, metres (the top it rests on, plus a millimetre).
 
@@ -222,13 +232,18 @@ def make_clutter(kind: str, rng: np.random.Generator, *, z0: float = 0.0) -> Fur
         parts, material = [box([-0.16, -0.12, z0], [0.16, 0.12, z0 + 0.02])], "metal"
     elif kind == "vase":
         parts, material = [cylinder(0, 0, z0, z0 + _u(rng, 0.2, 0.35), _u(rng, 0.05, 0.08))], "white"
+    elif kind == "tv":  # a flat screen on a foot, its face toward +X
+        w, h = _u(rng, 0.9, 1.3), _u(rng, 0.5, 0.75)
+        parts = [box([-0.1, -0.15, z0], [0.1, 0.15, z0 + 0.02]), box([-0.02, -0.03, z0], [0.02, 0.03, z0 + 0.1]),
+                 box([-0.03, -w / 2, z0 + 0.08], [0.03, w / 2, z0 + 0.08 + h])]
+        material = "metal"
     elif kind == "lamp":
         stem = _u(rng, 0.25, 0.4)
         parts = [cylinder(0, 0, z0, z0 + 0.02, 0.08), cylinder(0, 0, z0, z0 + stem, 0.012),
                  cylinder(0, 0, z0 + stem - 0.02, z0 + stem + _u(rng, 0.15, 0.22), _u(rng, 0.1, 0.14))]
         material = "white"
     else:
-        raise ValueError(f"`kind` should be 'cushion' or one of {CLUTTER_KINDS}: got {kind!r}")
+        raise ValueError(f"`kind` should be 'cushion', 'tv' or one of {CLUTTER_KINDS}: got {kind!r}")
     piece = _piece("other", kind, parts, [], rng, material)
     if kind in ("book", "box", "cushion"):
         piece.color = np.clip(piece.color.astype(int) + rng.integers(-40, 40, 3), 0, 255).astype(np.uint8)

@@ -201,7 +201,7 @@ def test_walking_scan(hard_rooms):
         v = scan.viewpoints
         assert len(v) >= 10 and scan.view_yaws.shape == (len(v),)
         assert np.all((v[:, 2] >= 1.2) & (v[:, 2] <= 1.7))
-        assert np.all(room.plan.free(v[:, :2], 0.2))
+        assert np.all(room.plan.free(v[:, :2], 0.05))  # never in or at a wall (a doorway is passed close)
         steps = np.linalg.norm(np.diff(v[:, :2], axis=0), axis=1)
         assert steps.max() < 0.45  # one continuous walk
         for r in room.plan.rooms:  # through every room
