@@ -45,7 +45,7 @@ class Stage:
 
 
 STAGES: tuple[Stage, ...] = (
-    Stage("sit-stage1", "sit", 4_000_000, "sit-stage1"),
+    Stage("sit-stage1", "sit", 10_000_000, "sit-stage1"),
     Stage("walk-stage1", "walk", 5_000_000, "walk-stage1", overrides={"extra": {"stage": 1}}),
     Stage("left-turn-stage1", "left-turn", 3_000_000, "left-turn-stage1"),
     Stage("right-turn-stage1", "right-turn", 3_000_000, "right-turn-stage1"),
