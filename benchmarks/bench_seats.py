@@ -16,7 +16,6 @@ alone print their section and write nothing.
 """
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 

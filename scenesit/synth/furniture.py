@@ -61,7 +61,7 @@ class FurniturePiece:
 
     Attributes:
         id: object id (``SceneObject.id``, ``Seat.object_id``; the scan label of its points).
-        kind: chair, stool, sofa, bench, table, shelf or other.
+        kind: chair, stool, sofa, bench, table, shelf, bed, counter or other (clutter).
         mesh: watertight triangle mesh, world (or piece) frame, metres, Z up, floor z = 0.
         seats: true seats (empty for tables and shelves), same frame as ``mesh``.
         style: style name, e.g. "plain", "barrel", "sofa_cushions".

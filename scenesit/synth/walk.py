@@ -3,7 +3,7 @@
 The path starts in the first room of the plan, wanders through each room in turn (3-5
 waypoints a room, spread over its free floor) and goes on to the next through the doorway,
 never coming back; it keeps ``WalkParams.clearance_m`` from walls and furniture (on the
-floor grid of ``scenesit.synth.hard.walkable_grid``; less, down to 0.2 m, where that is
+floor grid of ``scenesit.synth.floorgrid.walkable_grid``; less, down to 0.2 m, where that is
 needed to get through). Viewpoints lie along it every
 ``step_m`` at 1.2-1.7 m. From most of them the sensor is aimed at a piece of furniture
 within ``aim_range_m`` (as a person scanning points it at things), from the rest it looks
@@ -47,7 +47,7 @@ def walk_path(room: Room, rng: np.random.Generator, params: WalkParams = WalkPar
     """
     from scipy import ndimage
 
-    from scenesit.synth.hard import walkable_grid
+    from scenesit.synth.floorgrid import walkable_grid
 
     if room.plan is None:
         raise ValueError("`room` should be a hard room (with a floor plan) to walk through")

@@ -12,7 +12,7 @@ from scenesit.errors import InputError
 from scenesit.schema import SeatsDocument
 from scenesit.synth import PLAN_STYLES, draw_plan, generate_room, make_room, scan_room
 from scenesit.synth import household as hh
-from scenesit.synth.hard import unreachable_seats
+from scenesit.synth.floorgrid import unreachable_seats
 
 HARD_SEEDS = (0, 1, 2, 3, 4, 5, 6, 7)
 
