@@ -9,7 +9,7 @@ as in training (``tasks``), so the policies see nothing new.
 transitions, a ``PersonController`` for ``populate-room`` and ``scenesit sit``:
 
 - walk toward the next waypoint (the next one once within ``WAYPOINT_RADIUS``; the last one, the
-  spot in front of the seat, once within ``ARRIVE_RADIUS``);
+  spot in front of the seat (``seat_front``), once within ``ARRIVE_RADIUS``);
 - turn left or right by 90 degrees (the clip) while the heading is more than ``FACING_TOL`` from the
   seat's forward direction (the way a seated person faces), choosing the shorter way round;
 - sit, until the episode ends.
@@ -36,8 +36,8 @@ ARRIVE_RADIUS = 0.3
 """The last waypoint (in front of the seat) counts as reached within this, metres."""
 FACING_TOL = math.radians(45.0)
 """Turn while the heading is further than this from the seat's forward direction, radians."""
-SEAT_FRONT = 0.3
-"""The walk ends this far in front of the seat centre (along its forward), metres."""
+SEAT_FRONT_MARGIN = 0.05
+"""The walk ends this much further out than the sit start (``tasks.sit.start_distance``), metres."""
 
 
 def _yaw(data: mujoco.MjData, idx: HumanoidIndex) -> float:
@@ -86,14 +86,15 @@ class ScriptedHierarchy:
     """Fixed order walk -> turn(s) -> sit over the shipped subtask policies, rule-timed (a ``PersonController``).
 
     Args:
-        policies: subtask name -> policy; default the shipped ``walk``, ``left-turn``, ``right-turn``, ``sit``.
+        policies: subtask name -> policy; a subtask not given loads its shipped policy when first needed
+            (``shipped_policy``), so a person who only sits needs only a sit policy.
     """
 
     name = "scripted"
 
     def __init__(self, policies: dict[str, Policy] | None = None) -> None:
-        policies = policies or {n: load_policy(n) for n in ("walk", "left-turn", "right-turn", "sit")}
-        self.drivers = {n: SubtaskDriver(p) for n, p in policies.items()}
+        self._given = dict(policies or {})
+        self._drivers: dict[str, SubtaskDriver] = {}
         self._subtask = "walk"
         self._waypoints = np.zeros((0, 2))
         self._next = 0
@@ -128,9 +129,19 @@ class ScriptedHierarchy:
         """The current subtask ("walk", "left-turn", "right-turn", "sit" or "wait")."""
         return "wait" if self._waiting else self._subtask
 
+    @property
+    def drivers(self) -> dict[str, SubtaskDriver]:
+        """Subtask name -> its driver (those used so far)."""
+        return self._drivers
+
+    def _driver(self, name: str) -> SubtaskDriver:
+        if name not in self._drivers:
+            self._drivers[name] = SubtaskDriver(self._given.get(name) or shipped_policy(name))
+        return self._drivers[name]
+
     def _switch(self, name: str) -> None:
         self._subtask = name
-        self.drivers[name].restart()
+        self._driver(name).restart()
         self.history.append(name)
 
     def _turn_or_sit(self, data: mujoco.MjData, idx: HumanoidIndex) -> str:
@@ -153,7 +164,7 @@ class ScriptedHierarchy:
                                              np.linalg.norm(root - self._waypoints[-1]) < ARRIVE_RADIUS):
                 self._switch(self._turn_or_sit(data, idx))
         elif self._subtask in ("left-turn", "right-turn"):
-            driver = self.drivers[self._subtask]
+            driver = self._driver(self._subtask)
             if driver.t >= driver.ref.n_steps - 1:
                 self._switch(self._turn_or_sit(data, idx))
         goal = {}
@@ -161,9 +172,29 @@ class ScriptedHierarchy:
             goal["target_xy"] = self._waypoints[self._next]
         elif self._subtask == "sit":
             goal["seat"] = self.seat
-        return self.drivers[self._subtask].act(model, data, idx, **goal)
+        return self._driver(self._subtask).act(model, data, idx, **goal)
 
 
-def seat_front(seat: Seat, distance: float = SEAT_FRONT) -> np.ndarray:
-    """(2,) world xy, metres: the spot ``distance`` in front of a seat, where the walk ends."""
+def shipped_policy(subtask: str) -> Policy:
+    """The shipped policy of a subtask: the fine-tuned one, else its stage-1 policy.
+
+    Raises:
+        InputError: neither is shipped (the message lists what is).
+    """
+    from scenesit.errors import InputError
+    try:
+        return load_policy(subtask)
+    except InputError:
+        try:
+            return load_policy(f"{subtask}-stage1")
+        except InputError as exc:
+            raise InputError(f"no trained {subtask} policy is shipped yet ({exc})") from exc
+
+
+def seat_front(seat: Seat, distance: float | None = None) -> np.ndarray:
+    """(2,) world xy, metres: the spot ``distance`` in front of a seat (default: just beyond where sit
+    starts for its depth), where the walk ends."""
+    from scenesit.control.tasks.sit import start_distance
+    if distance is None:
+        distance = start_distance(seat.size[1]) + SEAT_FRONT_MARGIN
     return np.asarray(seat.center[:2], dtype=np.float64) + distance * np.asarray(seat.forward[:2], dtype=np.float64)

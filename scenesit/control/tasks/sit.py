@@ -4,10 +4,12 @@ State (57-d): proprioception (50) + chair feature (7: pelvis -> seat centre in t
 seat's rotation relative to the heading). Goal reward ``0.5 (-V_sit)``, ``V_sit = (D_{t+1} - D_t) / dt``
 the rate of change of the 3-D distance from the pelvis (root) to the seat centre.
 
-Starts: the clip's start placed so that its seat lands on the world's seat (+- 5 cm, +- 8.6 degrees);
+Starts: the clip's start placed so that its seat lands on the world's seat (+- 5 cm, +- 8.6 degrees),
+moved forward for a deep seat so the feet stand clear of its front (``start_distance``);
 reference-state starts only at clip times before the pelvis comes within 16 cm of this seat's height
 (the clip is authored for a 0.45 m seat; seats here are 0.38-0.55 m); bank starts (after a turn) put
-the seat 0.17-0.45 m behind the humanoid, +- 0.1 m sideways, heading +- 0.3 rad off the seat's.
+the seat ``start_distance`` - 0.05 to + 0.2 m behind the humanoid, +- 0.1 m sideways, heading +- 0.3 rad
+off the seat's.
 Success: the pelvis on the seat (DESIGN.md contact) for 3.0 s without a break.
 """
 from __future__ import annotations
@@ -25,8 +27,18 @@ from scenesit.sim import humanoid_constants as hc
 
 SEATED_STEPS = int(round(3.0 * CONTROL_HZ))
 """Control steps of continuous seat contact that make a success (3.0 s)."""
-CLIP_SEAT_XY = np.array([-0.22, 0.0])
-"""Where the sit clip's seat centre is in the clip frame, metres (``motion.authored.sit_seat_center``)."""
+CLIP_SEAT_BACK = 0.22
+"""How far behind the sit clip's start the clip's seat centre is, metres (``motion.authored.sit_seat_center``)."""
+HEEL_CLEARANCE = 0.08
+"""The heels start at least this far in front of the seat's front edge, metres (seats are solid to the floor)."""
+
+
+def start_distance(seat_depth: float) -> float:
+    """How far in front of the seat centre the root starts to sit down, metres.
+
+    The clip's 0.22 m, or more for a deep seat (a sofa), so that the feet stand clear of its front.
+    """
+    return max(CLIP_SEAT_BACK, 0.5 * float(seat_depth) + HEEL_CLEARANCE)
 
 
 class Sit(Task):
@@ -64,13 +76,14 @@ class Sit(Task):
 
     def placement(self, i: int, world: World, qpos: np.ndarray, rng: np.random.Generator) -> tuple[float, float, float]:
         seat_yaw = math.atan2(world.seat_forward[1], world.seat_forward[0])
+        back = start_distance(world.seat_size[1])
         if self.from_bank[i]:
             h = float(yaw_pitch_roll(qpos[3:7])[0])  # a bank state: the seat goes behind its heading
-            back, side = rng.uniform(0.17, 0.45), rng.uniform(-0.1, 0.1)
+            back, side = back + rng.uniform(-0.05, 0.2), rng.uniform(-0.1, 0.1)
             seat_local = qpos[:2] + np.array([[math.cos(h), -math.sin(h)], [math.sin(h), math.cos(h)]]) @ [-back, side]
             dyaw = seat_yaw - h + rng.uniform(-0.3, 0.3)
         else:
-            seat_local = CLIP_SEAT_XY
+            seat_local = self.ref.qpos[0, :2] - [back, 0.0]   # the clip starts facing +X
             dyaw = seat_yaw + rng.uniform(-0.15, 0.15)
         c, s = math.cos(dyaw), math.sin(dyaw)
         target = world.seat_center[:2] + rng.uniform(-0.05, 0.05, 2)
