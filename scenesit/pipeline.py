@@ -405,7 +405,7 @@ def _finish(tmp, base, plan, reports, result, timings, files, notes, done):
     people = [PlotPerson(label=r.label, start=np.array(r.start), waypoints=np.array(plan.routes[r.id].waypoints),
                          track=result.pelvis[:, r.id, :2], seat=int(plan.assignment.seat_of[r.id]), success=r.success)
               for r in reports]
-    plot_room(plan.space, plan.seats, people, tmp / "plot.png")
+    plot_room(plan.space, plan.approached, people, tmp / "plot.png")
     files["plot"] = "plot.png"
     sim = {"physics_steps": int(result.physics_steps), "steps_per_s": round(result.physics_steps / max(result.wall_s, 1e-9), 1),
            "max_penetration_people_m": round(result.max_penetration_people, 4),

@@ -17,7 +17,7 @@ from scenesit.errors import NoSeatsError, ScenesitError
 from scenesit.populate.controller import PersonController
 from scenesit.populate.freespace import FreeSpace, GridParams, free_space
 from scenesit.populate.planner import Route, route
-from scenesit.populate.seating import Assignment, assign, cost_matrix, seat_fields
+from scenesit.populate.seating import Assignment, approach_fields, assign, cost_matrix
 from scenesit.populate.simulate import Person
 from scenesit.populate.spawn import SpawnParams, main_region, reachable, spawn_points
 from scenesit.schema import Seat
@@ -35,6 +35,8 @@ class RoomPlan:
         assignment: seat of each person (indices into ``seats``) and path costs.
         routes: each person's route to their seat's front point.
         unreachable: ids of the seats left out: no way to them from the open floor.
+        approached: each seat as it is approached (``seating.approach_fields``: a backless seat
+            whose front is blocked comes turned); people sit facing its ``forward``.
     """
 
     space: FreeSpace
@@ -43,6 +45,7 @@ class RoomPlan:
     assignment: Assignment
     routes: list[Route]
     unreachable: list[int]
+    approached: list[Seat]
 
 
 def plan_room(scene_model: mujoco.MjModel, seats: Sequence[Seat], n: int | None, rng: np.random.Generator, *,
@@ -70,8 +73,8 @@ def plan_room(scene_model: mujoco.MjModel, seats: Sequence[Seat], n: int | None,
     if n is not None and not 1 <= n <= len(seats):
         raise ScenesitError(f"{n} people for {len(seats)} seats: ask for 1 to {len(seats)}")
     space = free_space(scene_model, grid)
-    fields = seat_fields(space, seats)
     region = main_region(space)
+    fields, approached = approach_fields(space, seats, region)
     open_seats = [k for k, f in enumerate(fields) if reachable(f, region)]
     shut = [seats[k].id for k in range(len(seats)) if k not in open_seats]
     if not open_seats:
@@ -92,7 +95,8 @@ def plan_room(scene_model: mujoco.MjModel, seats: Sequence[Seat], n: int | None,
         routes.append(r)
     yaws = [_heading(p, r.waypoints[0]) for p, r in zip(starts_xy, routes)]
     starts = np.column_stack([starts_xy, yaws])
-    return RoomPlan(space=space, seats=seats, starts=starts, assignment=assignment, routes=routes, unreachable=shut)
+    return RoomPlan(space=space, seats=seats, starts=starts, assignment=assignment, routes=routes, unreachable=shut,
+                    approached=approached)
 
 
 def populate_model(spec: mujoco.MjSpec, plan: RoomPlan, make_controller: Callable[[int], PersonController],
@@ -115,7 +119,7 @@ def populate_model(spec: mujoco.MjSpec, plan: RoomPlan, make_controller: Callabl
     for k, prefix in enumerate(prefixes):
         idx = HumanoidIndex.from_model(model, prefix)
         set_pose(model, data, idx, plan.starts[k])
-        seat = plan.seats[int(plan.assignment.seat_of[k])]
+        seat = plan.approached[int(plan.assignment.seat_of[k])]
         people.append(Person(label=prefix.rstrip("_"), idx=idx, seat=seat, seat_geoms=_object_geoms(model, seat),
                              start=plan.starts[k].copy(), waypoints=plan.routes[k].waypoints.copy(),
                              controller=make_controller(k)))

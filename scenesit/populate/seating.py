@@ -2,14 +2,17 @@
 
 A seat's front point is where a person stops, turns and sits: ``front_offset(seat)`` metres out
 from the seat centre along its forward direction (half the seat depth plus 10 cm, within
-0.30-0.50 m), on the floor. Seats are assigned by path cost: one Dijkstra per seat over the
+0.30-0.50 m), on the floor. A seat without a backrest (a stool, a backless bench) can be sat on
+from any side: when its front has no free floor (a bar stool under a counter), ``approach_fields``
+tries its left, right and back in turn, and the person sits facing that way (the seat is handed on
+turned: ``forward`` rotated, ``size`` swapped for a quarter turn). Seats are assigned by path cost: one Dijkstra per seat over the
 free-space grid gives every person's cost to it, and the Hungarian method
 (``scipy.optimize.linear_sum_assignment``) picks the assignment of least total cost, so no two
 people share a seat. People who cannot reach any seat left are refused, not guessed.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -49,6 +52,45 @@ class Assignment:
     seat_of: np.ndarray
     cost: np.ndarray
     costs: np.ndarray
+
+
+def approaches(seat: Seat) -> list[Seat]:
+    """The ways to sit on ``seat``: itself, then (no backrest) turned left, right and around."""
+    if seat.has_backrest:
+        return [seat]
+    out = [seat]
+    for turn in (np.pi / 2, -np.pi / 2, np.pi):
+        c, s = np.cos(turn), np.sin(turn)
+        fwd = np.array([c * seat.forward[0] - s * seat.forward[1], s * seat.forward[0] + c * seat.forward[1], 0.0])
+        size = seat.size[::-1].copy() if abs(turn) < np.pi - 1e-9 else seat.size.copy()
+        out.append(replace(seat, forward=fwd, size=size))
+    return out
+
+
+def approach_fields(space: FreeSpace, seats: Sequence[Seat], region: np.ndarray,
+                    ) -> tuple[list[CostField | None], list[Seat]]:
+    """For each seat, the first of its ``approaches`` whose front point the open floor reaches.
+
+    Args:
+        space: the grid.
+        seats: the seats.
+        region: (nx, ny) bool, the open floor people start on (``spawn.main_region``).
+
+    Returns:
+        (one cost field per seat, None where no approach is reachable; the seat as approached,
+        i.e. turned when its front was blocked).
+    """
+    fields, turned = [], []
+    for seat in seats:
+        best: tuple[CostField | None, Seat] = (None, seat)
+        for way in approaches(seat):
+            field = cost_field(space, front_point(way))
+            if field is not None and np.isfinite(field.cost[region]).any():
+                best = (field, way)
+                break
+        fields.append(best[0])
+        turned.append(best[1])
+    return fields, turned
 
 
 def seat_fields(space: FreeSpace, seats: Sequence[Seat]) -> list[CostField | None]:

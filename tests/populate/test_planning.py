@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -113,7 +114,8 @@ def test_plan_room_assigns_distinct_seats_and_faces_the_path(scene):
 
 def test_a_seat_without_free_floor_in_front_is_left_out(scene):
     model, seats, _ = scene
-    shut = seats[0].__class__(9, 1, "sofa", [0.0, -1.6, 0.45], [0, -1, 0], [0.5, 0.4], 0.45, False)  # facing the wall
+    shut = replace(seats[0], id=9, object_id=1, kind="sofa", center=np.array([0.0, -1.6, 0.45]),
+                   forward=np.array([0.0, -1.0, 0.0]))  # a place with a backrest, facing the wall
     plan = plan_room(model, [*seats, shut], None, np.random.default_rng(0))
     assert plan.unreachable == [9] and len(plan.routes) == 4
     assert 4 not in plan.assignment.seat_of
@@ -136,3 +138,16 @@ def test_a_crowded_room_packs_people_closer_but_never_overlapping(scene):
             break
     else:
         pytest.fail("2 m spacing never needed relaxing in a 5 x 4 m room")
+
+
+def test_a_backless_seat_with_a_blocked_front_is_approached_from_another_side(scene):
+    model, seats, _ = scene
+    bench = replace(seats[2], id=7, kind="bench", has_backrest=False,
+                    forward=np.array([0.0, -1.0, 0.0]))  # a sofa place taken the wrong way round: its front is the back
+    plan = plan_room(model, [bench], None, np.random.default_rng(0))
+    assert plan.unreachable == []
+    turned = plan.approached[0]
+    assert turned.id == 7 and turned.forward @ bench.forward < -0.99  # approached from the open side
+    np.testing.assert_allclose(plan.routes[0].waypoints[-1], front_point(turned))
+    with_back = plan_room(model, [replace(bench, has_backrest=True), *seats], None, np.random.default_rng(0))
+    assert with_back.unreachable == [7]
