@@ -330,7 +330,7 @@ def _bar(rng: np.random.Generator) -> _Group:
     pieces = [counter] + _on_top(rng, counter, ("bowl", "cup", "box"), 2, x_max=front)
     stools = []
     for along in (np.arange(n) - (n - 1) / 2) * spacing:
-        stool = hh.make_bar_stool(rng, seat_height=seat_h + float(rng.uniform(-0.01, 0.01)))
+        stool = hh.make_bar_stool(rng, seat_height=float(np.clip(seat_h + rng.uniform(-0.01, 0.01), 0.65, 0.85)))
         r = stool.mesh.extents[1] / 2
         x = front + r + float(rng.uniform(0.02, 0.08))
         stools.append(stool.moved((x, along + float(rng.uniform(-0.03, 0.03))), np.pi))  # faces the counter (-X)

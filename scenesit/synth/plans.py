@@ -29,6 +29,8 @@ from scenesit.synth.solids import box
 
 PLAN_STYLES: tuple[str, ...] = ("single", "l_shape", "two_rooms", "flat")
 """Floor plan styles of hard rooms."""
+_SAMPLE_M = 0.04
+"""Sample spacing of ``FloorPlan.free``'s margin test, metres."""
 
 
 @dataclass(frozen=True)
@@ -90,9 +92,10 @@ class FloorPlan:
         """(n,) bool: points (n, 2) on the free floor (rooms and doors), at least ``margin`` metres from walls.
 
         A positive margin asks for the square of half side ``margin`` around the point to be
-        free (tested at its corners and edge midpoints: exact for these plans, whose free
-        rectangles leave no gaps narrower than a margin); zero or negative margins are
-        tested against each rectangle alone.
+        free: its centre and its outline, sampled every ``_SAMPLE_M`` (less than a wall is
+        thick, so no wall crossing the square slips between two samples; walls run on to a
+        room's corners, so none ends inside the square). Zero or negative margins are tested
+        against each rectangle alone.
         """
         xy = np.atleast_2d(np.asarray(xy, dtype=np.float64))
         rects = self.rooms + self.doors
@@ -101,14 +104,19 @@ class FloorPlan:
             for r in rects:
                 out |= r.contains(xy, margin)
             return out
-        out = np.ones(len(xy), dtype=bool)
-        for dx in (-margin, 0.0, margin):
-            for dy in (-margin, 0.0, margin):
-                p = xy + [dx, dy]
-                hit = np.zeros(len(xy), dtype=bool)
-                for r in rects:
-                    hit |= r.contains(p)
-                out &= hit
+        k = max(2, int(np.ceil(2 * margin / min(_SAMPLE_M, self.wall_thickness / 2))) + 1)
+        t = np.linspace(-margin, margin, k)
+        ring = np.unique(np.concatenate([np.column_stack([t, np.full(k, s)]) for s in (-margin, margin)]
+                                        + [np.column_stack([np.full(k, s), t]) for s in (-margin, margin)]
+                                        + [np.zeros((1, 2))]), axis=0)
+        lo = np.array([r.lo for r in rects])[None]  # (1, R, 2)
+        hi = np.array([r.hi for r in rects])[None]
+        alive = np.arange(len(xy))  # points not yet found near a wall
+        for offset in ring:
+            p = (xy[alive] + offset)[:, None, :]
+            alive = alive[np.any(np.all((p >= lo) & (p <= hi), axis=2), axis=1)]
+        out = np.zeros(len(xy), dtype=bool)
+        out[alive] = True
         return out
 
     def structure(self, height: float, floor_thickness: float = 0.1) -> trimesh.Trimesh:
