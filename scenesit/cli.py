@@ -242,7 +242,6 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 
 def _add_train(sub) -> None:
-    from scenesit.control.curriculum import STAGES
     p = sub.add_parser("train", help="train a subtask controller with PPO (resumable), or every stage in order")
     p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit", "subtasks"),
                    help="the subtask, or 'subtasks' for the whole staged curriculum (training/<stage>/)")
@@ -253,8 +252,8 @@ def _add_train(sub) -> None:
                    help="walk: 1 imitates the clip's velocity, 2 walks toward targets")
     p.add_argument("--init-from", help="start from these weights (a policy.pt): fine-tuning")
     p.add_argument("--start-bank", help="npz of start states (end states of the preceding subtask)")
-    p.add_argument("--only", nargs="*", default=(), choices=[s.run for s in STAGES], metavar="STAGE",
-                   help="with 'subtasks': train only these stages")
+    p.add_argument("--only", nargs="*", default=(), metavar="STAGE",
+                   help="with 'subtasks': train only these stages (names as in training/)")
     p.add_argument("--envs", type=int, default=64, help="parallel worlds")
     p.add_argument("--threads", type=int, default=1, help="physics stepping threads (cores)")
     p.add_argument("--seed", type=int, default=0)
@@ -265,7 +264,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
     if args.envs <= 0 or args.threads <= 0 or args.samples <= 0:
         raise ScenesitError("--envs, --threads and --samples should be positive")
     if args.subtask == "subtasks":
-        from scenesit.control.curriculum import run_curriculum
+        from scenesit.control.curriculum import STAGES, run_curriculum
+        unknown = sorted(set(args.only) - {s.run for s in STAGES})
+        if unknown:
+            raise ScenesitError(f"unknown stage {unknown[0]!r}: expected one of {', '.join(s.run for s in STAGES)}")
         run_curriculum(args.out or "training", only=tuple(args.only), threads=args.threads, n_envs=args.envs)
         return 0
     from pathlib import Path

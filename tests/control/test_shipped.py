@@ -1,0 +1,72 @@
+"""Each shipped policy does its job on a few seeded trials (seeds the figures never use), and the CLI runs.
+
+Thresholds sit below what each policy measured on 96-200 trials (README), so a test fails when a
+policy is broken or replaced by a worse one, not by the luck of a few trials.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from scenesit.control.evaluate_subtask import evaluate_subtask
+from scenesit.control.policy import POLICIES_DIR, load_net
+
+_SHIPPED = {p.stem for p in POLICIES_DIR.glob("*.pt")}
+
+
+def _needs(name: str):
+    return pytest.mark.skipif(name not in _SHIPPED, reason=f"policy {name} not shipped yet")
+
+
+@_needs("sit-stage1")
+def test_shipped_sit_seats_the_humanoid() -> None:
+    r = evaluate_subtask("sit", trials=12, seed=77, net=load_net(POLICIES_DIR / "sit-stage1.pt"), threads=1)
+    assert r.success_rate >= 0.5, r
+    assert r.min_dist_mean < 0.25
+
+
+@_needs("walk-stage1")
+def test_shipped_walk_walks() -> None:
+    """The open-loop walk falls after 1.2 s (72 control steps); the policy walks several times longer."""
+    r = evaluate_subtask("walk", trials=8, seed=78, net=load_net(POLICIES_DIR / "walk-stage1.pt"),
+                         mode="endurance", threads=1)
+    assert r.mean_episode_length > 5 * 72, r
+
+
+@pytest.mark.parametrize("turn", ["left-turn-stage1", "right-turn-stage1"])
+def test_shipped_turns_turn(turn: str) -> None:
+    if turn not in _SHIPPED:
+        pytest.skip(f"policy {turn} not shipped yet")
+    r = evaluate_subtask(turn.removesuffix("-stage1"), trials=8, seed=79, net=load_net(POLICIES_DIR / f"{turn}.pt"),
+                         threads=1)
+    assert r.success_rate >= 0.5, r
+
+
+def test_cli_train_and_evaluate_subtask(tmp_path) -> None:
+    """`scenesit train` with a tiny budget writes a run folder; `evaluate-subtask --policy` reads it."""
+    run = tmp_path / "turn"
+    cli = [sys.executable, "-m", "scenesit.cli"]
+    out = subprocess.run([*cli, "train", "left-turn", "--out", str(run), "--samples", "2048", "--envs", "16"],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert (run / "policy.pt").is_file() and (run / "log.csv").is_file() and (run / "curve.png").is_file()
+    out = subprocess.run([*cli, "evaluate-subtask", "left-turn", "--policy", str(run / "policy.pt"), "--trials", "4",
+                          "--seed", "5", "--threads", "1", "--json"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    report = json.loads(out.stdout)
+    assert report["trials"] == 4 and 0.0 <= report["success_rate"] <= 1.0 and report["seed"] == 5
+    assert np.isfinite(report["mean_rp"])
+
+
+def test_cli_mistakes_are_one_line(tmp_path) -> None:
+    cli = [sys.executable, "-m", "scenesit.cli"]
+    for args in (["evaluate-subtask", "sit", "--from-subtask", "walk", "--trials", "2"],
+                 ["evaluate-subtask", "walk", "--policy", str(tmp_path / "missing.pt")],
+                 ["train", "walk", "--samples", "0"]):
+        out = subprocess.run([*cli, *args], capture_output=True, text=True, timeout=120)
+        assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1, (args, out.stderr)
+        assert "Traceback" not in out.stderr
