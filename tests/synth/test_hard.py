@@ -70,6 +70,12 @@ def test_every_plan_style_is_a_watertight_structure(style):
     assert len(plan.doors) == {"single": 0, "l_shape": 0, "two_rooms": 1, "flat": 2}[style]
     inside = np.array([r.center for r in plan.rooms])
     assert np.all(plan.free(inside, 0.5)) and not plan.free(plan.bounds[1:] + 0.05)[0]
+    if style == "two_rooms":  # beside the interior wall, with the next room 0.2 m away behind it: not free
+        a, b = plan.rooms
+        door = plan.doors[0]
+        y = door.hi[1] + 0.5 if door.hi[1] + 0.5 < a.hi[1] else door.lo[1] - 0.5
+        assert not plan.free([[a.hi[0] - 0.05, y]], 0.2)[0] and plan.free([[a.hi[0] - 0.25, y]], 0.2)[0]
+        assert plan.free([door.center], 0.2)[0]  # a doorway is walked through
     with pytest.raises(ValueError, match="style"):
         draw_plan(np.random.default_rng(0), "castle")
 
