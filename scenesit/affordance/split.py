@@ -9,15 +9,19 @@ voxel grid (``voxel`` metres) and the pieces are grown and merged again:
    of at least ``min_seed_area``: seat boards, cushions, table tops, shelf boards, the tops
    of backs and armrests.
 2. *Merge seeds* that belong to one object: boards stacked over the same footprint
-   (similar areas, overlapping by ``stack_iou``: a shelf, a table's lower board), and narrow tops
-   (at most ``narrow_top`` across: a back's or an armrest's top) that stand beside and above
-   a seat-height seed, within ``beside_gap``.
+   (similar areas, overlapping by ``stack_iou``: a shelf, a table's lower board); boards just
+   under or over such a stack, within its footprint, whatever their seen area (the boards of a
+   shelf hide each other, so the lower ones show as strips); and narrow tops (at most
+   ``narrow_top`` thick: a back's or an armrest's top, straight or curved) that stand beside
+   and above a seat-height seed, within ``beside_gap``, and not on another surface above it
+   (a sill or a shelf behind a sofa's back).
 3. *Grow*: every voxel joins the merged seed nearest along the voxel graph (geodesic
    distance, 26-neighbourhood), so legs, backrests and aprons go with the surface they hang
    from, and a touching neighbour is cut where the two growths meet.
 4. A seat-height object keeps nothing higher than ``max_rise`` above its seed (a curtain or
-   a wall remnant above a sofa's back); those voxels, and objects of fewer than
-   ``min_object_points`` points, join the neighbouring object or stand alone.
+   a wall remnant above a sofa's back); those voxels join another neighbouring object or
+   stand alone (never the object they were cut from); objects of fewer than
+   ``min_object_points`` points join the nearest object.
 
 Only an instance with two or more merged seeds is split; others are left whole.
 
@@ -50,6 +54,8 @@ class SplitParams:
     flat_share: float = 0.5  # a voxel is flat when this share of its points is
     min_seed_area: float = 0.03  # square metres: a smaller flat group is not a seed
     stack_iou: float = 0.5  # seeds one above the other, of similar areas (this ratio), overlapping by this share, are one object
+    stack_below_gap: float = 0.45  # a seed at most this far under (over) the lowest (highest) board of a stack ...
+    stack_below_cover: float = 0.8  # ... with this share of its (that board's) cells covered joins the stack
     narrow_top: float = 0.3  # a seed at most this wide (short side) is a back's or an arm's top ...
     beside_gap: float = 0.3  # ... when it stands this close beside a seat-height seed ...
     top_rise: tuple[float, float] = (0.08, 0.7)  # ... and this much higher (with all seeds stacked on it)
@@ -105,11 +111,16 @@ def split_instance(points: np.ndarray, normals: np.ndarray, p: SplitParams = Spl
     vz = origin[2] + (ijk[:, 2] + 0.5) * p.voxel
     next_obj = max(group.values()) + 1
     group_top = {g: max(z_of[s] for s in group if group[s] == g) for g in set(group.values())}
+    cut_from: dict[int, int] = {}  # label of a part cut off a seat-height object -> that object
     for g, z in group_z.items():
         if p.seat_band[0] <= z <= p.seat_band[1] and group_top[g] - z <= p.top_rise[1]:  # not a shelf's stack
-            vox_obj[(vox_obj == g) & (vz > z + p.max_rise)] = next_obj
+            high = (vox_obj == g) & (vz > z + p.max_rise)
+            if np.any(high):
+                vox_obj[high] = next_obj
+                cut_from[next_obj] = g
+                next_obj += 1
     labels = vox_obj[inverse]
-    labels = _absorb_small(points, labels, p)
+    labels = _absorb_small(points, labels, p, cut_from)
     _, first, inv = np.unique(labels, return_index=True, return_inverse=True)
     order = np.argsort(np.argsort(first))
     return order[inv].astype(np.int64)
@@ -128,7 +139,6 @@ def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.n
     cells = {s: set(map(tuple, xy_of[s])) for s in seeds}
     ring = [(i, j) for i in (-1, 0, 1) for j in (-1, 0, 1)]
     grown = {s: {(a + i, b + j) for a, b in cells[s] for i, j in ring} for s in seeds}
-    width = {s: _short_side(xy_of[s]) * p.voxel for s in seeds}
     for a in seeds:
         for b in seeds:
             if a >= b:
@@ -137,6 +147,8 @@ def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.n
             small, large = sorted((len(cells[a]), len(cells[b])))
             if inter >= p.stack_iou * small and small >= p.stack_iou * large and abs(z_of[a] - z_of[b]) > 0.1:
                 parent[find(b)] = find(a)
+    width = {s: min(_short_side(xy_of[s]), _thickness(xy_of[s])) * p.voxel for s in seeds}
+    _join_boards_of_stacks(seeds, z_of, cells, grown, parent, find, p)
     stacked_top = {}
     for s in seeds:
         stacked_top[find(s)] = max(stacked_top.get(find(s), -np.inf), z_of[s])
@@ -146,6 +158,8 @@ def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.n
             rise = z_of[arm] - z_of[seat]
             if seat == arm or not p.seat_band[0] <= z_of[seat] <= p.seat_band[1] or len(cells[arm]) > len(cells[seat]):
                 continue
+            if z_of[arm] > p.seat_band[1] or width[seat] <= p.narrow_top:
+                continue  # an arm's top is at seat height too, beside a seat (not beside a back's top)
             if stacked_top[find(arm)] - z_of[seat] > p.top_rise[1]:
                 continue  # a stack of boards (a shelf) beside the seat
             if p.top_rise[0] <= rise <= p.arm_rise and _gap(xy_of[arm], xy_of[seat]) * p.voxel <= p.arm_gap:
@@ -163,6 +177,9 @@ def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.n
                 continue  # the top of a stack of boards (a shelf), not of a back or an arm
             if not p.top_rise[0] <= rise <= p.top_rise[1]:
                 continue
+            if any(z_of[seat] < z_of[o] < z_of[top] - p.top_rise[0] and len(cells[top] & grown[o]) >= 0.5 * len(cells[top])
+                   for o in seeds if o not in (seat, top)):
+                continue  # it stands on another surface above the seat (a sill or a shelf over a sofa's back)
             gap = _gap(xy_of[top], xy_of[seat]) * p.voxel
             if gap <= p.beside_gap and rise > best_rise:  # a back's top rather than a table's edge
                 best, best_rise = seat, rise
@@ -170,6 +187,44 @@ def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.n
             parent[find(top)] = find(best)
     roots = sorted({find(s) for s in seeds})
     return {s: roots.index(find(s)) for s in seeds}
+
+
+def _join_boards_of_stacks(seeds: list[int], z_of: dict[int, float], cells: dict, grown: dict,
+                           parent: dict[int, int], find, p: SplitParams) -> None:
+    """Seeds just under or over a stack of boards (two or more stacked boards: a shelf), within
+    its footprint, are more of its boards, however little of them was seen.
+
+    The boards of a shelf hide each other from a scanner (from above, the lower ones show as
+    strips; from the side, the top one shows whole and the rest as strips), so their areas
+    differ too much for the similar-area rule. A seed joins a stack when it lies within
+    ``stack_below_gap`` under the stack's lowest board with ``stack_below_cover`` of its cells
+    under it, or over its highest board covering that much of it. A seat under a table top
+    is not under a stack. Updates ``parent`` in place until nothing changes.
+    """
+    changed = True
+    while changed:
+        changed = False
+        stacks: dict[int, list[int]] = {}
+        for s in seeds:
+            stacks.setdefault(find(s), []).append(s)
+        for root, members in sorted(stacks.items()):
+            if len(members) < 2:
+                continue
+            low = min(members, key=lambda v: z_of[v])
+            high = max(members, key=lambda v: z_of[v])
+            for x in sorted(seeds, key=lambda v: -z_of[v]):
+                if find(x) == find(root):
+                    continue
+                under = 0.1 < z_of[low] - z_of[x] <= p.stack_below_gap and \
+                    len(cells[x] & grown[low]) >= p.stack_below_cover * len(cells[x])
+                over = 0.1 < z_of[x] - z_of[high] <= p.stack_below_gap and \
+                    len(cells[high] & grown[x]) >= p.stack_below_cover * len(cells[high])
+                if under or over:
+                    parent[find(x)] = find(root)
+                    changed = True
+                    break
+            if changed:
+                break
 
 
 def _short_side(ij: np.ndarray) -> float:
@@ -180,6 +235,16 @@ def _short_side(ij: np.ndarray) -> float:
     _, _, vt = np.linalg.svd(c.astype(np.float64), full_matrices=False)
     loc = c @ vt.T
     return float(np.min(np.percentile(loc, 98, axis=0) - np.percentile(loc, 2, axis=0)) + 1.0)
+
+
+def _thickness(ij: np.ndarray) -> float:
+    """Thickness (in cells) of 2-D cells: twice the largest inscribed radius, so that a
+    curved strip (a barrel chair's back top) is as narrow as it is thick, not as its box."""
+    lo = ij.min(axis=0)
+    img = np.zeros(ij.max(axis=0) - lo + 3, dtype=bool)
+    img[ij[:, 0] - lo[0] + 1, ij[:, 1] - lo[1] + 1] = True
+    img = ndimage.binary_fill_holes(ndimage.binary_closing(np.pad(img, 1), np.ones((3, 3)))[1:-1, 1:-1] | img)
+    return float(2.0 * ndimage.distance_transform_edt(img).max() - 1.0)
 
 
 def _gap(a: np.ndarray, b: np.ndarray) -> float:
@@ -218,18 +283,34 @@ def _grow(ijk: np.ndarray, shape, source_group: np.ndarray) -> np.ndarray:
     return out
 
 
-def _absorb_small(points: np.ndarray, labels: np.ndarray, p: SplitParams) -> np.ndarray:
-    """Objects with fewer than ``min_object_points`` points (and points of none, -1) join the nearest object."""
+def _absorb_small(points: np.ndarray, labels: np.ndarray, p: SplitParams,
+                  cut_from: dict[int, int] | None = None) -> np.ndarray:
+    """Objects with fewer than ``min_object_points`` points (and points of none, -1) join the nearest object.
+
+    A small part cut off a seat-height object (``cut_from``: its label -> that object's)
+    never goes back to it: it joins the nearest other object, or stays alone.
+    """
     from scipy.spatial import cKDTree
 
+    cut_from = cut_from or {}
     out = labels.copy()
     counts = np.bincount(out[out >= 0], minlength=1)
     big = np.flatnonzero(counts >= p.min_object_points)
     if len(big) == 0:
         return np.zeros_like(out)
-    small_pts = ~np.isin(out, big)  # unreached points (-1) too
-    if np.any(small_pts):
-        keep = np.flatnonzero(~small_pts)
-        _, near = cKDTree(points[keep]).query(points[small_pts], k=1)
-        out[small_pts] = out[keep[near]]
+    small = ~np.isin(out, big)  # unreached points (-1) too
+    for cut, source in cut_from.items():
+        mine = out == cut
+        if not np.any(mine) or counts[cut] >= p.min_object_points:
+            continue
+        others = np.flatnonzero(~small & (out != source))
+        small[mine] = False  # stays alone unless another object is near
+        if len(others):
+            dist, near = cKDTree(points[others]).query(points[mine], k=1)
+            if np.median(dist) <= 2 * p.voxel:
+                out[mine] = np.bincount(out[others[near]]).argmax()
+    if np.any(small):
+        keep = np.flatnonzero(~small)
+        _, near = cKDTree(points[keep]).query(points[small], k=1)
+        out[small] = out[keep[near]]
     return out

@@ -73,7 +73,8 @@ class SurfaceParams:
     board_above_cells: int = 4  # the central part is split into this many cells per side ...
     board_above_fraction: float = 0.5  # ... and a board covers at least this fraction of them
     shelf_boards: int = 3  # ... at this many heights, each at least ...
-    shelf_board_area: float = 0.08  # ... this large (square metres)
+    shelf_board_area: float = 0.08  # ... this large (square metres) ...
+    shelf_board_gap: float = 0.15  # ... and this far above the next lower one (a back's top and its frame are one level)
 
 
 @dataclass(frozen=True)
@@ -642,7 +643,8 @@ def _object_kind(points: np.ndarray, surfaces: list[Surface], regions: list[Seat
                  p: SurfaceParams) -> str:
     """Kind of the object; sets each seat region's kind as a side effect."""
     top = float(points[:, 2].max()) if len(points) else 0.0
-    boards = {round(s.height / 0.05) for s in surfaces if s.area * s.fill >= p.shelf_board_area}
+    levels = sorted(s.height for s in surfaces if s.area * s.fill >= p.shelf_board_area)
+    boards = [h for i, h in enumerate(levels) if i == 0 or h - levels[i - 1] >= p.shelf_board_gap]
     if top > p.shelf_height and len(boards) >= p.shelf_boards:
         return "shelf"
     if not any(top - r.center[2] <= p.max_rise_above_seat for r in regions) and top > p.shelf_height:

@@ -120,3 +120,37 @@ def test_real_scene0451_chairs_sofa_and_no_table_seat():
 def test_real_crops(name, kind, min_seats):
     seats = _real_detect(_REAL / "scannet_crops" / name).seats
     assert len([s for s in seats if s.kind == kind]) >= min_seats, [(s.kind, s.center.round(2)) for s in seats]
+
+
+def _box_points(lo, hi, rng, n):
+    """(n, 3) points on the top face of an axis-aligned box and (n, 3) their up normals."""
+    xy = rng.uniform(lo[:2], hi[:2], (n, 2))
+    return np.column_stack([xy, np.full(n, hi[2])]), np.tile([0.0, 0.0, 1.0], (n, 1))
+
+
+def _panel_points(x, y0, y1, z1, rng, n):
+    """(n, 3) points of a vertical panel at x (from y0 to y1, floor to z1) and their normals."""
+    pts = np.column_stack([np.full(n, x), rng.uniform(y0, y1, n), rng.uniform(0.0, z1, n)])
+    return pts, np.tile([1.0, 0.0, 0.0], (n, 1))
+
+
+def test_shelf_boards_seen_as_strips_stay_one_object():
+    from scenesit.affordance.split import split_instance
+
+    rng = np.random.default_rng(0)
+    parts = [_panel_points(x, 0.0, 0.3, 1.3, rng, 3000) for x in (0.0, 0.8)]
+    # The top board seen whole, the lower ones (hidden by the boards above) as front strips.
+    parts.append(_box_points(np.array([0.0, 0.0, 0.0]), np.array([0.8, 0.3, 1.3]), rng, 3000))
+    for z, depth in ((1.0, 0.12), (0.7, 0.1), (0.4, 0.08)):
+        parts.append(_box_points(np.array([0.02, 0.0, 0.0]), np.array([0.78, depth, z]), rng, 1200))
+    pts = np.vstack([p for p, _ in parts])
+    normals = np.vstack([n for _, n in parts])
+    assert len(np.unique(split_instance(pts, normals))) == 1
+
+
+def test_barrel_chair_keeps_its_curved_back(make_world, make_floor):
+    chair = make_chair("barrel", np.random.default_rng(4))  # faces +X
+    world, _ = _scan([chair.mesh], make_world, make_floor)
+    seats = detect(world).seats
+    assert len(seats) == 1 and seats[0].has_backrest, [(s.kind, s.center.round(2)) for s in seats]
+    assert float(seats[0].forward @ chair.seats[0].forward) > np.cos(np.radians(20))
