@@ -28,6 +28,7 @@ class GridParams:
 
     cell: float = 0.05  # grid cell edge
     body_radius: float = 0.25  # half width of a walking person (shoulders, swinging arms)
+    squeeze_radius: float = 0.2  # narrower passages (down to 0.4 m) are walked only when no wider one leads there
     spawn_radius: float = 0.35  # clearance around a spawn point
     goal_radius: float = 0.08  # clearance enough for the last steps to a seat's front
     approach_zone: float = 0.6  # around a seat's front point, paths need only ``goal_radius``

@@ -1,10 +1,12 @@
 """Shortest paths on the free-space grid, smoothed to waypoints.
 
-A cell is walkable when a person of ``GridParams.body_radius`` fits there, or, within
-``approach_zone`` of the goal (a seat's front point, which lies close to its own seat), when
-``goal_radius`` fits. The graph joins each walkable cell to its 8 neighbours; an edge costs its
-length times ``1 + 3 * max(0, comfort - clearance) / comfort``, so paths keep off walls and
-furniture where the room allows. Dijkstra (``scipy.sparse.csgraph``) runs from the goal, so one
+A cell is walkable when a person squeezing through fits there (``GridParams.squeeze_radius``),
+or, within ``approach_zone`` of the goal (a seat's front point, which lies close to its own seat),
+when ``goal_radius`` fits. The graph joins each walkable cell to its 8 neighbours; an edge costs
+its length times ``1 + 3 * max(0, comfort - clearance) / comfort``, and ``_SQUEEZE_COST`` times
+more where ``body_radius`` does not fit (outside the approach zone), so paths keep off walls and
+furniture where the room allows and squeeze through a 0.4-0.5 m gap only where nothing wider
+leads. Dijkstra (``scipy.sparse.csgraph``) runs from the goal, so one
 run gives every start's cost: seat assignment reads them, ``route`` follows one back.
 
 Smoothing is string pulling: from each corner, the path goes straight to the farthest later
@@ -24,6 +26,8 @@ from scenesit.populate.freespace import FreeSpace
 
 _COMFORT_WEIGHT = 3.0
 """Edge cost factor at zero clearance (1 + this), falling to 1 at ``comfort``."""
+_SQUEEZE_COST = 4.0
+"""Cost factor of cells narrower than ``body_radius`` (away from the goal)."""
 _SNAP = 0.35
 """A start or goal that is not walkable moves to the nearest walkable cell within this, metres."""
 _NEIGHBOURS = ((0, 1), (1, 0), (1, 1), (1, -1))
@@ -77,7 +81,7 @@ class Route:
 def walkable(space: FreeSpace, goal_xy: np.ndarray | None = None, blocked: Sequence[Disc] = ()) -> np.ndarray:
     """(nx, ny) bool cells a person may walk through towards ``goal_xy`` (world xy, metres), avoiding ``blocked``."""
     p = space.params
-    ok = space.clearance >= p.body_radius
+    ok = space.clearance >= min(p.squeeze_radius, p.body_radius)
     centres = None
     if goal_xy is not None or blocked:
         nx, ny = space.shape
@@ -98,7 +102,8 @@ def cost_field(space: FreeSpace, goal_xy: np.ndarray, blocked: Sequence[Disc] = 
     goal_cell = _snap(space, ok, goal_xy)
     if goal_cell is None:
         return None
-    graph = _graph(space, ok)
+    near = walkable(space, goal_xy) & ~walkable(space)  # the approach zone's extra cells
+    graph = _graph(space, ok, tight=(space.clearance < space.params.body_radius) & ~near)
     ny = space.shape[1]
     cost, pred = dijkstra(graph, directed=False, indices=int(goal_cell[0] * ny + goal_cell[1]),
                           return_predecessors=True)
@@ -167,11 +172,13 @@ def _snap(space: FreeSpace, ok: np.ndarray, xy: np.ndarray) -> np.ndarray | None
     return cand[best] if dist[best] <= _SNAP else None
 
 
-def _graph(space: FreeSpace, ok: np.ndarray):
-    """Sparse (nx * ny) square matrix of the walkable cells' 8-neighbour edges, weighted."""
+def _graph(space: FreeSpace, ok: np.ndarray, tight: np.ndarray):
+    """Sparse (nx * ny) square matrix of the walkable cells' 8-neighbour edges, weighted
+    (``tight``: (nx, ny) bool cells that cost ``_SQUEEZE_COST`` times more)."""
     nx, ny = space.shape
     comfort = max(space.params.comfort, 1e-6)
     penalty = 1.0 + _COMFORT_WEIGHT * np.clip((comfort - space.clearance) / comfort, 0.0, 1.0)
+    penalty = np.where(tight, penalty * _SQUEEZE_COST, penalty)
     rows, cols, weights = [], [], []
     index = np.arange(nx * ny).reshape(nx, ny)
     for di, dj in _NEIGHBOURS:
