@@ -119,16 +119,25 @@ def controller_names() -> list[str]:
 
 
 def make_controller(name: str) -> PersonController:
-    """A fresh controller by name.
+    """A fresh controller by name, or by ``module:callable`` (any zero-argument factory).
 
     Raises:
-        InputError: unknown name (the message lists the valid ones).
+        InputError: unknown name (the message lists the valid ones), or a ``module:callable``
+            that does not import or does not make a ``PersonController``.
     """
     import importlib
 
     from scenesit.errors import InputError
 
-    if name not in _CONTROLLERS:
-        raise InputError(f"unknown controller {name!r}: expected one of {', '.join(controller_names())}")
-    module, attr = _CONTROLLERS[name].split(":")
-    return getattr(importlib.import_module(module), attr)()
+    if name not in _CONTROLLERS and ":" not in name:
+        raise InputError(f"unknown controller {name!r}: expected one of {', '.join(controller_names())} "
+                         "or module:callable")
+    module, attr = _CONTROLLERS.get(name, name).split(":", 1)
+    try:
+        controller = getattr(importlib.import_module(module), attr)()
+    except (ImportError, AttributeError) as exc:
+        raise InputError(f"controller {name!r} does not load: {exc}") from exc
+    if not isinstance(controller, PersonController):
+        raise InputError(f"controller {name!r} makes a {type(controller).__name__}, not a PersonController "
+                         "(reset, act, set_waypoints, subtask)")
+    return controller

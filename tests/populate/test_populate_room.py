@@ -111,7 +111,7 @@ def test_a_room_without_seats_writes_a_report_that_says_so_and_fails(empty_room_
 
 def test_bad_arguments_are_one_line(room_dir, tmp_path, capsys):
     for args, message in ((["--humans", "0"], "--humans should be at least 1"),
-                          (["--controller", "nope"], "unknown controller 'nope': expected one of hold-pose"),
+                          (["--controller", "nope"], "unknown controller 'nope': expected one of"),
                           ([str(tmp_path / "missing.ply")], "room not found")):
         room = [] if args[0].endswith(".ply") else [str(room_dir)]
         status, err = _cli(capsys, *room, *args, "--out", str(tmp_path / "x"))

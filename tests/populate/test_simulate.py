@@ -95,3 +95,17 @@ def test_the_higher_id_waits_then_replans_around_a_lower_id_in_its_way(room_dir)
     t = np.linspace(0, 1, 50)[:, None]
     gap = min(np.linalg.norm(a + t * (b - a) - poses[0][:2], axis=1).min() for a, b in zip(detour[:-1], detour[1:]))
     assert gap > 0.5  # the new path keeps clear of person 0
+
+
+def test_controllers_by_name_or_by_module_path():
+    from scenesit.errors import InputError
+    from scenesit.populate.controller import make_controller
+
+    assert isinstance(make_controller("hold-pose"), HoldPoseController)
+    assert isinstance(make_controller("scenesit.populate.controller:HoldPoseController"), HoldPoseController)
+    with pytest.raises(InputError, match=r"unknown controller 'x': expected one of .*hold-pose.* or module:callable"):
+        make_controller("x")
+    with pytest.raises(InputError, match="does not load"):
+        make_controller("scenesit.nope:Thing")
+    with pytest.raises(InputError, match="not a PersonController"):
+        make_controller("collections:OrderedDict")
