@@ -62,7 +62,8 @@ class SegmentParams:
     stack_gap: float = 0.35  # ... or one below it, this close under it, ...
     stack_overlap: float = 0.7  # ... whose footprint lies this much under it
     stack_overlap_z: float = 0.05  # ... and whose top reaches at most this far into it
-    normal_knn: int = 20  # neighbours for normal estimation when the scan has none
+    normal_knn: int = 20  # neighbours for normal estimation when the scan has none ...
+    normal_voxel: float = 0.015  # ... on one point per voxel of this edge (metres)
     surface: SurfaceParams = field(default_factory=SurfaceParams)
 
 
@@ -148,9 +149,7 @@ def _structure_mask(points: np.ndarray, p: SegmentParams) -> np.ndarray:
     mask = np.zeros(len(points), dtype=bool)
     if len(points) < p.min_plane_voxels:
         return mask
-    keys = np.floor(points / p.plane_voxel).astype(np.int64)
-    _, first = np.unique(keys, axis=0, return_index=True)
-    pool = points[first]
+    pool = points[_first_per_voxel(points, p.plane_voxel)]
     rng = np.random.default_rng(0)  # RANSAC draws: fixed, so a scan always segments the same way
     for _ in range(p.max_planes):
         if len(pool) < p.min_plane_voxels:
@@ -181,9 +180,7 @@ def _wall_patches(points: np.ndarray, normals: np.ndarray, p: SegmentParams) -> 
     vertical = np.flatnonzero((np.abs(normals[:, 2]) < 0.3 * np.maximum(norm, 1e-9)) & (norm > 0.5))
     if len(vertical) < p.min_plane_voxels:
         return mask
-    keys = np.floor(points[vertical] / p.patch_voxel).astype(np.int64)
-    _, first = np.unique(keys, axis=0, return_index=True)
-    pool_idx = vertical[np.sort(first)]
+    pool_idx = vertical[np.sort(_first_per_voxel(points[vertical], p.patch_voxel))]
     pool = points[pool_idx]
     n2 = normals[pool_idx, :2] / np.linalg.norm(normals[pool_idx, :2], axis=1, keepdims=True)
     theta = np.mod(np.arctan2(n2[:, 1], n2[:, 0]), np.pi)  # a plane's normal azimuth, sign free
@@ -210,6 +207,17 @@ def _wall_patches(points: np.ndarray, normals: np.ndarray, p: SegmentParams) -> 
         keep[inl] = False
         pool, theta = pool[keep], theta[keep]
     return mask
+
+
+def _first_per_voxel(points: np.ndarray, voxel: float) -> np.ndarray:
+    """(k,) int64 indices of the first point of each occupied voxel, in voxel order (x, y, z).
+
+    The same order as ``np.unique(keys, axis=0)`` gives, on a linear voxel index (much faster).
+    """
+    keys = np.floor(points / voxel).astype(np.int64)
+    keys -= keys.min(axis=0)
+    _, first = np.unique(np.ravel_multi_index(keys.T, keys.max(axis=0) + 1), return_index=True)
+    return first
 
 
 def _hough_plane(xy: np.ndarray, theta: np.ndarray, p: SegmentParams) -> tuple[np.ndarray, float]:
@@ -509,15 +517,26 @@ def _instance_order(points: np.ndarray, labels: np.ndarray) -> list[int]:
 
 
 def _normals(world, points: np.ndarray, idx: np.ndarray, p: SegmentParams) -> np.ndarray:
-    """(n, 3) normals: the scan's own, else estimated (k nearest neighbours) on ``idx`` only."""
+    """(n, 3) normals: the scan's own, else estimated on ``idx`` only.
+
+    Estimated by k nearest neighbours (Open3D) on one representative point per
+    ``normal_voxel`` voxel (the first in scan order), each point taking its voxel's normal:
+    on a dense scan (a million points) this is several times faster than a search per point,
+    and a sparse one (a voxel per point) gets the plain per-point estimate.
+    """
     given = getattr(world, "normals", None)
     if given is not None and len(given) == len(points):
         return np.asarray(given, dtype=np.float64)
     import open3d as o3d
 
     normals = np.zeros_like(points)
-    if len(idx) >= 3:
-        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[idx]))
-        cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(knn=p.normal_knn))
-        normals[idx] = np.asarray(cloud.normals)
+    if len(idx) < 3:
+        return normals
+    sub = points[idx]
+    keys = np.floor((sub - sub.min(axis=0)) / p.normal_voxel).astype(np.int64)
+    lin = np.ravel_multi_index(keys.T, keys.max(axis=0) + 1)
+    _, first, inverse = np.unique(lin, return_index=True, return_inverse=True)
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(sub[first]))
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(knn=min(p.normal_knn, len(first))))
+    normals[idx] = np.asarray(cloud.normals)[inverse]
     return normals

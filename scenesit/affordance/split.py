@@ -52,7 +52,9 @@ class SplitParams:
     voxel: float = 0.04  # grid edge (at least the clustering voxel)
     flat_cos: float = 0.9  # a point is flat when |normal z| exceeds this (about 25 deg)
     flat_share: float = 0.5  # a voxel is flat when this share of its points is
-    min_seed_area: float = 0.03  # square metres: a smaller flat group is not a seed
+    min_seed_area: float = 0.03  # square metres: a smaller flat group is not a seed ...
+    min_seed_z: float = 0.1  # ... nor one lower than this (a pedestal's base plate)
+    same_level: float = 0.03  # seeds at most this far apart in height and one cell apart are one surface
     stack_iou: float = 0.5  # seeds one above the other, of similar areas (this ratio), overlapping by this share, are one object
     stack_below_gap: float = 0.45  # a seed at most this far under (over) the lowest (highest) board of a stack ...
     stack_below_cover: float = 0.8  # ... with this share of its (that board's) cells covered joins the stack
@@ -98,6 +100,9 @@ def split_instance(points: np.ndarray, normals: np.ndarray, p: SplitParams = Spl
     if len(big) < 2:
         return np.zeros(n, dtype=np.int64)
     z_of = {int(s): float(np.median(points[vox_seed[inverse] == s, 2])) for s in big}
+    big = [s for s in big if z_of[int(s)] >= p.min_seed_z]  # base plates and floor remnants are no surfaces
+    if len(big) < 2:
+        return np.zeros(n, dtype=np.int64)
     xy_of = {int(s): ijk[vox_seed == s, :2] for s in big}
     group = _merge_seeds([int(s) for s in big], z_of, xy_of, p)
     if len(set(group.values())) < 2:
@@ -148,6 +153,10 @@ def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.n
             if inter >= p.stack_iou * small and small >= p.stack_iou * large and abs(z_of[a] - z_of[b]) > 0.1:
                 parent[find(b)] = find(a)
     width = {s: min(_short_side(xy_of[s]), _thickness(xy_of[s])) * p.voxel for s in seeds}
+    for a in seeds:  # one surface seen in pieces (a gap of non-flat voxels across a table top)
+        for b in seeds:
+            if a < b and abs(z_of[a] - z_of[b]) <= p.same_level and _gap(xy_of[a], xy_of[b]) <= 1.0:
+                parent[find(b)] = find(a)
     _join_boards_of_stacks(seeds, z_of, cells, grown, parent, find, p)
     stacked_top = {}
     for s in seeds:

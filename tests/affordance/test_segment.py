@@ -96,3 +96,11 @@ def test_shelf_whose_upper_part_floats_stays_one_instance(make_world, rng):
     assert np.count_nonzero(shelf.point_indices < len(lower)) > 0.9 * len(lower)
     held_upper = np.count_nonzero((shelf.point_indices >= len(lower)) & (shelf.point_indices < n_shelf))
     assert held_upper > 0.9 * len(upper)
+
+
+def test_first_point_per_voxel_matches_unique_rows():
+    from scenesit.affordance.segment import _first_per_voxel
+
+    pts = np.random.default_rng(0).uniform(-3.0, 3.0, (20_000, 3))
+    _, reference = np.unique(np.floor(pts / 0.05).astype(np.int64), axis=0, return_index=True)
+    assert np.array_equal(_first_per_voxel(pts, 0.05), reference)
