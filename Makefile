@@ -14,13 +14,12 @@ $(STAMP): pyproject.toml scripts/setup.sh
 	bash scripts/setup.sh
 	touch $(STAMP)
 
-# Until the trained controllers land, the demo builds the default room's scene, plays the
-# authored sit clip in it kinematically and renders the video.
+# The trained sit policy seats one person physically on the default room's armchair (until walking is
+# trained well enough for populate-room to seat a roomful).
 demo: setup
 	$(BIN)/scenesit build-scene scenes/default/scan.ply --out runs/demo/scene
-	$(BIN)/scenesit play-clip sit --scene runs/demo/scene --out runs/demo/sit
-	$(BIN)/scenesit render runs/demo/sit --out runs/demo/sit.mp4
-	@echo "demo: video at runs/demo/sit.mp4, scene at runs/demo/scene/scene.xml"
+	$(BIN)/scenesit sit --scene runs/demo/scene --seat chair --out runs/demo/sit --video --force
+	@echo "demo: video at runs/demo/sit/video.mp4 (last frame runs/demo/sit/thumbnail.png), report runs/demo/sit/report.html"
 
 test: setup
 	$(BIN)/python -m pytest -q -m "not slow"

@@ -363,8 +363,40 @@ def _cmd_populate_room(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_sit(sub) -> None:
+    p = sub.add_parser("sit", help="one person walks to a seat of a built scene and sits down")
+    p.add_argument("--scene", required=True, help="scene folder (build-scene) or a scan/mesh")
+    p.add_argument("--seat", help="seat id, or a kind (chair, stool, sofa, bench): its first seat "
+                                  "(default: the first reachable seat)")
+    p.add_argument("--start", help="x,y,yaw start (world metres, radians); default: at the seat's front, ready to sit")
+    p.add_argument("--out", required=True, help="run folder (scene.xml, trajectory.npz, result.json, report.json)")
+    p.add_argument("--video", action="store_true", help="also render video.mp4")
+    p.add_argument("--force", action="store_true", help="replace an existing run folder")
+    p.add_argument("--controller", default="scripted", help="controller name (default: scripted walk -> turn -> sit)")
+    p.add_argument("--duration", type=float, default=20.0, help="simulated seconds at most (default 20)")
+    p.add_argument("--json", action="store_true", help="print report.json")
+    p.set_defaults(func=_cmd_sit)
+
+
+def _cmd_sit(args: argparse.Namespace) -> int:
+    import json
+
+    from scenesit.pipeline import sit
+    start = tuple(_parse_floats(args.start, 3, "--start")) if args.start else None
+    seat = int(args.seat) if args.seat is not None and args.seat.lstrip("-").isdigit() else args.seat
+    report = sit(args.scene, args.out, seat=seat, start=start, video=args.video, force=args.force,
+                 controller=args.controller, duration_s=args.duration, progress=sys.stderr.isatty() and not args.json)
+    if args.json:
+        print(json.dumps(report.to_json()))
+    else:
+        p = report.people[0]
+        outcome = f"seated after {p.time_to_sit:.1f} s" if p.success else f"not seated (min distance {p.min_dist:.2f} m)"
+        print(f"{report.out}: seat {p.seat}, {outcome}; subtasks {' -> '.join(p.subtasks)}")
+    return 0
+
+
 _VERBS = (_add_make_room, _add_reconstruct, _add_detect_seats, _add_build_scene,
-          _add_play_clip, _add_render, _add_train, _add_evaluate_subtask, _add_populate_room)
+          _add_play_clip, _add_render, _add_train, _add_evaluate_subtask, _add_populate_room, _add_sit)
 
 
 class _Parser(argparse.ArgumentParser):

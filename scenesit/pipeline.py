@@ -274,6 +274,46 @@ def populate_room(room: str | os.PathLike | None = None, out: str | os.PathLike 
     return report
 
 
+def sit(scene: str | os.PathLike, out: str | os.PathLike, *, seat: int | str | None = None,
+        start: tuple[float, float, float] | None = None, video: bool = False, force: bool = False,
+        controller: str = "scripted", duration_s: float = 20.0, size: tuple[int, int] = (640, 480),
+        fps: float = 30.0, progress: bool = False) -> PopulateReport:
+    """One person sits on one seat of a built scene (``scenesit sit``); the run folder as ``populate_room``'s.
+
+    Args:
+        scene: a scene folder (``build-scene``) or anything ``build_scene`` reads.
+        out: the run folder (written whole or not at all; ``scenesit render`` replays it).
+        seat: the seat's id, or a kind ("chair": its first chair); None: the first reachable seat.
+        start: (x, y, yaw) world metres and radians; None: standing at the seat's front, facing its forward.
+        video: render ``video.mp4`` and its stills.
+        force: replace an existing ``out``.
+        controller: controller name (default the rule-timed hierarchy over the shipped subtask policies).
+        duration_s: simulated seconds at most (20 s, the DESIGN.md trial limit).
+        size, fps: video settings. progress: progress bars on stderr.
+
+    Raises:
+        InputError: bad scene, existing ``out`` without ``force``. ScenesitError: unknown seat, a start
+            inside furniture or cut off from the seat, no trained policy shipped.
+    """
+    from scenesit.atomic import atomic_dir
+    from scenesit.populate.controller import make_controller
+
+    scene, out = Path(scene), Path(out)
+    if out.exists() and not force:
+        raise InputError(f"{out} exists: pass --force to replace it")
+    if not duration_s > 0:
+        raise InputError(f"duration should be positive seconds: got {duration_s}")
+    make_controller(controller)  # an unknown name (or no shipped policy) fails before any work
+    timings: dict[str, float] = {}
+    with atomic_dir(out) as tmp:
+        t0 = time.perf_counter()
+        _room_scene(scene, tmp / "scene", progress=progress)
+        timings["build-scene"] = round(time.perf_counter() - t0, 3)
+        return _populate(scene, tmp, out, humans=1, seed=0, video=video, cap_humans=False, controller=controller,
+                         duration_s=duration_s, size=size, fps=fps, progress=progress, timings=timings,
+                         say=lambda text: None, one=(seat, start))
+
+
 def _room_scene(room: Path, scene_dir: Path, **build) -> None:
     """The room's scene folder at ``scene_dir``: copied when ``room`` is one, else built."""
     import shutil
@@ -290,7 +330,7 @@ def _room_scene(room: Path, scene_dir: Path, **build) -> None:
 
 
 def _populate(room: Path, tmp: Path, out: Path, *, humans, seed, video, cap_humans, controller, duration_s,
-              size, fps, progress, timings, say) -> PopulateReport:
+              size, fps, progress, timings, say, one=None) -> PopulateReport:
     """Everything after the scene is built, into ``tmp``; returns the report (``out`` as its folder)."""
     from scenesit.errors import ScenesitError
     from scenesit.populate.report import STATUS_NO_SEATS, PopulateReport
@@ -313,27 +353,31 @@ def _populate(room: Path, tmp: Path, out: Path, *, humans, seed, video, cap_huma
         say(notes[-1])
         n = len(seats.seats)
     with _stages(progress, timings, "populate-room") as stage:
-        plan, model, data, people = _plan_stage(stage, spec, seats.seats, n, seed, controller, cap_humans)
+        plan, model, data, people = _plan_stage(stage, spec, seats.seats, n, seed, controller, cap_humans, one)
         if plan.unreachable:
             notes.append(f"seats {', '.join(map(str, plan.unreachable))} left out: no free floor leads to them")
             say(notes[-1])
         result = _simulate_stage(stage, model, data, people, plan, duration_s)
         files, reports = _write_stage(stage, tmp, spec, seats, plan, people, result, controller)
         if video:
-            files.update(_render_stage(stage, tmp, plan, result, size, fps))
+            files.update(_render_stage(stage, tmp, plan, result, size, fps, whole_room=one is None))
         done = stage("report", None)
         report = _finish(tmp, base, plan, reports, result, timings, files, notes, done)
     return report
 
 
-def _plan_stage(stage, spec, seats, n, seed, controller, cap):
+def _plan_stage(stage, spec, seats, n, seed, controller, cap, one=None):
+    """Plan (``plan_room``, or ``plan_person`` when ``one`` = (seat id, start) is given) and pose the people."""
     from scenesit.conventions import SIM_DT
     from scenesit.populate.controller import make_controller
-    from scenesit.populate.room import plan_room, populate_model
+    from scenesit.populate.room import plan_person, plan_room, populate_model
 
     done = stage("plan", None)
     spec.option.timestep = SIM_DT  # exact 240 Hz (scene.xml stores it rounded)
-    plan = plan_room(spec.compile(), seats, n, np.random.default_rng(seed), cap=cap)
+    if one is not None:
+        plan = plan_person(spec.compile(), seats, *one)
+    else:
+        plan = plan_room(spec.compile(), seats, n, np.random.default_rng(seed), cap=cap)
     model, data, people = populate_model(spec, plan, lambda k: make_controller(controller))
     done()
     return plan, model, data, people
@@ -365,13 +409,19 @@ def _write_stage(stage, tmp, spec, seats, plan, people, result, controller):
     return files, reports
 
 
-def _render_stage(stage, tmp, plan, result, size, fps) -> dict[str, str]:
+def _render_stage(stage, tmp, plan, result, size, fps, *, whole_room: bool = True) -> dict[str, str]:
+    """The video and its stills: a fixed camera on the whole room, or (one person) the renderer's
+    ``auto`` camera on that person's path and seat."""
     from scenesit.render import render_run
 
     done = stage("render", None)
-    eye, target = _room_camera(tmp, plan, result, size)
-    render_run(tmp, tmp / "video.mp4", camera="fixed", size=size, fps=fps, eye=eye, target=target,
-               thumbnail=tmp / "thumbnail.png", sheet=tmp / "contact_sheet.png", progress=False)
+    view = dict(camera="fixed", eye=None, target=None)
+    if whole_room:
+        view["eye"], view["target"] = _room_camera(tmp, plan, result, size)
+    else:
+        view["camera"] = "auto"
+    render_run(tmp, tmp / "video.mp4", size=size, fps=fps, thumbnail=tmp / "thumbnail.png",
+               sheet=tmp / "contact_sheet.png", progress=False, **view)
     done()
     return {"video": "video.mp4", "thumbnail": "thumbnail.png", "contact_sheet": "contact_sheet.png"}
 

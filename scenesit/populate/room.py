@@ -143,3 +143,64 @@ def _object_geoms(model: mujoco.MjModel, seat: Seat) -> np.ndarray:
         raise ScenesitError(f"seat {seat.id} belongs to object {seat.object_id}, which is not in the scene")
     return np.flatnonzero(model.geom_bodyid == body)
 
+
+
+def plan_person(scene_model: mujoco.MjModel, seats: Sequence[Seat], seat_id: int | str | None,
+                start: Sequence[float] | None, *, grid: GridParams = GridParams()) -> RoomPlan:
+    """Plan one person for one seat (``scenesit sit``).
+
+    Args:
+        scene_model: the compiled scene without humanoids.
+        seats: its seats.
+        seat_id: the seat's ``id``, or a kind (its first seat of that kind); None: the first seat the
+            open floor reaches.
+        start: (x, y, yaw) world metres and radians, the person's start (a path is planned from it to
+            the seat's front); None: standing at the seat's front, facing its forward, ready to sit.
+        grid: free-space grid settings.
+
+    Raises:
+        NoSeatsError: no seats. ScenesitError: unknown seat id, a start inside furniture, or no way
+            from the start to the seat.
+    """
+    from scenesit.control.hierarchy import seat_front
+
+    seats = list(seats)
+    if not seats:
+        raise NoSeatsError("the scene has no seats: nobody can sit")
+    space = free_space(scene_model, grid)
+    region = main_region(space)
+    fields, approached = approach_fields(space, seats, region)
+    if seat_id is None:
+        open_seats = [k for k, f in enumerate(fields) if reachable(f, region)]
+        k = open_seats[0] if open_seats else 0
+    elif isinstance(seat_id, str):
+        kinds = [s.kind for s in seats]
+        if seat_id not in kinds:
+            raise ScenesitError(f"no {seat_id} in the scene: its seats are {', '.join(sorted(set(kinds)))}")
+        k = kinds.index(seat_id)
+    else:
+        ids = [s.id for s in seats]
+        if seat_id not in ids:
+            raise ScenesitError(f"no seat {seat_id} in the scene: its seats are {', '.join(map(str, ids))}")
+        k = ids.index(seat_id)
+    way = approached[k]
+    if start is None:
+        front = seat_front(way)
+        yaw = float(np.arctan2(way.forward[1], way.forward[0]))
+        starts = np.array([[front[0], front[1], yaw]])
+        path = Route(cells=np.zeros((0, 2), dtype=np.int64), waypoints=front[None].copy(), length=0.0)
+    else:
+        x, y, yaw = (float(v) for v in start)
+        lo, hi = space.extent()
+        inside = bool(np.all([lo[0] <= x <= hi[0], lo[1] <= y <= hi[1]]))
+        if not inside or space.clearance_at(np.array([x, y]))[0] < space.params.goal_radius:
+            raise ScenesitError(f"--start {x:g},{y:g} is not free floor (inside furniture or a wall, or off the room)")
+        path = route(space, np.array([x, y]), field=fields[k]) if fields[k] is not None else None
+        if path is None:
+            raise ScenesitError(f"no way from ({x:g}, {y:g}) to seat {way.id} over the free floor")
+        starts = np.array([[x, y, yaw]])
+    costs = np.full((1, len(seats)), np.inf)
+    costs[0, k] = path.length
+    assignment = Assignment(seat_of=np.array([k]), cost=np.array([path.length]), costs=costs)
+    return RoomPlan(space=space, seats=seats, starts=starts, assignment=assignment, routes=[path], unreachable=[],
+                    approached=approached)
