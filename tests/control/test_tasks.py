@@ -145,3 +145,14 @@ def test_pelvis_on_seat_footprint() -> None:
 def test_floor_world_has_one_humanoid() -> None:
     w = floor_world()
     assert w.model.nq == 28 and mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_GEOM, "floor") == w.floor_geom
+
+
+def test_stand_starts_are_at_rest() -> None:
+    """``stand_prob = 1``: every episode starts from the standing pose, still, with the clock at 0."""
+    from scenesit.sim.humanoid import standing_angles
+    env = VecEnv(Walk, 4, seed=0, config=Walk.with_overrides(stand_prob=1.0, extra={"stage": 2}))
+    env.reset()
+    sim = env.batch.sim
+    assert np.all(sim.qvel == 0.0) and np.all(env.task.offset == 0) and np.all(env.task.t == 0)
+    np.testing.assert_allclose(sim.qpos[:, 7:], np.tile(standing_angles(), (4, 1)))
+    env.close()

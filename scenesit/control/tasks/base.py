@@ -14,7 +14,8 @@ Similarity reward (paper eqs. 2-3): ``rS = w_p rp + w_v rv``, ``rp = exp(-alpha_
 
 Start states: with probability ``rsi`` a reference state at a random time of the clip (reference-
 state initialisation), otherwise the clip's first frame; in the fine-tuning stage, an end state of the
-preceding subtask from a bank (``start_bank``). Either is placed by a random planar transform.
+preceding subtask from a bank (``start_bank``); with probability ``stand_prob`` the standing pose at
+rest. Each is placed by a random planar transform.
 
 Fall (early termination): the head below ``fall_head_z``, the torso tilted past ``fall_up_z``, or a
 humanoid geom other than the feet touching the floor.
@@ -48,6 +49,9 @@ class TaskConfig:
     """npz of start states (``qpos`` (m, 28), ``qvel`` (m, 27), heading 0 at the origin) for fine-tuning."""
     bank_prob: float = 1.0
     """With a bank, the share of starts drawn from it (the rest as stage 1)."""
+    stand_prob: float = 0.0
+    """The share of starts from the standing pose at rest (the clock at 0): the subtask then starts from
+    a standstill, as it does after the hierarchy's sit-ready stop or at a spawn."""
     start_yaw_noise: float = np.pi
     """Start heading drawn uniformly within +- this, radians (tasks with a seat override)."""
     fall_head_z: float = 0.6
@@ -123,7 +127,12 @@ class Task:
         """Choose world ``i``'s start (sets ``t``, ``offset``, ``yaw0``) and return its (qpos, qvel)."""
         self.t[i] = 0
         self.fell[i] = False
-        if self._bank is not None and rng.random() < self.config.bank_prob:
+        if rng.random() < self.config.stand_prob:
+            from scenesit.sim.humanoid import standing_qpos
+            qpos, qvel = standing_qpos(*self.ref.qpos[0, :2], 0.0), np.zeros(len(self.ref.qvel[0]))
+            self.offset[i] = 0
+            self.from_bank[i] = False
+        elif self._bank is not None and rng.random() < self.config.bank_prob:
             k = int(rng.integers(len(self._bank[0])))
             qpos, qvel = self._bank[0][k], self._bank[1][k]
             self.offset[i] = 0
