@@ -3,8 +3,9 @@
 ``detect`` segments the furniture (``segment.py``), finds each object's seat regions
 (``surfaces.py``), and turns each region into one ``Seat`` per place: chairs and stools
 one, sofas and benches ``n_places(width)`` equal places along their width. A seat faces
-away from its backrest; a stool faces the center of the room's floor rectangle, a
-backless bench the side of its long axis that points more toward it.
+away from its backrest; a high stool (a bar stool) at a counter or table (a higher top
+beside it or over it) faces that top, another stool the center of the room's floor rectangle, and a backless
+bench the side of its long axis that points more toward it.
 """
 from __future__ import annotations
 
@@ -20,6 +21,12 @@ from scenesit.affordance.surfaces import SeatRegion, _rectangle
 from scenesit.conventions import apply_transform
 from scenesit.errors import InputError
 from scenesit.schema import SceneObject, Seat, SeatsDocument
+
+
+_HIGH_SEAT = 0.6  # metres: a stool this high (a bar stool) ...
+_TOP_MIN_AREA = 0.15  # ... faces a counter or table top (at least this large, square metres) ...
+_TOP_RISE = (0.15, 0.55)  # ... this much higher than the seat (metres) ...
+_TOP_REACH = (0.35, 0.35)  # ... the seat's centre at most this far outside / inside its edge
 
 
 @dataclass(frozen=True)
@@ -74,10 +81,13 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
     points = np.asarray(world.points, dtype=np.float64)
     room_xy = _room_center(points, seg.floor_idx, seg.wall_idx)
     to_input = np.linalg.inv(np.asarray(world.input_to_world, dtype=np.float64))
+    tops = [t for analysis in seg.analyses for t in analysis.surfaces if t.area * t.fill >= _TOP_MIN_AREA]
     seats: list[Seat] = []
     for segment, analysis in zip(seg.segments, seg.analyses):
         for region in analysis.seats:
-            for center, forward, size in _places(region, room_xy):
+            facing = _facing_top(region, tops) \
+                if region.kind == "stool" and region.center[2] > _HIGH_SEAT else None
+            for center, forward, size in _places(region, room_xy, facing):
                 seats.append(Seat(id=len(seats), object_id=segment.id, kind=region.kind, center=center,
                                   forward=forward, size=size, height=float(center[2]),
                                   has_backrest=region.backrest_dir is not None,
@@ -155,11 +165,36 @@ def _room_center(points: np.ndarray, floor_idx: np.ndarray, wall_idx: np.ndarray
     return center
 
 
-def _places(region: SeatRegion, room_xy: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """(center (3,), forward (3,), size (2,)) of each place of a seat region."""
+def _facing_top(region: SeatRegion, tops: list) -> np.ndarray | None:
+    """(2,) unit xy a bar stool faces when it stands at a counter or table, else None.
+
+    A top (of any object: a stool merged with its counter keeps it) ``_TOP_RISE`` higher than the seat, whose rectangle the seat's
+    centre lies at most ``_TOP_REACH[0]`` outside of (or ``_TOP_REACH[1]`` inside of, tucked
+    under it), is what a person on the stool faces: the direction into the rectangle across
+    its nearest edge. The nearest such top wins.
+    """
+    c = region.center
+    best, best_out = None, np.inf
+    for t in tops:
+        if not _TOP_RISE[0] <= t.height - c[2] <= _TOP_RISE[1]:
+            continue
+        loc = t.local(c[None, :2])[0]
+        beyond = np.abs(loc) - t.half  # per rectangle axis: how far outside its edge (negative: inside)
+        k = int(np.argmax(beyond))
+        out = float(beyond[k])
+        if -_TOP_REACH[1] <= out <= _TOP_REACH[0] and np.all(beyond[1 - k] <= _TOP_REACH[0] - 0.1) and out < best_out:
+            best, best_out = -np.sign(loc[k] or 1.0) * t.axes[k], out
+    return best
+
+
+def _places(region: SeatRegion, room_xy: np.ndarray, facing: np.ndarray | None = None
+            ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """(center (3,), forward (3,), size (2,)) of each place of a seat region (``facing``: see ``_facing_top``)."""
     c = region.center
     if region.backrest_dir is not None:
         fwd = -region.backrest_dir
+    elif facing is not None:
+        fwd = facing
     elif region.kind == "stool":
         fwd = room_xy - c[:2]
         if np.linalg.norm(fwd) < 1e-6:

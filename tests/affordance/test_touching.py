@@ -154,3 +154,14 @@ def test_barrel_chair_keeps_its_curved_back(make_world, make_floor):
     seats = detect(world).seats
     assert len(seats) == 1 and seats[0].has_backrest, [(s.kind, s.center.round(2)) for s in seats]
     assert float(seats[0].forward @ chair.seats[0].forward) > np.cos(np.radians(20))
+
+
+def test_bar_stool_faces_the_counter_it_stands_at(make_world, make_floor):
+    stool = make_piece("stool", np.random.default_rng(2), style="stool_round", seat_height=0.72)
+    x0 = stool.mesh.bounds[0, 0] + 0.05  # the counter's overhang reaches over the stool's edge
+    counter = trimesh.creation.box(extents=(0.6, 1.6, 1.0))
+    counter.apply_translation((x0 - 0.3, 0.0, 0.5))
+    world, _ = _scan([stool.mesh, counter], make_world, make_floor)
+    seats = detect(world).seats
+    assert len(seats) == 1 and seats[0].kind == "stool", [(s.kind, s.center.round(2)) for s in seats]
+    assert seats[0].forward @ np.array([-1.0, 0.0, 0.0]) > np.cos(np.radians(10)), seats[0].forward
