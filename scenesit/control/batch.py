@@ -88,14 +88,21 @@ SEAT_HEIGHT_TOL = 0.10
 """Contact point within this of the seat height, metres (DESIGN.md)."""
 
 
-def pelvis_on_seat(data: mujoco.MjData, pelvis_geoms: np.ndarray, seat_geoms: np.ndarray,
+def geom_mask(model: mujoco.MjModel, geoms: np.ndarray) -> np.ndarray:
+    """(ngeom,) bool: True at ``geoms`` (looked up by index in the hot path instead of ``np.isin``)."""
+    mask = np.zeros(model.ngeom, dtype=bool)
+    mask[np.asarray(geoms, dtype=np.int64)] = True
+    return mask
+
+
+def pelvis_on_seat(data: mujoco.MjData, pelvis_mask: np.ndarray, seat_mask: np.ndarray,
                    seat_center: np.ndarray, seat_forward: np.ndarray, seat_size: np.ndarray) -> bool:
     """Whether the pelvis touches the seat object inside the seat's footprint (DESIGN.md success contact).
 
     Args:
         data: after ``mj_step`` / ``mj_forward`` (its contacts).
-        pelvis_geoms: (k,) geom ids of the pelvis.
-        seat_geoms: (m,) geom ids of the seating object.
+        pelvis_mask: (ngeom,) bool, the pelvis geoms (``geom_mask``).
+        seat_mask: (ngeom,) bool, the seating object's geoms.
         seat_center: (3,) world frame, metres.
         seat_forward: (2,) or (3,) unit facing direction (horizontal).
         seat_size: (2,) width, depth, metres.
@@ -105,12 +112,11 @@ def pelvis_on_seat(data: mujoco.MjData, pelvis_geoms: np.ndarray, seat_geoms: np
         ``SEAT_MARGIN`` and within ``SEAT_HEIGHT_TOL`` of the seat height.
     """
     n = data.ncon
-    if n == 0 or len(seat_geoms) == 0:
+    if n == 0:
         return False
     pairs = data.contact.geom[:n]
-    pel = np.isin(pairs, pelvis_geoms)
-    seat = np.isin(pairs, seat_geoms)
-    hit = (pel[:, 0] & seat[:, 1]) | (pel[:, 1] & seat[:, 0])
+    a, b = pairs[:, 0], pairs[:, 1]
+    hit = (pelvis_mask[a] & seat_mask[b]) | (pelvis_mask[b] & seat_mask[a])
     if not hit.any():
         return False
     pos = data.contact.pos[:n][hit]
@@ -151,7 +157,13 @@ class BatchEnv:
         self._chunks = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
         head = [mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, w.idx.prefix + "head") for w in worlds]
         self._head = np.array(head)
-        self._feet_and_floor = [(w.idx.foot_geoms, w.floor_geom) for w in worlds]
+        # Per world: geom masks of the feet, the rest of the body, the floor, the pelvis and the seat.
+        self._masks = []
+        for w in worlds:
+            feet = geom_mask(w.model, w.idx.foot_geoms)
+            body = geom_mask(w.model, w.idx.geoms) & ~feet
+            self._masks.append((int(w.idx.foot_geoms[0]), int(w.idx.foot_geoms[1]), body, w.floor_geom,
+                                geom_mask(w.model, w.idx.pelvis_geoms), geom_mask(w.model, w.seat_geoms)))
 
     def close(self) -> None:
         """Stop the thread pool."""
@@ -206,17 +218,16 @@ class BatchEnv:
         s.qvel[i] = d.qvel
         s.head_z[i] = d.xpos[self._head[k], 2]
         s.up_z[i] = d.xmat[w.idx.torso_body, 8]
-        feet, floor = self._feet_and_floor[k]
+        left, right, body, floor, pelvis, seat = self._masks[k]
         n = d.ncon
         if n:
             pairs = d.contact.geom[:n]
-            s.feet[i, 0] = float((pairs == feet[0]).any())
-            s.feet[i, 1] = float((pairs == feet[1]).any())
-            other = np.where(pairs[:, 0] == floor, pairs[:, 1], np.where(pairs[:, 1] == floor, pairs[:, 0], -1))
-            other = other[other >= 0]
-            s.body_on_floor[i] = bool(np.any((other != feet[0]) & (other != feet[1])))
-            s.on_seat[i] = pelvis_on_seat(d, w.idx.pelvis_geoms, w.seat_geoms, w.seat_center, w.seat_forward,
-                                          w.seat_size)
+            a, b = pairs[:, 0], pairs[:, 1]
+            s.feet[i, 0] = float(np.any((a == left) | (b == left)))
+            s.feet[i, 1] = float(np.any((a == right) | (b == right)))
+            s.body_on_floor[i] = bool(np.any(((a == floor) & body[b]) | ((b == floor) & body[a])))
+            s.on_seat[i] = bool(w.seat_geoms.size) and pelvis_on_seat(d, pelvis, seat, w.seat_center,
+                                                                      w.seat_forward, w.seat_size)
         else:
             s.feet[i] = 0.0
             s.body_on_floor[i] = False

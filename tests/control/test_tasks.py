@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from scenesit.control.batch import BatchEnv, pelvis_on_seat
+from scenesit.control.batch import BatchEnv, geom_mask, pelvis_on_seat
 from scenesit.control.features import (chair_feature, chair_feature_batch, proprioception, proprioception_batch,
                                        walk_goal_batch, walk_goal_feature)
 from scenesit.control.tasks import TASKS, LeftTurn, Walk
@@ -135,9 +135,10 @@ def test_pelvis_on_seat_footprint() -> None:
     env.set_state(0, sitting_qpos(seat.center, 0.0), np.zeros(27))
     for _ in range(30):
         env.step(env.ctrl.copy())
-    args = (world.idx.pelvis_geoms, world.seat_geoms, world.seat_center, world.seat_forward, world.seat_size)
+    pelvis, seat_mask = geom_mask(world.model, world.idx.pelvis_geoms), geom_mask(world.model, world.seat_geoms)
+    args = (pelvis, seat_mask, world.seat_center, world.seat_forward, world.seat_size)
     assert env.sim.on_seat[0] and pelvis_on_seat(env.datas[0], *args)
-    assert not pelvis_on_seat(env.datas[0], world.idx.pelvis_geoms, world.seat_geoms, world.seat_center + [0.5, 0, 0],
+    assert not pelvis_on_seat(env.datas[0], pelvis, seat_mask, world.seat_center + [0.5, 0, 0],
                               world.seat_forward, world.seat_size)
     env.close()
 

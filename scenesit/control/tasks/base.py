@@ -127,7 +127,7 @@ class Task:
         """Choose world ``i``'s start (sets ``t``, ``offset``, ``yaw0``) and return its (qpos, qvel)."""
         self.t[i] = 0
         self.fell[i] = False
-        if rng.random() < self.config.stand_prob:
+        if self.config.stand_prob > 0 and rng.random() < self.config.stand_prob:
             from scenesit.sim.humanoid import standing_qpos
             qpos, qvel = standing_qpos(*self.ref.qpos[0, :2], 0.0), np.zeros(len(self.ref.qvel[0]))
             self.offset[i] = 0
