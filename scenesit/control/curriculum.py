@@ -42,21 +42,28 @@ class Stage:
     bank_from: tuple[str, ...] = ()
     """Runs whose policies provide its start states (their subtasks' end states)."""
     overrides: dict = field(default_factory=dict)
+    """``TaskConfig`` fields to replace."""
+    args: dict = field(default_factory=dict)
+    """``ppo.Args`` fields to replace (e.g. a lower learning rate for fine-tuning)."""
 
+
+_FINE = {"lr": 1e-4}
+"""Fine-tuning and continued runs: at 3e-4 a continued sit run fell from 79 % to 38 % success in 2.2M
+samples (PPO steps too large for the fixed 0.05 rad standard deviation)."""
 
 STAGES: tuple[Stage, ...] = (
-    Stage("sit-stage1", "sit", 10_000_000, "sit-stage1"),
+    Stage("sit-stage1", "sit", 4_000_000, "sit-stage1"),
     Stage("walk-stage1", "walk", 5_000_000, "walk-stage1", overrides={"extra": {"stage": 1}}),
     Stage("left-turn-stage1", "left-turn", 3_000_000, "left-turn-stage1"),
     Stage("right-turn-stage1", "right-turn", 3_000_000, "right-turn-stage1"),
     Stage("walk-stage2", "walk", 8_000_000, "walk", init_from="walk-stage1",
-          overrides={"extra": {"stage": 2}, "stand_prob": 0.3}),
+          overrides={"extra": {"stage": 2}, "stand_prob": 0.3}, args=_FINE),
     Stage("left-turn-stage2", "left-turn", 2_000_000, "left-turn", init_from="left-turn-stage1",
-          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}),
+          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE),
     Stage("right-turn-stage2", "right-turn", 2_000_000, "right-turn", init_from="right-turn-stage1",
-          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}),
+          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE),
     Stage("sit-stage2", "sit", 2_000_000, "sit", init_from="sit-stage1",
-          bank_from=("left-turn-stage2", "right-turn-stage2"), overrides={"bank_prob": 0.8}),
+          bank_from=("left-turn-stage2", "right-turn-stage2"), overrides={"bank_prob": 0.8}, args=_FINE),
 )
 """Every stage, in training order."""
 
@@ -141,7 +148,7 @@ def run_curriculum(root: str | Path = "training", *, only: tuple[str, ...] = (),
             overrides["start_bank"] = _make_bank(root, stage, threads)
         args = Args(task=stage.task, out=str(run_dir), samples=stage.samples, resume=True,
                     init_from=str(root / stage.init_from / "policy.pt") if stage.init_from else None,
-                    task_overrides=overrides, threads=threads, n_envs=n_envs)
+                    task_overrides=overrides, threads=threads, n_envs=n_envs, **stage.args)
         if (run_dir / "checkpoint.pt").is_file():
             args.init_from = None  # resuming: the checkpoint has the weights
         train(args, progress=progress)

@@ -142,6 +142,8 @@ def train(args: Args, *, progress: bool = True) -> Path:
         ck = torch.load(ckpt_path, map_location="cpu", weights_only=False)
         net.load_state_dict(ck["net"])
         opt.load_state_dict(ck["opt"])
+        for group in opt.param_groups:  # the saved state carries its own rate: this run's wins
+            group["lr"] = args.lr
         samples, iteration, wall_before = ck["samples"], ck["iteration"], ck["wall_s"]
         env.rng = np.random.default_rng([args.seed, iteration])
     (out / "config.json").write_text(json.dumps(asdict(args), indent=1, default=str) + "\n")
