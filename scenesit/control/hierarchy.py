@@ -135,14 +135,20 @@ class ScriptedHierarchy:
         return self._drivers
 
     def _driver(self, name: str) -> SubtaskDriver:
-        if name not in self._drivers:
-            self._drivers[name] = SubtaskDriver(self._given.get(name) or shipped_policy(name))
-        return self._drivers[name]
+        """The running subtask's driver: its fine-tuned policy after its predecessor (turn after walk,
+        sit after a turn), else its stage-1 policy (a subtask from a standstill starts like its clip)."""
+        after = {"left-turn": ("walk",), "right-turn": ("walk",), "sit": ("left-turn", "right-turn")}
+        previous = self.history[-2] if len(self.history) > 1 else None
+        key = name if previous in after.get(name, ()) or name == "walk" else f"{name}-stage1"
+        if key not in self._drivers:
+            given = self._given.get(name)
+            self._drivers[key] = SubtaskDriver(given or shipped_policy(name, fine_tuned=key == name))
+        return self._drivers[key]
 
     def _switch(self, name: str) -> None:
         self._subtask = name
-        self._driver(name).restart()
         self.history.append(name)
+        self._driver(name).restart()
 
     def _turn_or_sit(self, data: mujoco.MjData, idx: HumanoidIndex) -> str:
         seat_yaw = math.atan2(self.seat.forward[1], self.seat.forward[0])
@@ -175,18 +181,20 @@ class ScriptedHierarchy:
         return self._driver(self._subtask).act(model, data, idx, **goal)
 
 
-def shipped_policy(subtask: str) -> Policy:
-    """The shipped policy of a subtask: the fine-tuned one, else its stage-1 policy.
+def shipped_policy(subtask: str, *, fine_tuned: bool = True) -> Policy:
+    """The shipped policy of a subtask: the fine-tuned one (``fine_tuned``) or its stage-1 policy,
+    whichever is asked for first, else the other.
 
     Raises:
         InputError: neither is shipped (the message lists what is).
     """
     from scenesit.errors import InputError
+    names = [subtask, f"{subtask}-stage1"] if fine_tuned else [f"{subtask}-stage1", subtask]
     try:
-        return load_policy(subtask)
+        return load_policy(names[0])
     except InputError:
         try:
-            return load_policy(f"{subtask}-stage1")
+            return load_policy(names[1])
         except InputError as exc:
             raise InputError(f"no trained {subtask} policy is shipped yet ({exc})") from exc
 
