@@ -430,6 +430,10 @@ def _notes_to_stderr(verb: str) -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``scenesit`` console script; returns the exit status."""
+    import signal
+    # Ctrl-C interrupts cleanly (no half-written output) even when started from a shell that
+    # ignores SIGINT in background jobs: Python then installs no KeyboardInterrupt handler itself.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     args = build_parser().parse_args(argv)
     _notes_to_stderr(args.verb)
     try:
