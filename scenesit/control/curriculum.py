@@ -52,7 +52,7 @@ _FINE = {"lr": 1e-4}
 samples (PPO steps too large for the fixed 0.05 rad standard deviation)."""
 
 STAGES: tuple[Stage, ...] = (
-    Stage("sit-stage1", "sit", 4_000_000, "sit-stage1"),
+    Stage("sit-stage1", "sit", 8_000_000, "sit-stage1", args=_FINE),   # 0-4M ran at 3e-4, then 1e-4
     Stage("walk-stage1", "walk", 5_000_000, "walk-stage1", overrides={"extra": {"stage": 1}}),
     Stage("left-turn-stage1", "left-turn", 3_000_000, "left-turn-stage1"),
     Stage("right-turn-stage1", "right-turn", 3_000_000, "right-turn-stage1"),
