@@ -12,7 +12,8 @@ matched against all detections. Seats detected on a bed are counted apart (a bed
 seat in the truth, nor a wrong answer). Bundled rooms (``scenes/*/truth.json`` next to their
 ``scan.ply``) are scored too (by center and forward only: no per-point labels there).
 ``--realism all`` (the default) writes ``benchmarks/results/seats.md``; ``easy`` or ``hard``
-alone print their section and write nothing.
+alone print their section and write nothing. ``--points N`` scans N points per room instead
+(e.g. ``1 --realism hard --points 1000000``: detection time on a million points).
 """
 from __future__ import annotations
 
@@ -186,7 +187,12 @@ if __name__ == "__main__":
     parser.add_argument("n_rooms", nargs="?", type=int, default=50, help="rooms per seed set")
     parser.add_argument("--realism", choices=("all", "easy", "hard"), default="all",
                         help="all (default: writes results/seats.md), or one set printed only")
+    parser.add_argument("--points", type=int, default=_N_POINTS,
+                        help=f"scan points per room (default {_N_POINTS:,}; other counts print only)")
     args = parser.parse_args()
+    if args.points != _N_POINTS and args.realism == "all":
+        parser.error("--points other than the default needs --realism easy or hard (results/seats.md is for the default)")
+    _N_POINTS = args.points
     section = main(args.n_rooms, args.realism)
     if args.realism == "all":
         write_section("seats", section)

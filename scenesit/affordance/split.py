@@ -30,7 +30,10 @@ goes to the neighbour (the top of a chair's back that leans on a table's edge); 
 only from below or entirely hidden gives no seed, so its legs and back join the neighbour
 they touch (the partial-seat search in ``surfaces.py`` still looks at them); two seats at
 the same height that touch edge to edge (a chair against a sofa's end) make one seed and one
-object (the seat surfaces are then split into straight parts).
+object (the seat surfaces are then split into straight parts); a shelf whose boards were
+each seen in a different part (no two of similar area over each other) is not recognised as
+a stack and may be cut between its boards, its lowest board then read as a seat; a bar stool
+whose seat touches a counter's overhang along a wide edge can stay with the counter.
 
 Everything is in the world frame (metres, +Z up, floor z = 0).
 """
@@ -175,7 +178,7 @@ def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.n
                 parent[find(arm)] = find(seat)
                 break
     for top in seeds:
-        if width[top] > p.narrow_top or find(top) != top or stacked_top.get(top, -np.inf) > z_of[top]:
+        if width[top] > p.narrow_top or find(top) != top or stacked_top.get(top, -np.inf) > z_of[top] + p.same_level:
             continue
         best, best_rise = None, -np.inf
         for seat in seeds:
