@@ -31,9 +31,9 @@ SEAT_KINDS = ("chair", "stool", "sofa", "bench", "other")
 """Kinds a seat (and its object) may have."""
 
 SEAT_TOUCH = 0.01
-"""A body within this of a seating object counts as touching it, metres. Seating geoms report such
-contacts without acting on them (MuJoCo ``margin = gap``): physics is unchanged, and a resting pelvis
-does not flicker out of contact between solver steps, which would break the 3.0 s sitting rule."""
+"""The pelvis within this of a seating object counts as touching it, metres (``mj_geomDistance`` when
+no contact is listed): a resting pelvis drops out of the contact list for single solver steps, which
+would otherwise break the 3.0 s sitting rule. Physics is untouched (geom margins stay 0)."""
 
 PLACE_WIDTH = 0.55
 """Width of one sitting place on a sofa or bench, in metres."""

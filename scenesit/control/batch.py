@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from scenesit.conventions import CONTROL_HZ, PHYSICS_HZ
+from scenesit.conventions import CONTROL_HZ, PHYSICS_HZ, SEAT_TOUCH
 from scenesit.sim.humanoid import QPOS_SIZE, HumanoidIndex
 
 SUBSTEPS = PHYSICS_HZ // CONTROL_HZ
@@ -95,12 +95,36 @@ def geom_mask(model: mujoco.MjModel, geoms: np.ndarray) -> np.ndarray:
     return mask
 
 
-def pelvis_on_seat(data: mujoco.MjData, pelvis_mask: np.ndarray, seat_mask: np.ndarray,
+def pelvis_seat_points(model: mujoco.MjModel, data: mujoco.MjData, pelvis_mask: np.ndarray,
+                       seat_mask: np.ndarray) -> np.ndarray:
+    """(k, 3) world points where the pelvis touches the seating object, metres.
+
+    The listed pelvis-seat contacts; when there are none, the nearest points of the seat's geoms to a
+    pelvis geom within ``SEAT_TOUCH`` (``mj_geomDistance``), so a resting pelvis that drops out of the
+    contact list for a solver step still touches. Empty when neither.
+    """
+    n = data.ncon
+    if n:
+        pairs = data.contact.geom[:n]
+        a, b = pairs[:, 0], pairs[:, 1]
+        hit = (pelvis_mask[a] & seat_mask[b]) | (pelvis_mask[b] & seat_mask[a])
+        if hit.any():
+            return data.contact.pos[:n][hit]
+    points = []
+    fromto = np.zeros(6)
+    for p in np.flatnonzero(pelvis_mask):
+        for g in np.flatnonzero(seat_mask):
+            if mujoco.mj_geomDistance(model, data, int(p), int(g), SEAT_TOUCH, fromto) < SEAT_TOUCH:
+                points.append(fromto[3:].copy())
+    return np.array(points).reshape(-1, 3)
+
+
+def pelvis_on_seat(model: mujoco.MjModel, data: mujoco.MjData, pelvis_mask: np.ndarray, seat_mask: np.ndarray,
                    seat_center: np.ndarray, seat_forward: np.ndarray, seat_size: np.ndarray) -> bool:
     """Whether the pelvis touches the seat object inside the seat's footprint (DESIGN.md success contact).
 
     Args:
-        data: after ``mj_step`` / ``mj_forward`` (its contacts).
+        model, data: after ``mj_step`` / ``mj_forward`` (its contacts).
         pelvis_mask: (ngeom,) bool, the pelvis geoms (``geom_mask``).
         seat_mask: (ngeom,) bool, the seating object's geoms.
         seat_center: (3,) world frame, metres.
@@ -108,18 +132,12 @@ def pelvis_on_seat(data: mujoco.MjData, pelvis_mask: np.ndarray, seat_mask: np.n
         seat_size: (2,) width, depth, metres.
 
     Returns:
-        True when some pelvis-seat contact point lies within the (width, depth) rectangle grown by
-        ``SEAT_MARGIN`` and within ``SEAT_HEIGHT_TOL`` of the seat height.
+        True when some touch point (``pelvis_seat_points``) lies within the (width, depth) rectangle
+        grown by ``SEAT_MARGIN`` and within ``SEAT_HEIGHT_TOL`` of the seat height.
     """
-    n = data.ncon
-    if n == 0:
+    pos = pelvis_seat_points(model, data, pelvis_mask, seat_mask)
+    if not len(pos):
         return False
-    pairs = data.contact.geom[:n]
-    a, b = pairs[:, 0], pairs[:, 1]
-    hit = (pelvis_mask[a] & seat_mask[b]) | (pelvis_mask[b] & seat_mask[a])
-    if not hit.any():
-        return False
-    pos = data.contact.pos[:n][hit]
     fx, fy = float(seat_forward[0]), float(seat_forward[1])
     d = pos[:, :2] - seat_center[:2]
     along = d[:, 0] * fx + d[:, 1] * fy          # depth axis
@@ -226,9 +244,9 @@ class BatchEnv:
             s.feet[i, 0] = float(np.any((a == left) | (b == left)))
             s.feet[i, 1] = float(np.any((a == right) | (b == right)))
             s.body_on_floor[i] = bool(np.any(((a == floor) & body[b]) | ((b == floor) & body[a])))
-            s.on_seat[i] = bool(w.seat_geoms.size) and pelvis_on_seat(d, pelvis, seat, w.seat_center,
-                                                                      w.seat_forward, w.seat_size)
         else:
             s.feet[i] = 0.0
             s.body_on_floor[i] = False
-            s.on_seat[i] = False
+        near = bool(w.seat_geoms.size) and np.sum((d.qpos[:3] - w.seat_center) ** 2) < 0.16  # root within 0.4 m
+        s.on_seat[i] = near and pelvis_on_seat(w.model, d, pelvis, seat, w.seat_center, w.seat_forward,
+                                               w.seat_size)

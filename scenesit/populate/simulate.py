@@ -207,7 +207,7 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, people: Sequence[Person
         t = float(data.time) - t0
         geoms, points = contacts.read(data)
         for p, det, out in zip(people, detectors, outcomes):
-            _observe(p, det, out, data, geoms, points, t, params)
+            _observe(p, det, out, model, data, geoms, points, t, params)
         if (step + 1) % check_every == 0:
             rule.check(model, data, t, outcomes, space)
         record(data)
@@ -226,11 +226,21 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, people: Sequence[Person
                      wall_s=time.perf_counter() - start_wall)
 
 
-def _observe(p: Person, det: SitDetector, out: PersonOutcome, data: mujoco.MjData, geoms: np.ndarray,
-             points: np.ndarray, t: float, params: SimParams) -> None:
-    """Update one person's outcome after a control step (t seconds) from its pelvis and the contacts."""
+def _observe(p: Person, det: SitDetector, out: PersonOutcome, model: mujoco.MjModel, data: mujoco.MjData,
+             geoms: np.ndarray, points: np.ndarray, t: float, params: SimParams) -> None:
+    """Update one person's outcome after a control step (t seconds) from its pelvis and the contacts.
+
+    A pelvis within ``conventions.SEAT_TOUCH`` of the seat with no listed contact (a resting body drops
+    out of the contact list for single solver steps) touches it too, as in ``control.batch``.
+    """
+    from scenesit.control.batch import geom_mask, pelvis_seat_points
+    from scenesit.populate.success import in_footprint
+
     pelvis = data.xpos[p.idx.pelvis_body]
     touching = on_seat(geoms, points, p.idx.pelvis_geoms, p.seat_geoms, p.seat, params.success)
+    if not touching and np.linalg.norm(pelvis - p.seat.center) < 0.4:
+        near = pelvis_seat_points(model, data, geom_mask(model, p.idx.pelvis_geoms), geom_mask(model, p.seat_geoms))
+        touching = bool(len(near)) and bool(in_footprint(near, p.seat, params.success).any())
     if det.update(t, touching) and not out.success:
         out.success, out.time_to_sit = True, det.time_to_sit
     out.min_dist = min(out.min_dist, float(np.linalg.norm(pelvis - p.seat.center)))

@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 import trimesh
 
-from scenesit.conventions import CONTACT_DYNAMIC, CONTACT_NONE, CONTACT_WORLD, SEAT_TOUCH, SIM_DT, yaw_quat
+from scenesit.conventions import CONTACT_DYNAMIC, CONTACT_NONE, CONTACT_WORLD, SIM_DT, yaw_quat
 from scenesit.errors import InputError
 from scenesit.sim.walls import Wall
 
@@ -186,8 +186,6 @@ def _add_body(spec, body: SceneBody, free: bool, assets: dict[str, bytes]) -> No
         geom = mb.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=name,
                            rgba=[0.62, 0.45, 0.3, 1.0] if body.seating else [0.5, 0.5, 0.55, 1.0])
         geom.contype, geom.conaffinity = contact
-        if body.seating:  # touching within SEAT_TOUCH is reported, not acted on (margin = gap)
-            geom.margin = geom.gap = SEAT_TOUCH
         if free:
             geom.density = density
 

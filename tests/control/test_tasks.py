@@ -137,8 +137,8 @@ def test_pelvis_on_seat_footprint() -> None:
         env.step(env.ctrl.copy())
     pelvis, seat_mask = geom_mask(world.model, world.idx.pelvis_geoms), geom_mask(world.model, world.seat_geoms)
     args = (pelvis, seat_mask, world.seat_center, world.seat_forward, world.seat_size)
-    assert env.sim.on_seat[0] and pelvis_on_seat(env.datas[0], *args)
-    assert not pelvis_on_seat(env.datas[0], pelvis, seat_mask, world.seat_center + [0.5, 0, 0],
+    assert env.sim.on_seat[0] and pelvis_on_seat(world.model, env.datas[0], *args)
+    assert not pelvis_on_seat(world.model, env.datas[0], pelvis, seat_mask, world.seat_center + [0.5, 0, 0],
                               world.seat_forward, world.seat_size)
     env.close()
 
