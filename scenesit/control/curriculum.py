@@ -55,7 +55,7 @@ STAGES: tuple[Stage, ...] = (
     Stage("sit-stage1", "sit", 8_000_000, "sit-stage1", args=_FINE),   # 0-4M ran at 3e-4, then 1e-4
     Stage("walk-stage1", "walk", 5_000_000, "walk-stage1", overrides={"extra": {"stage": 1}}),
     Stage("left-turn-stage1", "left-turn", 3_000_000, "left-turn-stage1"),
-    Stage("right-turn-stage1", "right-turn", 3_000_000, "right-turn-stage1"),
+    Stage("right-turn-stage1", "right-turn", 5_000_000, "right-turn-stage1", args=_FINE),  # 0-3M at 3e-4
     Stage("walk-stage2", "walk", 8_000_000, "walk", init_from="walk-stage1",
           overrides={"extra": {"stage": 2}, "stand_prob": 0.3}, args=_FINE),
     Stage("left-turn-stage2", "left-turn", 2_000_000, "left-turn", init_from="left-turn-stage1",
