@@ -56,7 +56,7 @@ STAGES: tuple[Stage, ...] = (
     Stage("walk-stage1", "walk", 5_000_000, "walk-stage1", overrides={"extra": {"stage": 1}}),
     Stage("left-turn-stage1", "left-turn", 3_000_000, "left-turn-stage1"),
     Stage("right-turn-stage1", "right-turn", 5_000_000, "right-turn-stage1", args=_FINE),  # 0-3M at 3e-4
-    Stage("walk-stage2", "walk", 8_000_000, "walk", init_from="walk-stage1",
+    Stage("walk-stage2", "walk", 16_000_000, "walk", init_from="walk-stage1",
           overrides={"extra": {"stage": 2}, "stand_prob": 0.3}, args=_FINE),
     Stage("left-turn-stage2", "left-turn", 2_000_000, "left-turn", init_from="left-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE),
