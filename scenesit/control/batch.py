@@ -169,6 +169,7 @@ class BatchEnv:
         self.datas = [mujoco.MjData(worlds[k].model) for k in self.world_of]
         self.ctrl = np.zeros((n, len(worlds[0].idx.actuators)))
         self.sim = SimBatch.empty(n)
+        self._lo, self._hi = worlds[0].model.actuator_ctrlrange[worlds[0].idx.actuators].T.copy()
         self.threads = max(1, int(threads))
         self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
         bounds = np.linspace(0, n, self.threads + 1).astype(int)
@@ -212,14 +213,6 @@ class BatchEnv:
         else:
             list(self._pool.map(lambda c: self._step_chunk(*c), self._chunks))
         return self.sim
-
-    @property
-    def _lo(self) -> np.ndarray:
-        return self.worlds[0].model.actuator_ctrlrange[self.worlds[0].idx.actuators, 0]
-
-    @property
-    def _hi(self) -> np.ndarray:
-        return self.worlds[0].model.actuator_ctrlrange[self.worlds[0].idx.actuators, 1]
 
     def _step_chunk(self, lo: int, hi: int) -> None:
         for i in range(lo, hi):

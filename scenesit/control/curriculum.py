@@ -13,6 +13,7 @@ stage finishes, its policy is shipped to ``scenesit/policies/<policy>.pt`` with 
 from __future__ import annotations
 
 import json
+import os
 import platform
 import subprocess
 import time
@@ -115,7 +116,7 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR) -> Path:
         s = next((p for p in STAGES if p.run == s.init_from), None)
     meta = {"name": stage.policy, "subtask": stage.task, "clip": stage.task, "stages": chain[::-1],
             "samples": samples, "wall_s": round(wall, 1), "cpu_hours": round(wall / 3600, 3),
-            "machine": f"{platform.machine()} {platform.processor() or ''} {_cores()} cores".strip(),
+            "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count() or 1} cores".strip(),
             "commit": _commit(), "trained": time.strftime("%Y-%m-%d"),
             "final_training_log": last, "figures": {}}
     dest = directory / f"{stage.policy}.pt"
@@ -126,11 +127,6 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR) -> Path:
     with atomic_path(old) as tmp:
         tmp.write_text(json.dumps(meta, indent=1) + "\n")
     return dest
-
-
-def _cores() -> int:
-    import os
-    return os.cpu_count() or 1
 
 
 def run_curriculum(root: str | Path = "training", *, only: tuple[str, ...] = (), threads: int = 1,

@@ -27,6 +27,7 @@ import numpy as np
 from scenesit.control.features import chair_feature, proprioception, walk_goal_feature
 from scenesit.control.policy import Policy, load_policy
 from scenesit.control.reference import Reference, angle_diff
+from scenesit.motion.rotations import heading
 from scenesit.schema import Seat
 from scenesit.sim.humanoid import HumanoidIndex, standing_angles
 
@@ -38,11 +39,6 @@ FACING_TOL = math.radians(45.0)
 """Turn while the heading is further than this from the seat's forward direction, radians."""
 SEAT_FRONT_MARGIN = 0.05
 """The walk ends this much further out than the sit start (``tasks.sit.start_distance``), metres."""
-
-
-def _yaw(data: mujoco.MjData, idx: HumanoidIndex) -> float:
-    w, x, y, z = data.qpos[idx.root_qpos + 3:idx.root_qpos + 7]
-    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
 class SubtaskDriver:
@@ -152,7 +148,7 @@ class ScriptedHierarchy:
 
     def _turn_or_sit(self, data: mujoco.MjData, idx: HumanoidIndex) -> str:
         seat_yaw = math.atan2(self.seat.forward[1], self.seat.forward[0])
-        diff = float(angle_diff(seat_yaw, _yaw(data, idx)))
+        diff = float(angle_diff(seat_yaw, heading(data.qpos[idx.root_qpos + 3:idx.root_qpos + 7])))
         if abs(diff) <= FACING_TOL:
             return "sit"
         return "left-turn" if diff > 0 else "right-turn"

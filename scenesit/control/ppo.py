@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import time
 from collections import deque
 from dataclasses import asdict, dataclass, field
@@ -293,7 +292,3 @@ class _Progress:
         if self._bar is not None:
             self._bar.stop()
 
-
-def default_threads() -> int:
-    """Stepping threads to use by default: the machine's cores, at most 2."""
-    return max(1, min(2, os.cpu_count() or 1))
