@@ -294,6 +294,8 @@ def _add_evaluate_subtask(sub) -> None:
     p.add_argument("--chairs", choices=("train", "heldout"), default="train", help="sit: procedural chair styles")
     p.add_argument("--mode", choices=("target", "endurance"), default="target",
                    help="walk: reach a target 3-5 m away, or walk 30 s without a fall")
+    p.add_argument("--standing", action="store_true",
+                   help="start from the standing pose at rest (as populate-room spawns people)")
     p.add_argument("--policy", help="a policy.pt to evaluate instead of the shipped one")
     p.add_argument("--trials", type=int, default=200)
     p.add_argument("--seed", type=int, default=1000)
@@ -312,12 +314,47 @@ def _cmd_evaluate_subtask(args: argparse.Namespace) -> int:
     net = load_net(args.policy) if args.policy else None
     report = evaluate_subtask(args.subtask, trials=args.trials, seed=args.seed, from_subtask=args.from_subtask,
                               net=net, chairs=args.chairs, chair_mesh=args.chair, mode=args.mode,
-                              threads=args.threads, progress=sys.stderr.isatty() and not args.json)
+                              standing=args.standing, threads=args.threads, progress=sys.stderr.isatty() and not args.json)
     if args.json:
         print(json.dumps(report.to_json()))
     else:
         print(f"{args.subtask}: success {100 * report.success_rate:.1f} % of {report.trials} trials "
               f"({report.falls} falls, mean rp {report.mean_rp:.3f}, {report.wall_s:.0f} s)")
+    return 0
+
+
+def _add_evaluate(sub) -> None:
+    p = sub.add_parser("evaluate", help="sit down from a spawn about 2 m from a chair (the paper's Tables 1 and 3)")
+    p.add_argument("--setting", choices=("easy", "hard", "zone1", "zone2", "zone3"), default="easy",
+                   help="spawn zones: easy = zone 1 (front), hard = zones 2 and 3 (sides and back)")
+    p.add_argument("--controller", choices=("scripted", "scripted-left", "scripted-right", "meta"),
+                   default="scripted", help="meta: the learned meta controller; scripted*: rule-timed baselines")
+    p.add_argument("--chairs", choices=("train", "heldout"), default="train", help="procedural chair styles")
+    p.add_argument("--chair", help="a chair mesh (.obj/.ply/.glb, metres) instead of procedural chairs")
+    p.add_argument("--trials", type=int, default=100)
+    p.add_argument("--seed", type=int, default=2000)
+    p.add_argument("--workers", type=int, default=1, help="processes running trials in parallel")
+    p.add_argument("--threads", type=int, default=1, help="stepping threads per process")
+    p.add_argument("--plot", help="write the subtask transition matrix (paper Fig. 6) to this PNG")
+    p.add_argument("--json", action="store_true", help="print the JSON report")
+    p.set_defaults(func=_cmd_evaluate)
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    import json
+
+    from scenesit.control.evaluate import evaluate, plot_transitions
+    report = evaluate(args.setting, args.controller, trials=args.trials, seed=args.seed, chairs=args.chairs,
+                      chair_mesh=args.chair, workers=args.workers, threads=args.threads,
+                      progress=sys.stderr.isatty() and not args.json)
+    if args.plot:
+        plot_transitions(report, args.plot)
+    if args.json:
+        print(json.dumps(report.to_json()))
+    else:
+        print(f"{args.controller}, {args.setting}: seated {100 * report.success_rate:.1f} % of {report.trials} trials "
+              f"(within 20 cm {100 * report.success_within_20cm:.1f} %, min dist {report.min_dist_mean:.3f} "
+              f"+- {report.min_dist_std:.3f} m, {report.falls} falls, {report.wall_s:.0f} s)")
     return 0
 
 
@@ -396,7 +433,7 @@ def _cmd_sit(args: argparse.Namespace) -> int:
 
 
 _VERBS = (_add_make_room, _add_reconstruct, _add_detect_seats, _add_build_scene,
-          _add_play_clip, _add_render, _add_train, _add_evaluate_subtask, _add_populate_room, _add_sit)
+          _add_play_clip, _add_render, _add_train, _add_evaluate_subtask, _add_evaluate, _add_populate_room, _add_sit)
 
 
 class _Parser(argparse.ArgumentParser):

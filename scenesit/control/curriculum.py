@@ -46,6 +46,9 @@ class Stage:
     """``TaskConfig`` fields to replace."""
     args: dict = field(default_factory=dict)
     """``ppo.Args`` fields to replace (e.g. a lower learning rate for fine-tuning)."""
+    select: tuple[dict, ...] = ()
+    """``evaluate_subtask`` settings that score each checkpoint (mean success over them, ``SELECT_TRIALS``
+    seeded trials each); the best-scoring weights ship. Empty: the last weights ship."""
 
 
 _FINE = {"lr": 1e-4}
@@ -57,8 +60,10 @@ STAGES: tuple[Stage, ...] = (
     Stage("walk-stage1", "walk", 5_000_000, "walk-stage1", overrides={"extra": {"stage": 1}}),
     Stage("left-turn-stage1", "left-turn", 3_000_000, "left-turn-stage1"),
     Stage("right-turn-stage1", "right-turn", 5_000_000, "right-turn-stage1", args=_FINE),  # 0-3M at 3e-4
-    Stage("walk-stage2", "walk", 16_000_000, "walk", init_from="walk-stage1",
-          overrides={"extra": {"stage": 2}, "stand_prob": 0.3}, args=_FINE),
+    # 0-16M samples with stand_prob 0.3 and no selection: from a standstill 40 % of walks fell
+    Stage("walk-stage2", "walk", 40_000_000, "walk", init_from="walk-stage1",
+          overrides={"extra": {"stage": 2}, "stand_prob": 0.5}, args=_FINE,
+          select=({"mode": "target"}, {"mode": "target", "standing": True})),
     Stage("left-turn-stage2", "left-turn", 2_000_000, "left-turn", init_from="left-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE),
     Stage("right-turn-stage2", "right-turn", 2_000_000, "right-turn", init_from="right-turn-stage1",
@@ -69,6 +74,21 @@ STAGES: tuple[Stage, ...] = (
 """Every stage, in training order."""
 
 _BANK_STATES = 2048
+SELECT_TRIALS = 64
+SELECT_SEED = 77
+"""Checkpoint selection trials: seeded apart from the benchmark's (1000) and the tests'."""
+
+
+def _evaluator(stage: Stage, threads: int):
+    """The checkpoint score of a stage (None when it ships its last weights)."""
+    if not stage.select:
+        return None
+    from scenesit.control.evaluate_subtask import evaluate_subtask
+
+    def score(net) -> float:
+        return float(np.mean([evaluate_subtask(stage.task, trials=SELECT_TRIALS, seed=SELECT_SEED, net=net,
+                                               threads=threads, **spec).success_rate for spec in stage.select]))
+    return score
 
 
 def _samples_done(run_dir: Path) -> int:
@@ -119,8 +139,13 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR) -> Path:
             "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count() or 1} cores".strip(),
             "commit": _commit(), "trained": time.strftime("%Y-%m-%d"),
             "final_training_log": last, "figures": {}}
+    weights = run_dir / "best.pt" if (run_dir / "best.pt").is_file() else run_dir / "policy.pt"
+    payload = torch.load(weights, map_location="cpu", weights_only=False)
+    if "score" in payload:
+        meta["selected"] = {"samples": int(payload["samples"]), "score": payload["score"],
+                            "by": [dict(s) for s in stage.select], "trials": SELECT_TRIALS, "seed": SELECT_SEED}
     dest = directory / f"{stage.policy}.pt"
-    save_net(load_net(run_dir / "policy.pt"), dest, name=stage.policy)
+    save_net(load_net(weights), dest, name=stage.policy)
     old = dest.with_suffix(".json")
     if old.is_file():  # keep evaluation figures recorded earlier for the same weights' lineage
         meta["figures"] = json.loads(old.read_text()).get("figures", {})
@@ -147,5 +172,5 @@ def run_curriculum(root: str | Path = "training", *, only: tuple[str, ...] = (),
                     task_overrides=overrides, threads=threads, n_envs=n_envs, **stage.args)
         if (run_dir / "checkpoint.pt").is_file():
             args.init_from = None  # resuming: the checkpoint has the weights
-        train(args, progress=progress)
+        train(args, progress=progress, evaluate=_evaluator(stage, threads))
         ship(root, stage)

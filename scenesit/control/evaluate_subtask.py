@@ -8,6 +8,10 @@ Success definitions (issue 6, DESIGN.md):
 - walk (``mode="target"``): the root comes within 0.3 m of a target drawn 3-5 m away in any direction,
   without a fall, within 15 s; walk (``mode="endurance"``): 30 s of walking without a fall.
 
+Starts: the clip's first frame (the paper's stage-1 start), end states of a preceding subtask
+(``from_subtask``), or the standing pose at rest (``standing``: how a person spawned by
+``populate-room`` or stopped by the hierarchy begins).
+
 Trials run in waves of up to 64 worlds stepped on ``threads`` threads; each world's first episode of a
 wave is one trial, so short (failed) episodes do not crowd out long ones. Trials are seeded.
 """
@@ -49,16 +53,17 @@ class SubtaskReport:
     from_subtask: str | None = None
     chairs: str = "train"
     mode: str = ""
+    standing: bool = False
 
     def to_json(self) -> dict:
         """A JSON-ready dict."""
         return asdict(self)
 
 
-def _config(subtask: str, mode: str, bank: str | None):
+def _config(subtask: str, mode: str, bank: str | None, standing: bool = False):
     cls = TASKS[subtask]
     extra = dict(cls.default_config().extra)
-    overrides: dict = {"rsi": 0.0}
+    overrides: dict = {"rsi": 0.0, "stand_prob": 1.0 if standing else 0.0}
     if subtask == "walk":
         extra["stage"] = 2 if mode == "target" else 1
         overrides["max_steps"] = 15 * CONTROL_HZ if mode == "target" else 30 * CONTROL_HZ
@@ -69,7 +74,8 @@ def _config(subtask: str, mode: str, bank: str | None):
 
 def evaluate_subtask(subtask: str, *, trials: int = 200, seed: int = 1000, from_subtask: str | None = None,
                      net: ActorCritic | None = None, chairs: str = "train", chair_mesh: str | None = None,
-                     mode: str = "target", threads: int = 2, progress: bool = False) -> SubtaskReport:
+                     mode: str = "target", standing: bool = False, threads: int = 2,
+                     progress: bool = False) -> SubtaskReport:
     """Evaluate a subtask policy (the shipped one by default).
 
     Args:
@@ -81,17 +87,20 @@ def evaluate_subtask(subtask: str, *, trials: int = 200, seed: int = 1000, from_
         chairs: sit only: "train" (the training styles, other dimensions) or "heldout" styles.
         chair_mesh: sit only: a user's chair mesh instead of procedural chairs.
         mode: walk only: "target" or "endurance".
+        standing: start from the standing pose at rest instead of the clip's first frame.
         threads: stepping threads.
         progress: show a progress bar.
 
     Raises:
-        InputError: unknown subtask, predecessor or chair option.
+        InputError: unknown subtask, predecessor or chair option, or ``standing`` with ``from_subtask``.
     """
     if subtask not in TASKS:
         raise InputError(f"unknown subtask {subtask!r}: expected one of {', '.join(TASKS)}")
     if from_subtask is not None and from_subtask not in PREDECESSORS.get(subtask, ()):
         raise InputError(f"{subtask} does not follow {from_subtask!r}: it may follow "
                          f"{', '.join(PREDECESSORS.get(subtask, ())) or 'nothing'}")
+    if standing and from_subtask is not None:
+        raise InputError("a trial starts either standing or from a preceding subtask, not both")
     if chairs not in ("train", "heldout"):
         raise InputError(f"`chairs` should be train or heldout: got {chairs!r}")
     t0 = time.perf_counter()
@@ -107,14 +116,15 @@ def evaluate_subtask(subtask: str, *, trials: int = 200, seed: int = 1000, from_
         else:
             styles = TRAIN_STYLES if chairs == "train" else HELDOUT_STYLES
             worlds = procedural_chair_worlds(12, seed=seed, styles=styles)
-    config = _config(subtask, mode, bank)
+    config = _config(subtask, mode, bank, standing)
     results = _run_trials(subtask, net, config, worlds, trials, seed, threads, progress)
     success, fell, length, rp, min_dist = results
     return SubtaskReport(subtask=subtask, trials=trials, seed=seed, success_rate=float(np.mean(success)),
                          falls=int(np.sum(fell)), mean_episode_length=float(np.mean(length)), mean_rp=float(rp),
                          min_dist_mean=float(np.mean(min_dist)), min_dist_std=float(np.std(min_dist)),
                          wall_s=round(time.perf_counter() - t0, 2), from_subtask=from_subtask,
-                         chairs="mesh" if chair_mesh else chairs, mode=mode if subtask == "walk" else "")
+                         chairs="mesh" if chair_mesh else chairs, mode=mode if subtask == "walk" else "",
+                         standing=standing)
 
 
 def _bank_file(from_subtask: str, trials: int, seed: int, threads: int) -> str:

@@ -172,6 +172,7 @@ class MetaEnv:
             info["episode_length"] = self.decisions[done].copy()
             info["episode_success"] = success[done]
             info["episode_min_dist"] = self.min_dist[done].copy()
+            info["episode_final_dist"] = d1[done].copy()
             info["episode_zone"] = self.zone[done].copy()
             info["episode_subtasks"] = [list(self.history[i]) for i in done]
             self.reset_worlds(done)

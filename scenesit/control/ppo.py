@@ -7,7 +7,10 @@ same normaliser). A truncated episode (time limit) bootstraps from the value of 
 
 A run folder holds ``config.json``, ``checkpoint.pt`` (every ``checkpoint_minutes`` and at the end;
 ``--resume`` continues from it), ``policy.pt`` (the latest weights), ``log.csv`` (one row per
-iteration) and ``curve.png`` (return and success over samples).
+iteration) and ``curve.png`` (return and success over samples). With an ``evaluate`` function, each
+checkpoint is also scored on seeded trials (``evals.csv``) and the best-scoring weights kept as
+``best.pt``: PPO with a fixed small standard deviation drifts, and a later checkpoint is not always
+a better one (a continued sit run fell from 79 % to 74 % success between 4M and 8M samples).
 """
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ import csv
 import json
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -121,11 +125,12 @@ def _save_checkpoint(path: Path, net, opt, state: dict) -> None:
         torch.save({"net": net.state_dict(), "opt": opt.state_dict(), **state}, tmp)
 
 
-def train(args: Args, *, progress: bool = True) -> Path:
+def train(args: Args, *, progress: bool = True, evaluate: Callable[[ActorCritic], float] | None = None) -> Path:
     """Train ``args.task`` with PPO until ``args.samples``; returns the run folder.
 
     Every ``checkpoint_minutes`` the checkpoint, policy, log and curve are rewritten, so a run can be
-    stopped at any moment and resumed.
+    stopped at any moment and resumed. ``evaluate(net)`` (higher is better), when given, scores each
+    checkpoint; the best weights so far are ``best.pt``.
     """
     torch.set_num_threads(args.torch_threads)
     torch.manual_seed(args.seed)
@@ -136,7 +141,7 @@ def train(args: Args, *, progress: bool = True) -> Path:
     if args.init_from:
         net.load_state_dict(load_net(args.init_from).state_dict())
     opt = torch.optim.Adam(net.parameters(), lr=args.lr, eps=1e-5)
-    samples, iteration, wall_before = 0, 0, 0.0
+    samples, iteration, wall_before, best_score = 0, 0, 0.0, -np.inf
     if args.resume and ckpt_path.is_file():
         ck = torch.load(ckpt_path, map_location="cpu", weights_only=False)
         net.load_state_dict(ck["net"])
@@ -144,8 +149,11 @@ def train(args: Args, *, progress: bool = True) -> Path:
         for group in opt.param_groups:  # the saved state carries its own rate: this run's wins
             group["lr"] = args.lr
         samples, iteration, wall_before = ck["samples"], ck["iteration"], ck["wall_s"]
+        best_score = ck.get("best_score", -np.inf)
         env.rng = np.random.default_rng([args.seed, iteration])
     (out / "config.json").write_text(json.dumps(asdict(args), indent=1, default=str) + "\n")
+    if evaluate is not None and not (out / "best.pt").is_file():  # the starting weights are a candidate too
+        best_score = _score_checkpoint(out, net, args, samples, wall_before, evaluate, best_score)
 
     n, T, d, a_size = args.n_envs, args.n_steps, env.obs_size, env.act_size
     obs_buf = torch.zeros(T, n, d)
@@ -249,8 +257,11 @@ def train(args: Args, *, progress: bool = True) -> Path:
             log_file.flush()
             bar.update(samples, row)
             if now - last_ckpt > 60 * args.checkpoint_minutes or samples >= args.samples:
-                last_ckpt = now
-                _finish_checkpoint(out, net, opt, args, samples, iteration, row["wall_s"], log_path)
+                if evaluate is not None:
+                    best_score = _score_checkpoint(out, net, args, samples, row["wall_s"], evaluate, best_score)
+                _finish_checkpoint(out, net, opt, args, samples, iteration, row["wall_s"], log_path,
+                                   best_score)
+                last_ckpt = time.perf_counter()
     finally:
         bar.close()
         log_file.close()
@@ -258,9 +269,26 @@ def train(args: Args, *, progress: bool = True) -> Path:
     return out
 
 
+def _score_checkpoint(out: Path, net, args: Args, samples: int, wall_s: float,
+                      evaluate: Callable[[ActorCritic], float], best_score: float) -> float:
+    """Score the weights now, log it to ``evals.csv``, keep them as ``best.pt`` if best; the new best."""
+    score = float(evaluate(net))
+    path = out / "evals.csv"
+    new = not path.is_file()
+    with open(path, "a") as f:
+        if new:
+            f.write("samples,wall_s,score\n")
+        f.write(f"{samples},{wall_s},{score:.4f}\n")
+    if score > best_score:
+        save_net(net, out / "best.pt", name=args.task, extra={"samples": samples, "wall_s": wall_s, "score": score})
+        return score
+    return best_score
+
+
 def _finish_checkpoint(out: Path, net, opt, args: Args, samples: int, iteration: int, wall_s: float,
-                       log_path: Path) -> None:
-    _save_checkpoint(out / "checkpoint.pt", net, opt, {"samples": samples, "iteration": iteration, "wall_s": wall_s})
+                       log_path: Path, best_score: float = -np.inf) -> None:
+    _save_checkpoint(out / "checkpoint.pt", net, opt, {"samples": samples, "iteration": iteration, "wall_s": wall_s,
+                                                       "best_score": best_score})
     save_net(net, out / "policy.pt", name=args.task, extra={"samples": samples, "wall_s": wall_s})
     _write_curve(log_path, out / "curve.png", f"{args.task}: PPO ({out.name})")
 

@@ -91,3 +91,27 @@ def test_gymnasium_sit_checker() -> None:
     assert env.observation_space.shape == (57,)
     check_env(env.unwrapped, skip_render_check=True)
     env.close()
+
+
+def test_checkpoint_selection_keeps_the_best_scoring_weights(tmp_path) -> None:
+    """With an evaluate function, the start and every checkpoint are scored; best.pt holds the best."""
+    out = tmp_path / "walk"
+    scores = iter([0.2, 0.7, 0.4, 0.1])
+    seen: list[torch.Tensor] = []
+
+    def evaluate(net: ActorCritic) -> float:
+        seen.append(torch.cat([p.detach().flatten() for p in net.actor.parameters()]).clone())
+        return next(scores)
+
+    args = Args(task="walk", out=str(out), samples=16 * 8 * 3, n_envs=16, n_steps=8, hidden=(32, 32),
+                checkpoint_minutes=0.0)
+    train(args, progress=False, evaluate=evaluate)
+    rows = list(csv.DictReader(open(out / "evals.csv")))
+    assert [float(r["score"]) for r in rows] == [0.2, 0.7, 0.4, 0.1]
+    assert [int(r["samples"]) for r in rows] == [0, 128, 256, 384]
+    best = torch.load(out / "best.pt", weights_only=False)
+    assert best["samples"] == 128 and best["score"] == 0.7
+    best_net = load_net(out / "best.pt")
+    np.testing.assert_array_equal(torch.cat([p.flatten() for p in best_net.actor.parameters()]).detach(), seen[1])
+    assert not torch.equal(seen[1], seen[-1])  # the last weights differ from the selected ones
+    assert torch.load(out / "checkpoint.pt", weights_only=False)["best_score"] == 0.7

@@ -1,0 +1,364 @@
+"""The paper's main evaluation (Tables 1 and 3): sit down on a chair from a DESIGN.md spawn.
+
+Each trial spawns a standing humanoid about 2 m from a chair (``meta.spawn_pose``, zone by
+``setting``: easy = zone 1, hard = zones 2 and 3, or one zone) and runs a meta controller for at most
+20 s over the shipped subtask policies (``meta.MetaEnv``: a decision every 0.5 s). Success: the
+pelvis on the seat (DESIGN.md contact) for 3.0 s without a break; ``success_within_20cm``: the
+pelvis within 0.20 m of the seat centre at the trial's end (the later systems' looser rule). Trials
+run in waves of up to 64 worlds, each world's first episode one trial, seeded; ``workers`` processes
+split the waves.
+
+Controllers (``CONTROLLERS``):
+
+- ``scripted``: the fixed order walk -> turn -> sit with rule-timed transitions (``ScriptedMeta``):
+  walk round the chair to a point beside its front, then across to the front, turn the way that faces
+  the seat's forward direction, sit. ``scripted-left`` / ``scripted-right`` use one turn direction only
+  (the paper's walk / left turn / sit baselines), approaching from the side that needs it.
+- ``meta``: the learned meta controller (``load_policy("meta")``), when shipped.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from scenesit.control.meta import DECISION_STEPS, SUBTASKS, MetaEnv
+from scenesit.control.reference import angle_diff, to_heading, yaw_pitch_roll
+from scenesit.control.tasks.sit import start_distance
+from scenesit.conventions import CONTROL_HZ
+from scenesit.errors import InputError
+
+SETTINGS = {"easy": (1,), "hard": (2, 3), "zone1": (1,), "zone2": (2,), "zone3": (3,)}
+"""Setting -> spawn zones (drawn uniformly per trial)."""
+CONTROLLERS = ("scripted", "scripted-left", "scripted-right", "meta")
+WITHIN = 0.20
+"""``success_within_20cm`` radius, metres."""
+_WAVE = 64
+
+
+class ScriptedMeta:
+    """Rule-timed walk -> turn -> sit over a ``MetaEnv`` (the fixed-order baseline).
+
+    Waypoints in the seat frame (u along the seat's forward direction, v across it, on the person's
+    side s = +-1): behind the chair's back, the back corner ``(u_back - 0.5, s (w + 0.6))``; then the
+    front corner ``(d, s (w + 0.6))``; then the front ``(d, 0)``, d the sit start distance for the seat's
+    depth and w the chair's half width. Walking the last leg across the front, a quarter turn (left for
+    s = +1, right for s = -1) faces the seat's forward direction. A leg ends within ``PASS`` metres; the
+    walk hands over to the turn ``HANDOVER`` metres before the front (the walk's momentum carries it on).
+    After the turn clip (or at once when already facing within ``FACING_TOL``) comes sit.
+
+    Args:
+        env: the environment it drives (reads its worlds' seats and the humanoids' states).
+        turns: the turn subtasks it may use; one only forces the side it approaches from.
+    """
+
+    PASS = 0.5
+    HANDOVER = 0.45
+    LOOKAHEAD = 2.0
+    FACING_TOL = math.radians(40.0)
+
+    def __init__(self, env: MetaEnv, turns: tuple[str, ...] = ("left-turn", "right-turn")) -> None:
+        self.env, self.turns = env, turns
+        n = env.n
+        fwd = np.column_stack([np.cos(env.seat_yaw), np.sin(env.seat_yaw)])
+        self.fwd, self.lat = fwd, np.column_stack([-fwd[:, 1], fwd[:, 0]])
+        self.depth = np.array([start_distance(env.batch.world(i).seat_size[1]) for i in range(n)])
+        self.half_width, self.back = _footprint(env)
+        self.legs: list[list[np.ndarray]] = [[] for _ in range(n)]
+        self.phase = np.zeros(n, dtype=np.int64)   # 0 walk, 1 turn, 2 sit
+
+    def start(self, ids: np.ndarray) -> None:
+        """Plan the waypoints of freshly spawned worlds ``ids``."""
+        sim = self.env.batch.sim
+        for i in np.asarray(ids, dtype=int):
+            rel = sim.qpos[i, :2] - self.env.seat_center[i, :2]
+            u, v = rel @ self.fwd[i], rel @ self.lat[i]
+            if self.turns == ("left-turn",):
+                s = 1.0
+            elif self.turns == ("right-turn",):
+                s = -1.0
+            else:
+                s = 1.0 if v >= 0 else -1.0
+            corner = self.half_width[i] + 0.6
+            legs = []
+            if u < self.depth[i] and abs(v) < corner or s * v < 0:
+                legs.append((self.back[i] - 0.5, s * corner))
+            legs += [(self.depth[i], s * corner), (self.depth[i], 0.0)]
+            self.legs[i] = [self.env.seat_center[i, :2] + a * self.fwd[i] + b * self.lat[i] for a, b in legs]
+            self.phase[i] = 0
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """(n, 3) meta actions ``[subtask index, target x, target y]`` (target in the heading frame)."""
+        del obs  # The rules read the simulator's state.
+        env, sim = self.env, self.env.batch.sim
+        yaw = yaw_pitch_roll(sim.qpos[:, 3:7])[:, 0]
+        out = np.zeros((env.n, 3))
+        for i in range(env.n):
+            pos = sim.qpos[i, :2]
+            if self.phase[i] == 0:
+                while len(self.legs[i]) > 1 and np.linalg.norm(pos - self.legs[i][0]) < self.PASS:
+                    self.legs[i].pop(0)
+                if len(self.legs[i]) == 1 and np.linalg.norm(pos - self.legs[i][0]) < self.HANDOVER:
+                    self.phase[i] = 1
+            if self.phase[i] == 1:
+                running = SUBTASKS[env.choice[i]] if env.choice[i] >= 0 else ""
+                clip_done = running not in self.turns or env.clock[i] >= env.refs[running].n_steps - 1
+                if clip_done:
+                    diff = float(angle_diff(env.seat_yaw[i], yaw[i]))
+                    if abs(diff) <= self.FACING_TOL:
+                        self.phase[i] = 2
+                    else:
+                        want = "left-turn" if diff > 0 else "right-turn"
+                        out[i, 0] = SUBTASKS.index(want if want in self.turns else self.turns[0])
+                else:
+                    out[i, 0] = env.choice[i]
+            if self.phase[i] == 2:
+                out[i, 0] = SUBTASKS.index("sit")
+            if self.phase[i] == 0:
+                goal = np.zeros(3)
+                goal[:2] = pursuit_point(pos, self.legs[i], self.LOOKAHEAD) - pos
+                out[i, 1:] = to_heading(goal[None], yaw[i:i + 1])[0, :2]
+        return out
+
+
+def pursuit_point(pos: np.ndarray, legs: list[np.ndarray], lookahead: float) -> np.ndarray:
+    """(2,) the walk target: ``lookahead`` metres on along the path from ``pos`` through ``legs`` (the
+    last leg extended past its end), so the target's direction, all the walk policy sees, turns
+    smoothly, as the far targets of its training did, instead of swinging round at each waypoint."""
+    pts = [np.asarray(pos, dtype=np.float64), *legs]
+    left = lookahead
+    for a, b in zip(pts[:-1], pts[1:]):
+        seg = float(np.linalg.norm(b - a))
+        if seg >= left or b is pts[-1]:
+            direction = (b - a) / max(seg, 1e-9)
+            return a + left * direction
+        left -= seg
+    return pts[-1]
+
+
+def _footprint(env: MetaEnv) -> tuple[np.ndarray, np.ndarray]:
+    """Per world, the seating object's half width across the seat and its back's u (seat frame), metres,
+    from its geoms' bounding spheres (a safe over-estimate)."""
+    import mujoco
+    half, back = np.zeros(env.n), np.zeros(env.n)
+    for i in range(env.n):
+        world = env.batch.world(i)
+        data = mujoco.MjData(world.model)
+        mujoco.mj_kinematics(world.model, data)
+        g = world.seat_geoms
+        rel = data.geom_xpos[g, :2] - world.seat_center[:2]
+        f = world.seat_forward[:2]
+        u, v = rel @ f, rel @ np.array([-f[1], f[0]])
+        r = world.model.geom_rbound[g]
+        half[i] = min(float(np.max(np.abs(v) + r)), 1.5)
+        back[i] = float(np.min(u - r))
+    return half, back
+
+
+class LearnedMeta:
+    """The shipped meta policy (deterministic: the likeliest subtask, the mean target)."""
+
+    def __init__(self, env: MetaEnv) -> None:
+        from scenesit.control.policy import load_policy
+        self.env, self.net = env, load_policy("meta").net
+
+    def start(self, ids: np.ndarray) -> None:
+        """Nothing to plan: the policy reads the state."""
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """(n, 3) meta actions."""
+        return self.net.act(obs)
+
+
+@dataclass
+class EvaluationReport:
+    """One ``scenesit evaluate --json`` object."""
+
+    setting: str
+    controller: str
+    trials: int
+    seed: int
+    chairs: str
+    success_rate: float
+    success_within_20cm: float
+    min_dist_mean: float
+    min_dist_std: float
+    falls: int
+    mean_time_to_sit_s: float | None
+    wall_s: float
+    zones: dict = field(default_factory=dict)
+    """Zone -> {trials, success_rate, min_dist_mean}."""
+    transitions: list = field(default_factory=list)
+    """(5, 5) counts: rows from (start, walk, left turn, right turn, sit), columns to (walk, left
+    turn, right turn, sit, end), over consecutive distinct subtasks of every trial (paper Fig. 6)."""
+
+    def to_json(self) -> dict:
+        """A JSON-ready dict."""
+        return asdict(self)
+
+
+def _controller(name: str, env: MetaEnv):
+    if name == "meta":
+        return LearnedMeta(env)
+    turns = {"scripted": ("left-turn", "right-turn"), "scripted-left": ("left-turn",),
+             "scripted-right": ("right-turn",)}[name]
+    return ScriptedMeta(env, turns)
+
+
+def _worlds(chairs: str, chair_mesh: str | None, seed: int):
+    from scenesit.control.worlds import HELDOUT_STYLES, TRAIN_STYLES, chair_world_from_mesh, procedural_chair_worlds
+    if chair_mesh is not None:
+        return [chair_world_from_mesh(chair_mesh)]
+    return procedural_chair_worlds(12, seed=seed, styles=TRAIN_STYLES if chairs == "train" else HELDOUT_STYLES)
+
+
+def run_waves(setting: str, controller: str, waves: list[int], trials: int, seed: int, chairs: str,
+              chair_mesh: str | None, threads: int, on_wave=None) -> list[dict]:
+    """Run the given waves (64 trials each, the last one short) and return one dict per trial."""
+    worlds = _worlds(chairs, chair_mesh, seed)
+    out = []
+    for wave in waves:
+        n = min(_WAVE, trials - wave * _WAVE)
+        env = MetaEnv(n, zones=SETTINGS[setting], worlds=worlds, threads=threads, seed=seed * 1000 + wave)
+        try:
+            out += _wave(env, _controller(controller, env))
+        finally:
+            env.close()
+        if on_wave is not None:
+            on_wave(n)
+    return out
+
+
+def _wave(env: MetaEnv, ctrl) -> list[dict]:
+    obs = env.reset()
+    zone = env.zone.copy()
+    ctrl.start(np.arange(env.n))
+    alive = np.ones(env.n, dtype=bool)
+    trials: list[dict | None] = [None] * env.n
+    while alive.any():
+        obs, _, term, _, info = env.step(ctrl.act(obs))
+        done = info.get("done_ids", np.zeros(0, dtype=int))
+        for j, i in enumerate(done):
+            if alive[i]:
+                alive[i] = False
+                success = bool(info["episode_success"][j])
+                trials[i] = {"zone": int(zone[i]), "success": success, "fell": bool(term[i]) and not success,
+                             "min_dist": float(info["episode_min_dist"][j]),
+                             "final_dist": float(info["episode_final_dist"][j]),
+                             "decisions": int(info["episode_length"][j]),
+                             "subtasks": [int(k) for k in info["episode_subtasks"][j]]}
+        if len(done):
+            ctrl.start(done)  # respawned worlds (not counted) need a plan too
+    return trials
+
+
+def transition_counts(histories: list[list[int]]) -> np.ndarray:
+    """(5, 5) int counts of consecutive distinct subtasks (rows: start + subtasks; columns: subtasks + end)."""
+    m = np.zeros((len(SUBTASKS) + 1, len(SUBTASKS) + 1), dtype=np.int64)
+    for h in histories:
+        seq = [k for j, k in enumerate(h) if j == 0 or k != h[j - 1]]
+        prev = 0
+        for k in seq:
+            m[prev, k] += 1
+            prev = k + 1
+        m[prev, len(SUBTASKS)] += 1
+    return m
+
+
+def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int = 100, seed: int = 2000,
+             chairs: str = "train", chair_mesh: str | None = None, workers: int = 1, threads: int = 1,
+             progress: bool = False) -> EvaluationReport:
+    """Run the seeded trials of a setting with a controller and report (see the module docstring).
+
+    Raises:
+        InputError: unknown setting, controller or chair option, or a non-positive count.
+    """
+    if setting not in SETTINGS:
+        raise InputError(f"unknown setting {setting!r}: expected one of {', '.join(SETTINGS)}")
+    if controller not in CONTROLLERS:
+        raise InputError(f"unknown controller {controller!r}: expected one of {', '.join(CONTROLLERS)}")
+    if chairs not in ("train", "heldout"):
+        raise InputError(f"`chairs` should be train or heldout: got {chairs!r}")
+    if trials <= 0 or workers <= 0 or threads <= 0:
+        raise InputError("trials, workers and threads should be positive")
+    if controller == "meta":
+        from scenesit.control.policy import load_policy
+        load_policy("meta")  # fail early and clearly when it is not shipped
+    t0 = time.perf_counter()
+    waves = list(range(-(-trials // _WAVE)))
+    args = (setting, controller, trials, seed, chairs, chair_mesh, threads)
+    results = _run(waves, args, workers, progress, trials)
+    success = np.array([r["success"] for r in results])
+    min_dist = np.array([r["min_dist"] for r in results])
+    zone = np.array([r["zone"] for r in results])
+    sit_t = [r["decisions"] * DECISION_STEPS / CONTROL_HZ for r in results if r["success"]]
+    zones = {int(z): {"trials": int(np.sum(zone == z)), "success_rate": float(np.mean(success[zone == z])),
+                      "min_dist_mean": float(np.mean(min_dist[zone == z]))} for z in sorted(set(zone.tolist()))}
+    return EvaluationReport(
+        setting=setting, controller=controller, trials=trials, seed=seed, chairs="mesh" if chair_mesh else chairs,
+        success_rate=float(np.mean(success)),
+        success_within_20cm=float(np.mean([r["final_dist"] <= WITHIN for r in results])),
+        min_dist_mean=float(np.mean(min_dist)), min_dist_std=float(np.std(min_dist)),
+        falls=int(sum(r["fell"] for r in results)), mean_time_to_sit_s=float(np.mean(sit_t)) if sit_t else None,
+        wall_s=round(time.perf_counter() - t0, 2), zones=zones,
+        transitions=transition_counts([r["subtasks"] for r in results]).tolist())
+
+
+def _run(waves: list[int], args: tuple, workers: int, progress: bool, trials: int) -> list[dict]:
+    bar = None
+    if progress:
+        from rich.progress import Progress
+        bar = Progress(transient=True)
+        bar.start()
+        job = bar.add_task("evaluate", total=trials)
+    tick = (lambda n: bar.update(job, advance=n)) if bar is not None else None
+    try:
+        if workers == 1 or len(waves) == 1:
+            return run_waves(*args[:2], waves, *args[2:], on_wave=tick)
+        from concurrent.futures import ProcessPoolExecutor
+        chunks = [waves[k::workers] for k in range(workers) if waves[k::workers]]
+        with ProcessPoolExecutor(len(chunks)) as pool:
+            futures = [pool.submit(run_waves, *args[:2], c, *args[2:]) for c in chunks]
+            by_wave: dict[int, list[dict]] = {}
+            for c, f in zip(chunks, futures):
+                res = f.result()
+                pos = 0
+                for w in c:
+                    n = min(_WAVE, trials - w * _WAVE)
+                    by_wave[w] = res[pos:pos + n]
+                    pos += n
+                    if tick:
+                        tick(n)
+            return [r for w in waves for r in by_wave[w]]
+    finally:
+        if bar is not None:
+            bar.stop()
+
+
+def plot_transitions(report: EvaluationReport, path: str) -> None:
+    """The subtask transition matrix as a PNG (row-normalised, counts in the cells)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from scenesit.atomic import atomic_path
+    m = np.array(report.transitions, dtype=np.float64)
+    frac = m / np.maximum(m.sum(axis=1, keepdims=True), 1)
+    fig, ax = plt.subplots(figsize=(4.8, 4.2), dpi=100)
+    ax.imshow(frac, cmap="Blues", vmin=0, vmax=1)
+    names = ["walk", "left turn", "right turn", "sit"]
+    ax.set_xticks(range(5), [*names, "end"], rotation=30)
+    ax.set_yticks(range(5), ["start", *names])
+    for r in range(5):
+        for c in range(5):
+            if m[r, c]:
+                ax.text(c, r, f"{int(m[r, c])}", ha="center", va="center", color="black" if frac[r, c] < 0.6 else "white")
+    ax.set_xlabel("to")
+    ax.set_ylabel("from")
+    ax.set_title(f"{report.controller}, {report.setting}: {100 * report.success_rate:.1f} % seated")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)

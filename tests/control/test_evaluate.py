@@ -1,0 +1,94 @@
+"""The main evaluation: transition counts by hand, the pursuit target, the scripted controller's plan,
+and a short seeded run of the whole protocol with its report."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from scenesit.control.evaluate import (ScriptedMeta, evaluate, plot_transitions, pursuit_point,
+                                       transition_counts)
+from scenesit.control.meta import SUBTASKS, MetaEnv
+from scenesit.control.policy import ActorCritic
+from scenesit.control.worlds import seat_world
+from scenesit.errors import InputError
+from scenesit.schema import Seat
+
+
+@pytest.fixture(scope="module")
+def box_world():
+    box = np.array([[x, y, z] for x in (-0.25, 0.25) for y in (-0.25, 0.25) for z in (0.0, 0.45)])
+    seat = Seat(id=0, object_id=0, kind="stool", center=np.array([0.0, 0.0, 0.45]),
+                forward=np.array([1.0, 0.0, 0.0]), size=np.array([0.5, 0.5]), height=0.45, has_backrest=False)
+    return seat_world([box], seat, kind="stool")
+
+
+def test_transition_counts_by_hand() -> None:
+    walk, left, right, sit = range(4)
+    m = transition_counts([[walk, walk, left, left, sit], [walk, right, walk], [sit]])
+    expected = np.zeros((5, 5), dtype=int)
+    expected[0, walk] = 2           # two trials start walking
+    expected[0, sit] = 1
+    expected[1 + walk, left] = 1
+    expected[1 + left, sit] = 1
+    expected[1 + sit, 4] = 2        # two trials end sitting
+    expected[1 + walk, right] = 1
+    expected[1 + right, walk] = 1
+    expected[1 + walk, 4] = 1
+    np.testing.assert_array_equal(m, expected)
+
+
+def test_pursuit_point_follows_the_path_and_extends_its_end() -> None:
+    legs = [np.array([1.0, 0.0]), np.array([1.0, 1.0])]
+    np.testing.assert_allclose(pursuit_point(np.zeros(2), legs, 0.5), [0.5, 0.0])
+    np.testing.assert_allclose(pursuit_point(np.zeros(2), legs, 1.5), [1.0, 0.5])
+    np.testing.assert_allclose(pursuit_point(np.array([1.0, 0.8]), legs[1:], 2.0), [1.0, 2.8])  # past the end
+
+
+def test_scripted_plan_goes_round_to_the_front_and_turns_to_face_forward(box_world) -> None:
+    nets = {s: ActorCritic({"walk": 52, "sit": 57}.get(s, 50), 21, (8,)) for s in SUBTASKS}
+    env = MetaEnv(1, policies=nets, worlds=[box_world], seed=0)
+    env.reset()
+    from scenesit.sim.humanoid import standing_qpos
+    env.batch.set_state(0, standing_qpos(-2.0, 0.3, 0.0), np.zeros(27))   # behind the stool, on its left
+    ctrl = ScriptedMeta(env)
+    ctrl.start(np.array([0]))
+    legs = np.array(ctrl.legs[0])
+    assert legs[0][0] < -0.25 and legs[0][1] > 0.25        # first round the back corner on its side
+    assert legs[-1][1] == pytest.approx(0.0) and legs[-1][0] > 0.25   # then the front
+    a = ctrl.act(None)
+    assert int(a[0, 0]) == SUBTASKS.index("walk")
+    env.batch.set_state(0, standing_qpos(legs[-1][0], legs[-1][1], -np.pi / 2), np.zeros(27))  # arrived, facing -Y
+    ctrl.legs[0] = [legs[-1]]
+    a = ctrl.act(None)
+    assert SUBTASKS[int(a[0, 0])] == "left-turn"           # a quarter turn left faces +X, the seat's forward
+    env.close()
+
+
+def test_evaluate_reports_the_protocol(tmp_path) -> None:
+    r = evaluate("hard", "scripted", trials=3, seed=9)
+    assert r.trials == 3 and r.seed == 9 and 0.0 <= r.success_rate <= 1.0
+    assert set(r.zones) <= {2, 3} and sum(z["trials"] for z in r.zones.values()) == 3
+    assert np.asarray(r.transitions).sum(axis=1)[0] == 3        # every trial starts once
+    assert r.min_dist_mean > 0.0 and np.isfinite(r.min_dist_std)
+    json.dumps(r.to_json())
+    again = evaluate("hard", "scripted", trials=3, seed=9)
+    assert again.min_dist_mean == r.min_dist_mean              # seeded: the same trials
+    plot_transitions(r, str(tmp_path / "t.png"))
+    assert (tmp_path / "t.png").stat().st_size > 2000
+
+
+def test_evaluate_refuses_bad_options() -> None:
+    for kwargs in ({"setting": "medium"}, {"controller": "magic"}, {"trials": 0}, {"chairs": "other"}):
+        with pytest.raises(InputError):
+            evaluate(**kwargs)
+
+
+def test_cli_evaluate_mistakes_are_one_line() -> None:
+    import subprocess
+    import sys
+    for args in (["--trials", "0"], ["--setting", "medium"]):
+        out = subprocess.run([sys.executable, "-m", "scenesit.cli", "evaluate", *args], capture_output=True,
+                             text=True, timeout=120)
+        assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1, out.stderr
