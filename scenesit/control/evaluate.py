@@ -10,23 +10,23 @@ split the waves.
 
 Controllers (``CONTROLLERS``):
 
-- ``scripted``: the fixed order walk -> turn -> sit with rule-timed transitions (``ScriptedMeta``):
-  walk round the chair to a point beside its front, then across to the front, turn the way that faces
-  the seat's forward direction, sit. ``scripted-left`` / ``scripted-right`` use one turn direction only
-  (the paper's walk / left turn / sit baselines), approaching from the side that needs it.
+- ``scripted``: the fixed order walk -> turn -> sit with rule-timed transitions (``ScriptedMeta``, the
+  rules of ``approach``): walk round the chair to a corner beside its front, across to the front, a
+  quarter turn to face the seat's forward direction, sit. ``scripted-left`` / ``scripted-right`` use one
+  turn direction only (the paper's walk / left turn / sit baselines), approaching from the side that
+  needs it.
 - ``meta``: the learned meta controller (``load_policy("meta")``), when shipped.
 """
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from scenesit.control.approach import TURNS, ScriptedRules, legs_round, side_of
 from scenesit.control.meta import DECISION_STEPS, SUBTASKS, MetaEnv
-from scenesit.control.reference import angle_diff, to_heading, yaw_pitch_roll
-from scenesit.control.tasks.sit import start_distance
+from scenesit.control.reference import to_heading, yaw_pitch_roll
 from scenesit.conventions import CONTROL_HZ
 from scenesit.errors import InputError
 
@@ -39,55 +39,32 @@ _WAVE = 64
 
 
 class ScriptedMeta:
-    """Rule-timed walk -> turn -> sit over a ``MetaEnv`` (the fixed-order baseline).
-
-    Waypoints in the seat frame (u along the seat's forward direction, v across it, on the person's
-    side s = +-1): behind the chair's back, the back corner ``(u_back - 0.5, s (w + 0.6))``; then the
-    front corner ``(d, s (w + 0.6))``; then the front ``(d, 0)``, d the sit start distance for the seat's
-    depth and w the chair's half width. Walking the last leg across the front, a quarter turn (left for
-    s = +1, right for s = -1) faces the seat's forward direction. A leg ends within ``PASS`` metres; the
-    walk hands over to the turn ``HANDOVER`` metres before the front (the walk's momentum carries it on).
-    After the turn clip (or at once when already facing within ``FACING_TOL``) comes sit.
+    """Rule-timed walk -> turn -> sit over a ``MetaEnv`` (the fixed-order baseline): one
+    ``approach.ScriptedRules`` per world, with the legs round its lone chair (``approach.legs_round``).
 
     Args:
         env: the environment it drives (reads its worlds' seats and the humanoids' states).
         turns: the turn subtasks it may use; one only forces the side it approaches from.
     """
 
-    PASS = 0.5
-    HANDOVER = 0.45
-    LOOKAHEAD = 2.0
-    FACING_TOL = math.radians(40.0)
-
-    def __init__(self, env: MetaEnv, turns: tuple[str, ...] = ("left-turn", "right-turn")) -> None:
+    def __init__(self, env: MetaEnv, turns: tuple[str, ...] = TURNS) -> None:
         self.env, self.turns = env, turns
-        n = env.n
-        fwd = np.column_stack([np.cos(env.seat_yaw), np.sin(env.seat_yaw)])
-        self.fwd, self.lat = fwd, np.column_stack([-fwd[:, 1], fwd[:, 0]])
-        self.depth = np.array([start_distance(env.batch.world(i).seat_size[1]) for i in range(n)])
+        self.fwd = np.column_stack([np.cos(env.seat_yaw), np.sin(env.seat_yaw)])
         self.half_width, self.back = _footprint(env)
-        self.legs: list[list[np.ndarray]] = [[] for _ in range(n)]
-        self.phase = np.zeros(n, dtype=np.int64)   # 0 walk, 1 turn, 2 sit
+        self.rules: list[ScriptedRules] = [ScriptedRules([], 0.0, turns) for _ in range(env.n)]
 
     def start(self, ids: np.ndarray) -> None:
-        """Plan the waypoints of freshly spawned worlds ``ids``."""
-        sim = self.env.batch.sim
+        """Plan the legs of freshly spawned worlds ``ids``."""
+        env, sim = self.env, self.env.batch.sim
         for i in np.asarray(ids, dtype=int):
-            rel = sim.qpos[i, :2] - self.env.seat_center[i, :2]
-            u, v = rel @ self.fwd[i], rel @ self.lat[i]
-            if self.turns == ("left-turn",):
-                s = 1.0
-            elif self.turns == ("right-turn",):
-                s = -1.0
+            pos, center = sim.qpos[i, :2], env.seat_center[i]
+            if len(self.turns) > 1:
+                side = side_of(pos, center, self.fwd[i])
             else:
-                s = 1.0 if v >= 0 else -1.0
-            corner = self.half_width[i] + 0.6
-            legs = []
-            if u < self.depth[i] and abs(v) < corner or s * v < 0:
-                legs.append((self.back[i] - 0.5, s * corner))
-            legs += [(self.depth[i], s * corner), (self.depth[i], 0.0)]
-            self.legs[i] = [self.env.seat_center[i, :2] + a * self.fwd[i] + b * self.lat[i] for a, b in legs]
-            self.phase[i] = 0
+                side = 1.0 if self.turns == ("left-turn",) else -1.0
+            depth = env.batch.world(i).seat_size[1]
+            legs = legs_round(pos, center, self.fwd[i], depth, self.half_width[i], self.back[i], side)
+            self.rules[i] = ScriptedRules(legs, float(env.seat_yaw[i]), self.turns)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """(n, 3) meta actions ``[subtask index, target x, target y]`` (target in the heading frame)."""
@@ -96,46 +73,15 @@ class ScriptedMeta:
         yaw = yaw_pitch_roll(sim.qpos[:, 3:7])[:, 0]
         out = np.zeros((env.n, 3))
         for i in range(env.n):
-            pos = sim.qpos[i, :2]
-            if self.phase[i] == 0:
-                while len(self.legs[i]) > 1 and np.linalg.norm(pos - self.legs[i][0]) < self.PASS:
-                    self.legs[i].pop(0)
-                if len(self.legs[i]) == 1 and np.linalg.norm(pos - self.legs[i][0]) < self.HANDOVER:
-                    self.phase[i] = 1
-            if self.phase[i] == 1:
-                running = SUBTASKS[env.choice[i]] if env.choice[i] >= 0 else ""
-                clip_done = running not in self.turns or env.clock[i] >= env.refs[running].n_steps - 1
-                if clip_done:
-                    diff = float(angle_diff(env.seat_yaw[i], yaw[i]))
-                    if abs(diff) <= self.FACING_TOL:
-                        self.phase[i] = 2
-                    else:
-                        want = "left-turn" if diff > 0 else "right-turn"
-                        out[i, 0] = SUBTASKS.index(want if want in self.turns else self.turns[0])
-                else:
-                    out[i, 0] = env.choice[i]
-            if self.phase[i] == 2:
-                out[i, 0] = SUBTASKS.index("sit")
-            if self.phase[i] == 0:
-                goal = np.zeros(3)
-                goal[:2] = pursuit_point(pos, self.legs[i], self.LOOKAHEAD) - pos
-                out[i, 1:] = to_heading(goal[None], yaw[i:i + 1])[0, :2]
+            running = SUBTASKS[env.choice[i]] if env.choice[i] >= 0 else ""
+            steps = env.refs[running].n_steps if running else 0
+            name, target = self.rules[i].decide(sim.qpos[i, :2], float(yaw[i]), running, int(env.clock[i]), steps)
+            out[i, 0] = SUBTASKS.index(name)
+            if target is not None:
+                goal = np.zeros((1, 3))
+                goal[0, :2] = target - sim.qpos[i, :2]
+                out[i, 1:] = to_heading(goal, yaw[i:i + 1])[0, :2]
         return out
-
-
-def pursuit_point(pos: np.ndarray, legs: list[np.ndarray], lookahead: float) -> np.ndarray:
-    """(2,) the walk target: ``lookahead`` metres on along the path from ``pos`` through ``legs`` (the
-    last leg extended past its end), so the target's direction, all the walk policy sees, turns
-    smoothly, as the far targets of its training did, instead of swinging round at each waypoint."""
-    pts = [np.asarray(pos, dtype=np.float64), *legs]
-    left = lookahead
-    for a, b in zip(pts[:-1], pts[1:]):
-        seg = float(np.linalg.norm(b - a))
-        if seg >= left or b is pts[-1]:
-            direction = (b - a) / max(seg, 1e-9)
-            return a + left * direction
-        left -= seg
-    return pts[-1]
 
 
 def _footprint(env: MetaEnv) -> tuple[np.ndarray, np.ndarray]:

@@ -6,15 +6,10 @@ returns PD targets (reference pose + the policy's residual). The same observatio
 as in training (``tasks``), so the policies see nothing new.
 
 ``ScriptedHierarchy`` is the paper's fixed-order baseline (walk -> turn -> sit) with rule-timed
-transitions, a ``PersonController`` for ``populate-room`` and ``scenesit sit``:
-
-- walk toward the next waypoint (the next one once within ``WAYPOINT_RADIUS``; the last one, the
-  spot in front of the seat (``seat_front``), once within ``ARRIVE_RADIUS``);
-- turn left or right by 90 degrees (the clip) while the heading is more than ``FACING_TOL`` from the
-  seat's forward direction (the way a seated person faces), choosing the shorter way round;
-- sit, until the episode ends.
-
-While told to wait it holds the standing pose. The learned meta controller (issue 8) replaces these
+transitions, a ``PersonController`` for ``populate-room`` and ``scenesit sit``: the rules of
+``approach`` (walk the waypoints by pursuit, a quarter turn at the seat's front point to face the
+seat's forward direction, sit), decided at 2 Hz as in ``scenesit evaluate``. While told to wait it
+holds the standing pose. The learned meta controller (issue 8) replaces these
 rules with a policy choosing the subtask and the walk target at 2 Hz.
 """
 from __future__ import annotations
@@ -24,21 +19,15 @@ import math
 import mujoco
 import numpy as np
 
+from scenesit.control.approach import ScriptedRules
 from scenesit.control.features import chair_feature, proprioception, walk_goal_feature
+from scenesit.control.meta import DECISION_STEPS
 from scenesit.control.policy import Policy, load_policy
 from scenesit.control.reference import Reference, angle_diff
 from scenesit.motion.rotations import heading
 from scenesit.schema import Seat
 from scenesit.sim.humanoid import HumanoidIndex, standing_angles
 
-WAYPOINT_RADIUS = 0.5
-"""An intermediate waypoint counts as passed within this, metres."""
-ARRIVE_RADIUS = 0.3
-"""The last waypoint (in front of the seat) counts as reached within this, metres."""
-FACING_TOL = math.radians(45.0)
-"""Turn while the heading is further than this from the seat's forward direction, radians."""
-SEAT_FRONT_MARGIN = 0.05
-"""The walk ends this much further out than the sit start (``tasks.sit.start_distance``), metres."""
 
 
 class SubtaskDriver:
@@ -81,6 +70,9 @@ class SubtaskDriver:
 class ScriptedHierarchy:
     """Fixed order walk -> turn(s) -> sit over the shipped subtask policies, rule-timed (a ``PersonController``).
 
+    The rules are ``approach.ScriptedRules``, asked every ``meta.DECISION_STEPS`` control steps (2 Hz),
+    as in ``scenesit evaluate``; between decisions the chosen subtask runs on its own clock.
+
     Args:
         policies: subtask name -> policy; a subtask not given loads its shipped policy when first needed
             (``shipped_policy``), so a person who only sits needs only a sit policy.
@@ -91,30 +83,29 @@ class ScriptedHierarchy:
     def __init__(self, policies: dict[str, Policy] | None = None) -> None:
         self._given = dict(policies or {})
         self._drivers: dict[str, SubtaskDriver] = {}
-        self._subtask = "walk"
-        self._waypoints = np.zeros((0, 2))
-        self._next = 0
+        self._subtask = ""
+        self._target: np.ndarray | None = None
+        self._rules = ScriptedRules([], 0.0)
+        self._steps = 0
         self._waiting = False
         self.seat: Seat | None = None
         self.history: list[str] = []
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidIndex, seat: Seat,
               waypoints: np.ndarray) -> None:
-        """Start walking the path toward ``seat``."""
+        """Start walking the path toward ``seat`` (the last waypoint: its front point)."""
         del model  # Unused.
         self.seat = seat
+        self._rules = ScriptedRules([], math.atan2(seat.forward[1], seat.forward[0]))
         self.set_waypoints(waypoints)
         self._waiting = False
+        self._subtask, self._steps = "", 0
         self.history = []
-        self._switch("walk")
-        if len(self._waypoints) and np.linalg.norm(data.qpos[idx.root_qpos:idx.root_qpos + 2]
-                                                   - self._waypoints[-1]) < ARRIVE_RADIUS:
-            self._switch(self._turn_or_sit(data, idx))
+        self._decide(data, idx)
 
     def set_waypoints(self, waypoints: np.ndarray) -> None:
         """Re-plan: (k, 2) world xy, metres; the last one is the spot in front of the seat."""
-        self._waypoints = np.asarray(waypoints, dtype=np.float64).reshape(-1, 2)
-        self._next = 0
+        self._rules.legs = [p for p in np.asarray(waypoints, dtype=np.float64).reshape(-1, 2)]
 
     def set_waiting(self, waiting: bool) -> None:
         """Hold the standing pose while True (only between subtasks' natural breaks: walking)."""
@@ -141,37 +132,26 @@ class ScriptedHierarchy:
             self._drivers[key] = SubtaskDriver(given or shipped_policy(name, fine_tuned=key == name))
         return self._drivers[key]
 
-    def _switch(self, name: str) -> None:
-        self._subtask = name
-        self.history.append(name)
-        self._driver(name).restart()
-
-    def _turn_or_sit(self, data: mujoco.MjData, idx: HumanoidIndex) -> str:
-        seat_yaw = math.atan2(self.seat.forward[1], self.seat.forward[0])
-        diff = float(angle_diff(seat_yaw, heading(data.qpos[idx.root_qpos + 3:idx.root_qpos + 7])))
-        if abs(diff) <= FACING_TOL:
-            return "sit"
-        return "left-turn" if diff > 0 else "right-turn"
+    def _decide(self, data: mujoco.MjData, idx: HumanoidIndex) -> None:
+        root = data.qpos[idx.root_qpos:idx.root_qpos + 7]
+        clock = self._driver(self._subtask).t if self._subtask else 0
+        steps = self._driver(self._subtask).ref.n_steps if self._subtask else 0
+        name, self._target = self._rules.decide(root[:2].copy(), float(heading(root[3:7])), self._subtask, clock, steps)
+        if name != self._subtask:
+            self._subtask = name
+            self.history.append(name)
+            self._driver(name).restart()
 
     def act(self, model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidIndex) -> np.ndarray:
         """(21,) PD targets for this 60 Hz step."""
         if self._waiting:
             return standing_angles()
-        if self._subtask == "walk":
-            root = data.qpos[idx.root_qpos:idx.root_qpos + 2]
-            while self._next < len(self._waypoints) - 1 and \
-                    np.linalg.norm(root - self._waypoints[self._next]) < WAYPOINT_RADIUS:
-                self._next += 1
-            if len(self._waypoints) == 0 or (self._next == len(self._waypoints) - 1 and
-                                             np.linalg.norm(root - self._waypoints[-1]) < ARRIVE_RADIUS):
-                self._switch(self._turn_or_sit(data, idx))
-        elif self._subtask in ("left-turn", "right-turn"):
-            driver = self._driver(self._subtask)
-            if driver.t >= driver.ref.n_steps - 1:
-                self._switch(self._turn_or_sit(data, idx))
+        if self._steps and self._steps % DECISION_STEPS == 0:
+            self._decide(data, idx)
+        self._steps += 1
         goal = {}
         if self._subtask == "walk":
-            goal["target_xy"] = self._waypoints[self._next]
+            goal["target_xy"] = self._target
         elif self._subtask == "sit":
             goal["seat"] = self.seat
         return self._driver(self._subtask).act(model, data, idx, **goal)
@@ -193,12 +173,3 @@ def shipped_policy(subtask: str, *, fine_tuned: bool = True) -> Policy:
             return load_policy(names[1])
         except InputError as exc:
             raise InputError(f"no trained {subtask} policy is shipped yet ({exc})") from exc
-
-
-def seat_front(seat: Seat, distance: float | None = None) -> np.ndarray:
-    """(2,) world xy, metres: the spot ``distance`` in front of a seat (default: just beyond where sit
-    starts for its depth), where the walk ends."""
-    from scenesit.control.tasks.sit import start_distance
-    if distance is None:
-        distance = start_distance(seat.size[1]) + SEAT_FRONT_MARGIN
-    return np.asarray(seat.center[:2], dtype=np.float64) + distance * np.asarray(seat.forward[:2], dtype=np.float64)

@@ -16,8 +16,8 @@ import numpy as np
 from scenesit.errors import NoSeatsError, ScenesitError
 from scenesit.populate.controller import PersonController
 from scenesit.populate.freespace import FreeSpace, GridParams, free_space
-from scenesit.populate.planner import Route, route
-from scenesit.populate.seating import Assignment, approach_fields, assign, cost_matrix
+from scenesit.populate.planner import Route
+from scenesit.populate.seating import Assignment, approach_fields, approach_route, assign, cost_matrix, front_point
 from scenesit.populate.simulate import Person
 from scenesit.populate.spawn import SpawnParams, main_region, reachable, spawn_points
 from scenesit.schema import Seat
@@ -89,7 +89,7 @@ def plan_room(scene_model: mujoco.MjModel, seats: Sequence[Seat], n: int | None,
     assignment = assign(costs)
     routes = []
     for p, s in zip(starts_xy, assignment.seat_of):
-        r = route(space, p, field=fields[s])
+        r = approach_route(space, p, approached[s], field=fields[s])
         if r is None:  # cannot happen: the cost was finite; kept as a guard with a clear message
             raise ScenesitError(f"no path from {p.round(2).tolist()} to seat {seats[s].id}")
         routes.append(r)
@@ -162,8 +162,6 @@ def plan_person(scene_model: mujoco.MjModel, seats: Sequence[Seat], seat_id: int
         NoSeatsError: no seats. ScenesitError: unknown seat id, a start inside furniture, or no way
             from the start to the seat.
     """
-    from scenesit.control.hierarchy import seat_front
-
     seats = list(seats)
     if not seats:
         raise NoSeatsError("the scene has no seats: nobody can sit")
@@ -185,7 +183,7 @@ def plan_person(scene_model: mujoco.MjModel, seats: Sequence[Seat], seat_id: int
         k = ids.index(seat_id)
     way = approached[k]
     if start is None:
-        front = seat_front(way)
+        front = front_point(way)
         yaw = float(np.arctan2(way.forward[1], way.forward[0]))
         starts = np.array([[front[0], front[1], yaw]])
         path = Route(cells=np.zeros((0, 2), dtype=np.int64), waypoints=front[None].copy(), length=0.0)
@@ -195,7 +193,7 @@ def plan_person(scene_model: mujoco.MjModel, seats: Sequence[Seat], seat_id: int
         inside = bool(np.all([lo[0] <= x <= hi[0], lo[1] <= y <= hi[1]]))
         if not inside or space.clearance_at(np.array([x, y]))[0] < space.params.goal_radius:
             raise ScenesitError(f"--start {x:g},{y:g} is not free floor (inside furniture or a wall, or off the room)")
-        path = route(space, np.array([x, y]), field=fields[k]) if fields[k] is not None else None
+        path = approach_route(space, np.array([x, y]), way, field=fields[k]) if fields[k] is not None else None
         if path is None:
             raise ScenesitError(f"no way from ({x:g}, {y:g}) to seat {way.id} over the free floor")
         starts = np.array([[x, y, yaw]])

@@ -1,8 +1,7 @@
 """Where each seat is approached from, and who goes to which seat.
 
-A seat's front point is where a person stops, turns and sits: ``front_offset(seat)`` metres out
-from the seat centre along its forward direction (half the seat depth plus 10 cm, within
-0.30-0.50 m), on the floor. A seat without a backrest (a stool, a backless bench) can be sat on
+A seat's front point is where a person stops, turns and sits (``control.approach.front_point``: where
+the sit clip starts for the seat's depth, plus 5 cm, along its forward direction), on the floor. A seat without a backrest (a stool, a backless bench) can be sat on
 from any side: when its front has no free floor (a bar stool under a counter), ``approach_fields``
 tries its left, right and back in turn, and the person sits facing that way (the seat is handed on
 turned: ``forward`` rotated, ``size`` swapped for a quarter turn). Seats are assigned by path cost: one Dijkstra per seat over the
@@ -18,25 +17,59 @@ from typing import Sequence
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from scenesit.control import approach
 from scenesit.errors import ScenesitError
 from scenesit.populate.freespace import FreeSpace
-from scenesit.populate.planner import CostField, cost_field, cost_from
+from scenesit.populate.planner import CostField, Disc, Route, cost_field, cost_from, route
 from scenesit.schema import Seat
 
-FRONT_MIN, FRONT_MAX = 0.30, 0.50
-"""Bounds of a front point's distance from the seat centre, metres."""
 _UNREACHABLE = 1e6
 """Stand-in cost for an unreachable seat in the assignment (weighted metres)."""
 
 
-def front_offset(seat: Seat) -> float:
-    """Distance (m) from the seat centre to its front point, along ``seat.forward``."""
-    return float(np.clip(seat.size[1] / 2 + 0.10, FRONT_MIN, FRONT_MAX))
-
-
 def front_point(seat: Seat) -> np.ndarray:
-    """(2,) float64 world xy, metres: where a person stops to turn and sit on ``seat``."""
-    return seat.center[:2] + front_offset(seat) * seat.forward[:2]
+    """(2,) float64 world xy, metres: where a person stops to turn and sit on ``seat``
+    (``control.approach.front_point``: where the sit clip starts for its depth, plus a margin)."""
+    return approach.front_point(seat.center, seat.forward, float(seat.size[1]))
+
+
+def approach_route(space: FreeSpace, start_xy: np.ndarray, seat: Seat, *, field: CostField | None = None,
+                   blocked: Sequence[Disc] = ()) -> Route | None:
+    """The path to ``seat``'s front point that ends across its front (``control.approach``).
+
+    The last leg runs from a corner beside the front point to it, so the walk arrives sideways and a
+    quarter turn faces the seat's forward direction. The corner on the side the plain path arrives
+    from is tried first, then the other; a corner is used when the leg from it to the front point has
+    the front point's clearance (at most ``goal_radius``) less one cell. Else (a seat between others, a chair at a table) the plain path.
+
+    Args:
+        space: the grid.
+        start_xy: (2,) world xy, metres.
+        seat: the seat (as approached).
+        field: the seat's cost field from its front point (reused for the plain path).
+        blocked: keep-out discs (other people).
+
+    Returns:
+        The route (its last waypoint the front point), or None when the front point is not reachable.
+    """
+    front = front_point(seat)
+    plain = route(space, start_xy, field=field) if field is not None else route(space, start_xy, front, blocked=blocked)
+    if plain is None:
+        return None
+    before = plain.waypoints[-2] if len(plain.waypoints) > 1 else np.asarray(start_xy, dtype=np.float64)
+    first = approach.side_of(before, seat.center, seat.forward)
+    # the leg runs along the seat's front as close as the front point itself: as much clearance, less a cell
+    need = min(space.params.goal_radius, float(space.clearance_at(front)[0])) - space.cell
+    for side in (first, -first):
+        corner = approach.corner_point(seat.center, seat.forward, float(seat.size[1]), side, float(seat.size[0]) / 2)
+        leg = corner + np.linspace(0.0, 1.0, 12)[:, None] * (front - corner)
+        if np.min(space.clearance_at(leg)) < need:
+            continue
+        to_corner = route(space, start_xy, corner, blocked=blocked)
+        if to_corner is not None:
+            return Route(cells=to_corner.cells, waypoints=np.vstack([to_corner.waypoints, front]),
+                         length=to_corner.length + float(np.linalg.norm(front - corner)))
+    return plain
 
 
 @dataclass(frozen=True, eq=False)

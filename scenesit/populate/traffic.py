@@ -23,8 +23,8 @@ import numpy as np
 
 from scenesit.populate.controller import SupportsWaiting
 from scenesit.populate.freespace import FreeSpace
-from scenesit.populate.planner import Disc, route
-from scenesit.populate.seating import front_point
+from scenesit.populate.planner import Disc
+from scenesit.populate.seating import approach_route
 
 if TYPE_CHECKING:
     from scenesit.populate.simulate import Person, PersonOutcome
@@ -129,7 +129,7 @@ class Traffic:
         keep = self.params.blocker_radius + space.params.body_radius
         seated = [j for j in range(len(self.people)) if j != i and not moving[j]]
         discs = [Disc(center=tuple(xy[j]), radius=keep) for j in sorted(set(block) | set(seated))]
-        found = route(space, xy[i], front_point(self.people[i].seat), blocked=discs)
+        found = approach_route(space, xy[i], self.people[i].seat, blocked=discs)
         if found is None:
             return
         out.waypoints, out.replans = found.waypoints, out.replans + 1

@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from scenesit.control.evaluate import (ScriptedMeta, evaluate, plot_transitions, pursuit_point,
-                                       transition_counts)
+from scenesit.control.approach import pursuit_point
+from scenesit.control.evaluate import ScriptedMeta, evaluate, plot_transitions, transition_counts
 from scenesit.control.meta import SUBTASKS, MetaEnv
 from scenesit.control.policy import ActorCritic
 from scenesit.control.worlds import seat_world
@@ -54,13 +54,13 @@ def test_scripted_plan_goes_round_to_the_front_and_turns_to_face_forward(box_wor
     env.batch.set_state(0, standing_qpos(-2.0, 0.3, 0.0), np.zeros(27))   # behind the stool, on its left
     ctrl = ScriptedMeta(env)
     ctrl.start(np.array([0]))
-    legs = np.array(ctrl.legs[0])
+    legs = np.array(ctrl.rules[0].legs)
     assert legs[0][0] < -0.25 and legs[0][1] > 0.25        # first round the back corner on its side
     assert legs[-1][1] == pytest.approx(0.0) and legs[-1][0] > 0.25   # then the front
     a = ctrl.act(None)
     assert int(a[0, 0]) == SUBTASKS.index("walk")
     env.batch.set_state(0, standing_qpos(legs[-1][0], legs[-1][1], -np.pi / 2), np.zeros(27))  # arrived, facing -Y
-    ctrl.legs[0] = [legs[-1]]
+    ctrl.rules[0].legs = [legs[-1]]
     a = ctrl.act(None)
     assert SUBTASKS[int(a[0, 0])] == "left-turn"           # a quarter turn left faces +X, the seat's forward
     env.close()

@@ -5,7 +5,8 @@ import math
 
 import numpy as np
 
-from scenesit.control.hierarchy import ScriptedHierarchy, SubtaskDriver, seat_front
+from scenesit.control.approach import front_point
+from scenesit.control.hierarchy import ScriptedHierarchy, SubtaskDriver
 from scenesit.control.policy import ActorCritic, Policy
 from scenesit.control.tasks import Sit, Walk
 from scenesit.control.vec_env import VecEnv
@@ -65,7 +66,7 @@ def test_scripted_switches_walk_turn_sit() -> None:
     env = VecEnv(Sit, 1, worlds=[world], seed=2)
     env.reset()
     d = env.batch.datas[0]
-    front = seat_front(seat)
+    front = front_point(seat.center, seat.forward, seat.size[1])
     ctrl = ScriptedHierarchy({n: _policy(n) for n in _SIZES})
     from scenesit.sim.humanoid import standing_qpos
     env.batch.set_state(0, standing_qpos(front[0], front[1], math.pi / 2), np.zeros(27))  # facing +Y; seat faces +X

@@ -151,3 +151,30 @@ def test_a_backless_seat_with_a_blocked_front_is_approached_from_another_side(sc
     np.testing.assert_allclose(plan.routes[0].waypoints[-1], front_point(turned))
     with_back = plan_room(model, [replace(bench, has_backrest=True), *seats], None, np.random.default_rng(0))
     assert with_back.unreachable == [7]
+
+
+def test_approach_route_ends_across_the_seats_front(scene):
+    """The last leg runs sideways along the seat's front, from the side the person comes from."""
+    from scenesit.populate.seating import approach_route
+    _, seats, space = scene
+    sofa_mid = next(s for s in seats if s.kind == "sofa" and abs(s.center[0]) < 0.1)   # faces +Y, at y = -1.52
+    front = front_point(sofa_mid)
+    for start in (np.array([-1.8, 1.4]), np.array([1.2, 1.2])):
+        r = approach_route(space, start, sofa_mid)
+        corner = r.waypoints[-2]
+        np.testing.assert_allclose(r.waypoints[-1], front)
+        assert abs(corner[1] - front[1]) < 1e-6                          # the last leg is parallel to the sofa
+        assert np.sign(corner[0] - front[0]) == np.sign(start[0] - front[0])   # on the side the person comes from
+        assert abs(corner[0] - front[0]) >= sofa_mid.size[0] / 2 + 0.6 - 1e-6
+        assert r.length >= np.linalg.norm(front - start)
+
+
+def test_approach_route_goes_straight_in_where_the_sides_are_blocked(scene):
+    """A seat hemmed in at both sides of its front keeps the plain path to the front point."""
+    from scenesit.populate.seating import approach_route
+    _, seats, space = scene
+    seat = next(s for s in seats if s.kind == "chair")
+    narrow = replace(seat, size=np.array([8.0, seat.size[1]]))   # corners 4.6 m out: off the floor
+    r = approach_route(space, np.array([-1.8, 1.4]), narrow)
+    plain = route(space, np.array([-1.8, 1.4]), front_point(narrow))
+    np.testing.assert_allclose(r.waypoints, plain.waypoints)

@@ -1,0 +1,150 @@
+"""How the scripted hierarchy approaches a seat: the front point, the legs round the seat, the rules.
+
+One rule set serves both places it runs: ``evaluate`` (batched, procedural chairs, no room) and
+``hierarchy.ScriptedHierarchy`` (one person in any scene, ``populate-room`` and ``scenesit sit``).
+Both decide at the meta controller's 2 Hz (``meta.DECISION_STEPS``), so the baseline is the same
+wherever it is measured.
+
+- The front point: ``front_distance(depth)`` in front of the seat centre, where the sit clip starts for
+  that seat depth (``tasks.sit.start_distance``) plus ``FRONT_MARGIN``.
+- The last leg runs across the seat's front from a corner ``CORNER`` metres to one side of the front
+  point, so a quarter turn (the turn clips are 90 degrees) ends facing the seat's forward direction:
+  left when coming from the seat's left (+v), right from its right.
+- Walk targets are pursuit points ``LOOKAHEAD`` metres along the legs (the last leg extended past its
+  end): the walk policy sees only the target's direction, and its training targets were 3-5 m away,
+  so a near waypoint's direction swinging round would be new to it.
+- The walk hands over to the turn ``HANDOVER`` metres before the front point (its momentum carries it
+  on); after the turn clip, sit when facing within ``FACING_TOL`` of the seat's forward direction,
+  else turn the shorter way, unless that is the turn just done (chosen again, a subtask goes on from
+  its clip's end rather than restart, as the meta controller's choices do): then sit.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from scenesit.control.reference import angle_diff
+from scenesit.control.tasks.sit import start_distance
+
+FRONT_MARGIN = 0.05
+"""The front point lies this much further out than the sit start, metres."""
+CORNER = 0.6
+"""The corner leg starts this far beyond the seating object's side, metres."""
+PASS = 0.5
+"""A waypoint before the last counts as passed within this, metres."""
+HANDOVER = 0.45
+"""The walk ends this close to the front point, metres."""
+LOOKAHEAD = 2.0
+"""Pursuit distance along the legs, metres."""
+FACING_TOL = math.radians(40.0)
+"""Sit when the heading is within this of the seat's forward direction, radians."""
+TURNS = ("left-turn", "right-turn")
+
+
+def front_distance(seat_depth: float) -> float:
+    """Metres from the seat centre to its front point, along the seat's forward direction."""
+    return start_distance(seat_depth) + FRONT_MARGIN
+
+
+def front_point(center: np.ndarray, forward: np.ndarray, seat_depth: float) -> np.ndarray:
+    """(2,) world xy, metres: where the walk ends for a seat (centre (2+,), forward (2+,) unit)."""
+    return np.asarray(center, dtype=np.float64)[:2] + front_distance(seat_depth) * np.asarray(forward, dtype=np.float64)[:2]
+
+
+def corner_point(center: np.ndarray, forward: np.ndarray, seat_depth: float, side: float,
+                 half_width: float) -> np.ndarray:
+    """(2,) world xy: the start of the last leg, on the seat's left (``side`` +1) or right (-1)."""
+    f = np.asarray(forward, dtype=np.float64)[:2]
+    lat = np.array([-f[1], f[0]])
+    return front_point(center, f, seat_depth) + side * (half_width + CORNER) * lat
+
+
+def side_of(pos: np.ndarray, center: np.ndarray, forward: np.ndarray) -> float:
+    """+1 when ``pos`` (2,) lies on the seat's left (+v, seen from a person sitting), else -1."""
+    f = np.asarray(forward, dtype=np.float64)[:2]
+    rel = np.asarray(pos, dtype=np.float64)[:2] - np.asarray(center, dtype=np.float64)[:2]
+    return 1.0 if float(rel @ np.array([-f[1], f[0]])) >= 0 else -1.0
+
+
+def turn_for_side(side: float) -> str:
+    """The quarter turn that faces the seat's forward direction after walking the last leg from ``side``."""
+    return "left-turn" if side > 0 else "right-turn"
+
+
+def legs_round(pos: np.ndarray, center: np.ndarray, forward: np.ndarray, seat_depth: float, half_width: float,
+               back: float, side: float) -> list[np.ndarray]:
+    """Waypoints (2,) each from ``pos`` to the front point in open floor round a lone seating object.
+
+    Behind the front line within the object's reach, or on the other side, it first passes the back
+    corner ``(back - 0.5, side (half_width + CORNER))`` (seat frame; ``back`` the object's rearmost u,
+    metres, negative), then the front corner, then the front point.
+    """
+    f = np.asarray(forward, dtype=np.float64)[:2]
+    lat = np.array([-f[1], f[0]])
+    rel = np.asarray(pos, dtype=np.float64)[:2] - np.asarray(center, dtype=np.float64)[:2]
+    u, v = float(rel @ f), float(rel @ lat)
+    reach = half_width + CORNER
+    legs = []
+    if (u < front_distance(seat_depth) and abs(v) < reach) or side * v < 0:
+        legs.append(np.asarray(center, dtype=np.float64)[:2] + (back - 0.5) * f + side * reach * lat)
+    legs += [corner_point(center, f, seat_depth, side, half_width), front_point(center, f, seat_depth)]
+    return legs
+
+
+def pursuit_point(pos: np.ndarray, legs: list[np.ndarray], lookahead: float = LOOKAHEAD) -> np.ndarray:
+    """(2,) the walk target ``lookahead`` metres on along the path from ``pos`` through ``legs``, the last
+    leg extended past its end."""
+    pts = [np.asarray(pos, dtype=np.float64), *[np.asarray(p, dtype=np.float64) for p in legs]]
+    left = lookahead
+    for k, (a, b) in enumerate(zip(pts[:-1], pts[1:])):
+        seg = float(np.linalg.norm(b - a))
+        if seg >= left or k == len(pts) - 2:
+            return a + left * (b - a) / max(seg, 1e-9)
+        left -= seg
+    return pts[-1]
+
+
+@dataclass
+class ScriptedRules:
+    """One person's walk -> turn -> sit rules, asked once per decision (2 Hz).
+
+    Args:
+        legs: waypoints (2,) world xy to the front point (the last one).
+        seat_yaw: the seat's forward direction, radians.
+        turns: the turn subtasks it may use.
+    """
+
+    legs: list[np.ndarray]
+    seat_yaw: float
+    turns: tuple[str, ...] = TURNS
+    phase: str = field(default="walk")
+    """walk, turn or sit."""
+
+    def decide(self, pos: np.ndarray, yaw: float, running: str, clock: int, clip_steps: int
+               ) -> tuple[str, np.ndarray | None]:
+        """The subtask for the next decision and, for walk, its target (2,) world xy.
+
+        Args:
+            pos: (2,) root xy, world metres; yaw: heading, radians.
+            running: the subtask running now ("" before the first); clock: its control steps so far.
+            clip_steps: the running subtask's clip length, control steps.
+        """
+        if self.phase == "walk":
+            while len(self.legs) > 1 and np.linalg.norm(pos - self.legs[0]) < PASS:
+                self.legs.pop(0)
+            if not self.legs or (len(self.legs) == 1 and np.linalg.norm(pos - self.legs[0]) < HANDOVER):
+                self.phase = "turn"
+            else:
+                return "walk", pursuit_point(pos, self.legs)
+        if self.phase == "turn":
+            if running in self.turns and clock < clip_steps - 1:
+                return running, None
+            diff = float(angle_diff(self.seat_yaw, yaw))
+            want = "left-turn" if diff > 0 else "right-turn"
+            want = want if want in self.turns else self.turns[0]
+            if abs(diff) > FACING_TOL and want != running:  # a subtask chosen again would not restart its clip
+                return want, None
+            self.phase = "sit"
+        return "sit", None

@@ -1,0 +1,45 @@
+"""The scripted approach rules: the front point matches the sit start, pursuit, and the rule sequence."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from scenesit.control import approach
+from scenesit.control.tasks.sit import start_distance
+
+
+def test_front_point_is_the_sit_start_plus_the_margin() -> None:
+    for depth in (0.4, 0.5, 0.9):
+        p = approach.front_point(np.array([1.0, 2.0, 0.45]), np.array([0.0, 1.0, 0.0]), depth)
+        np.testing.assert_allclose(p, [1.0, 2.0 + start_distance(depth) + approach.FRONT_MARGIN])
+
+
+def test_legs_round_go_behind_only_from_behind() -> None:
+    center, fwd = np.zeros(2), np.array([1.0, 0.0])
+    behind = approach.legs_round(np.array([-2.0, 0.1]), center, fwd, 0.5, 0.3, -0.3, 1.0)
+    front = approach.legs_round(np.array([2.0, 0.5]), center, fwd, 0.5, 0.3, -0.3, 1.0)
+    assert len(behind) == 3 and behind[0][0] < -0.3 and behind[0][1] > 0.3
+    assert len(front) == 2 and front[0][1] > 0.3 and abs(front[1][1]) < 1e-9
+    assert approach.turn_for_side(1.0) == "left-turn" and approach.turn_for_side(-1.0) == "right-turn"
+
+
+def test_rules_walk_turn_and_sit_in_order() -> None:
+    front = np.array([0.3, 0.0])
+    rules = approach.ScriptedRules([np.array([0.3, 1.0]), front], seat_yaw=0.0)
+    name, target = rules.decide(np.array([2.0, 2.0]), math.pi, "", 0, 0)
+    assert name == "walk" and target is not None
+    assert rules.decide(np.array([0.3, 0.7]), -math.pi / 2, "walk", 70, 109)[0] == "walk"   # past the corner
+    assert len(rules.legs) == 1
+    name, _ = rules.decide(np.array([0.3, 0.2]), -math.pi / 2, "walk", 100, 109)     # at the front, facing -Y
+    assert name == "left-turn"
+    assert rules.decide(np.array([0.3, 0.1]), -1.0, "left-turn", 60, 193)[0] == "left-turn"   # the clip goes on
+    assert rules.decide(np.array([0.3, 0.1]), 0.1, "left-turn", 192, 193)[0] == "sit"          # done and facing
+    assert rules.decide(np.array([0.3, 0.1]), 2.0, "sit", 5, 235)[0] == "sit"                  # sit is final
+
+
+def test_rules_do_not_repeat_the_turn_just_done() -> None:
+    rules = approach.ScriptedRules([np.zeros(2)], seat_yaw=0.0, phase="turn")
+    assert rules.decide(np.zeros(2), -1.2, "left-turn", 192, 193)[0] == "sit"     # left again would not restart
+    rules = approach.ScriptedRules([np.zeros(2)], seat_yaw=0.0, phase="turn")
+    assert rules.decide(np.zeros(2), 1.2, "left-turn", 192, 193)[0] == "right-turn"
