@@ -27,6 +27,7 @@ _HIGH_SEAT = 0.6  # metres: a stool this high (a bar stool) ...
 _TOP_MIN_AREA = 0.15  # ... faces a counter or table top (at least this large, square metres) ...
 _TOP_RISE = (0.15, 0.55)  # ... this much higher than the seat (metres) ...
 _TOP_REACH = (0.35, 0.35)  # ... the seat's centre at most this far outside / inside its edge
+_UNDER_SEAT = (0.1, 0.8)  # metres: a seat this far under another seat's surface is none
 
 
 @dataclass(frozen=True)
@@ -83,8 +84,11 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
     to_input = np.linalg.inv(np.asarray(world.input_to_world, dtype=np.float64))
     tops = [t for analysis in seg.analyses for t in analysis.surfaces if t.area * t.fill >= _TOP_MIN_AREA]
     seats: list[Seat] = []
+    regions = [r for analysis in seg.analyses for r in analysis.seats]
     for segment, analysis in zip(seg.segments, seg.analyses):
         for region in analysis.seats:
+            if _under_a_seat(region, regions):
+                continue
             facing = _facing_top(region, tops) \
                 if region.kind == "stool" and region.center[2] > _HIGH_SEAT else None
             for center, forward, size in _places(region, room_xy, facing):
@@ -163,6 +167,18 @@ def _room_center(points: np.ndarray, floor_idx: np.ndarray, wall_idx: np.ndarray
         return 0.5 * (xy.min(axis=0) + xy.max(axis=0))
     center, _, _ = _rectangle(hull)
     return center
+
+
+def _under_a_seat(region: SeatRegion, regions: list[SeatRegion]) -> bool:
+    """Whether another seat region covers this one's centre from ``_UNDER_SEAT`` above (a footrest
+    under a bar stool's seat, seen as an object of its own): nobody sits there."""
+    c = region.center
+    for o in regions:
+        if o is region or not _UNDER_SEAT[0] < o.center[2] - c[2] < _UNDER_SEAT[1]:
+            continue
+        if np.all(np.abs(o.surface.local(c[None, :2])[0]) <= o.surface.half):
+            return True
+    return False
 
 
 def _facing_top(region: SeatRegion, tops: list) -> np.ndarray | None:

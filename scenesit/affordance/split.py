@@ -11,13 +11,19 @@ voxel grid (``voxel`` metres) and the pieces are grown and merged again:
 2. *Merge seeds* that belong to one object: boards stacked over the same footprint
    (similar areas, overlapping by ``stack_iou``: a shelf, a table's lower board); boards just
    under or over such a stack, within its footprint, whatever their seen area (the boards of a
-   shelf hide each other, so the lower ones show as strips); and narrow tops (at most
+   shelf hide each other, so the lower ones show as strips; a board over it is at most twice
+   as long as the stack, so a counter's overhang over a bar stool's seat and footrest is no
+   more of the stool's boards); and narrow tops (at most
    ``narrow_top`` thick: a back's or an armrest's top, straight or curved) that stand beside
    and above a seat-height seed, within ``beside_gap``, and not on another surface above it
    (a sill or a shelf behind a sofa's back).
-3. *Grow*: every voxel joins the merged seed nearest along the voxel graph (geodesic
-   distance, 26-neighbourhood), so legs, backrests and aprons go with the surface they hang
-   from, and a touching neighbour is cut where the two growths meet.
+3. *Grow*: parts hang beneath the surface they belong to. Each merged seed first grows
+   alone through the voxels under its own footprint (its cells grown by one), and a voxel
+   under several footprints joins the nearest of them along the voxel graph (geodesic
+   distance, 26-neighbourhood): legs, aprons and cabinet fronts go with the top over them,
+   even where a touching neighbour's seat is nearer (a bar stool in front of a counter's
+   cabinets). The voxels under no footprint (backrests behind their seat, armrests) then join
+   the seed nearest along the whole graph, so a touching neighbour is cut where the growths meet.
 4. A seat-height object keeps nothing higher than ``max_rise`` above its seed (a curtain or
    a wall remnant above a sofa's back); those voxels join another neighbouring object or
    stand alone (never the object they were cut from); objects of fewer than
@@ -25,7 +31,9 @@ voxel grid (``voxel`` metres) and the pieces are grown and merged again:
 
 Only an instance with two or more merged seeds is split; others are left whole.
 
-Failure cases: a part nearer (along the grid) to a neighbour's surface than to its own
+Failure cases: a part under a neighbour's surface and nearer to it than to its own goes to
+the neighbour (a chair's legs far under a table top, when the chair's seat was not seen); a
+part under no surface and nearer (along the grid) to a neighbour's surface than to its own
 goes to the neighbour (the top of a chair's back that leans on a table's edge); a seat seen
 only from below or entirely hidden gives no seed, so its legs and back join the neighbour
 they touch (the partial-seat search in ``surfaces.py`` still looks at them); two seats at
@@ -61,6 +69,7 @@ class SplitParams:
     stack_iou: float = 0.5  # seeds one above the other, of similar areas (this ratio), overlapping by this share, are one object
     stack_below_gap: float = 0.45  # a seed at most this far under (over) the lowest (highest) board of a stack ...
     stack_below_cover: float = 0.8  # ... with this share of its (that board's) cells covered joins the stack
+    stack_over_length: float = 0.5  # a board over a stack is at most 1 / this as long as the stack (a counter over a stool is not)
     narrow_top: float = 0.3  # a seed at most this wide (short side) is a back's or an arm's top ...
     beside_gap: float = 0.3  # ... when it stands this close beside a seat-height seed ...
     top_rise: tuple[float, float] = (0.08, 0.7)  # ... and this much higher (with all seeds stacked on it)
@@ -230,13 +239,25 @@ def _join_boards_of_stacks(seeds: list[int], z_of: dict[int, float], cells: dict
                 under = 0.1 < z_of[low] - z_of[x] <= p.stack_below_gap and \
                     len(cells[x] & grown[low]) >= p.stack_below_cover * len(cells[x])
                 over = 0.1 < z_of[x] - z_of[high] <= p.stack_below_gap and \
-                    len(cells[high] & grown[x]) >= p.stack_below_cover * len(cells[high])
+                    len(cells[high] & grown[x]) >= p.stack_below_cover * len(cells[high]) and \
+                    _long_side(np.array(sorted(set().union(*(cells[m] for m in members))))) >= \
+                    p.stack_over_length * _long_side(np.array(sorted(cells[x])))
                 if under or over:
                     parent[find(x)] = find(root)
                     changed = True
                     break
             if changed:
                 break
+
+
+def _long_side(ij: np.ndarray) -> float:
+    """Long side (in cells) of the principal-axis bounding box of 2-D cells."""
+    if len(ij) < 3:
+        return 1.0
+    c = ij - ij.mean(axis=0)
+    _, _, vt = np.linalg.svd(c.astype(np.float64), full_matrices=False)
+    loc = c @ vt.T
+    return float(np.max(np.percentile(loc, 98, axis=0) - np.percentile(loc, 2, axis=0)) + 1.0)
 
 
 def _short_side(ij: np.ndarray) -> float:
@@ -267,8 +288,16 @@ def _gap(a: np.ndarray, b: np.ndarray) -> float:
     return float(max(d.min() - 1.0, 0.0))
 
 
-def _grow(ijk: np.ndarray, shape, source_group: np.ndarray) -> np.ndarray:
-    """(v,) int64: the group of the nearest source voxel along the 26-neighbour voxel graph."""
+def _grow(ijk: np.ndarray, shape, source_group: np.ndarray, margin: int = 1) -> np.ndarray:
+    """(v,) int64: the group each voxel joins, along the 26-neighbour voxel graph.
+
+    Parts hang beneath the surface they belong to: first each group grows alone through
+    the voxels under its own footprint (its seeds' cells, grown by ``margin`` cells), and a
+    voxel under several footprints joins the nearest of those groups (geodesic distance); so
+    a cabinet front under a counter top stays with the counter even where a bar stool's
+    seat, beside it, is nearer. Voxels under no footprint reached this way then join the
+    group nearest along the whole graph, counting the distance already travelled.
+    """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra
 
@@ -286,12 +315,34 @@ def _grow(ijk: np.ndarray, shape, source_group: np.ndarray) -> np.ndarray:
         cols.append(pos[hit])
         weights.append(np.full(len(src), float(np.linalg.norm(off))))
     rows, cols, weights = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
-    graph = coo_matrix((weights, (rows, cols)), shape=(len(lin), len(lin))).tocsr()
-    sources = np.flatnonzero(source_group >= 0)
-    dist, _, nearest = dijkstra(graph, directed=False, indices=sources, min_only=True, return_predecessors=True)
-    out = np.full(len(lin), -1, dtype=np.int64)
-    reached = np.isfinite(dist)
-    out[reached] = source_group[nearest[reached]]
+    n = len(lin)
+    groups = [int(g) for g in np.unique(source_group[source_group >= 0])]
+    dist = np.full((len(groups), n), np.inf)
+    for k, g in enumerate(groups):
+        src = source_group == g
+        foot = np.zeros(shape[:2], dtype=bool)
+        foot[ijk[src, 0], ijk[src, 1]] = True
+        foot = ndimage.binary_dilation(foot, structure=np.ones((3, 3)), iterations=margin) if margin else foot
+        allowed = foot[ijk[:, 0], ijk[:, 1]]
+        keep = allowed[rows] & allowed[cols]
+        graph = coo_matrix((weights[keep], (rows[keep], cols[keep])), shape=(n, n)).tocsr()
+        dist[k] = dijkstra(graph, directed=False, indices=np.flatnonzero(src), min_only=True)
+    out = np.full(n, -1, dtype=np.int64)
+    best = np.argmin(dist, axis=0)
+    claimed = np.isfinite(dist[best, np.arange(n)])
+    out[claimed] = np.array(groups)[best[claimed]]
+    if np.all(claimed):
+        return out
+    # The rest: nearest along the whole graph from the claimed voxels (one virtual source per group).
+    c_idx = np.flatnonzero(claimed)
+    virt = n + best[c_idx]
+    graph = coo_matrix((np.concatenate([weights, dist[best[c_idx], c_idx] + 1e-9]),
+                        (np.concatenate([rows, virt]), np.concatenate([cols, c_idx]))),
+                       shape=(n + len(groups), n + len(groups))).tocsr()
+    d2, _, nearest = dijkstra(graph, directed=False, indices=n + np.arange(len(groups)), min_only=True,
+                              return_predecessors=True)
+    rest = ~claimed & np.isfinite(d2[:n])
+    out[rest] = np.array(groups)[nearest[:n][rest] - n]
     return out
 
 

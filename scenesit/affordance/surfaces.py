@@ -11,13 +11,18 @@ Everything is in the world frame (metres, +Z up, floor z = 0).
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import ndimage
 from scipy.spatial import ConvexHull, QhullError
 
-from scenesit.conventions import n_places
+from scenesit.conventions import PLACE_WIDTH, n_places
+
+
+_MODULE_MARGIN = 0.25  # places: an L is cut the other way only when its parts are this much nearer whole places
+# (seen lengths are short of the true ones where cushions or occlusion hide a part's end)
 
 
 @dataclass(frozen=True)
@@ -31,10 +36,10 @@ class SurfaceParams:
     max_cell: float = 0.07  # largest one (sparse scans)
     cell_per_spacing: float = 3.0  # cell = this x the median point spacing of the object, within limits
     min_peak_points: int = 25  # fewer horizontal points at one height is not a surface
-    straight_max_fill: float = 0.75  # a long patch filling less of its rectangle than this ...
+    straight_max_fill: float = 0.9  # a long patch filling less of its rectangle than this ...
     straight_min_length: float = 1.0  # ... (this long at least) may be an L or U: split into straight parts ...
     straight_min_side: float = 0.3  # ... each at least this deep ...
-    straight_min_part: float = 0.5  # ... and this long
+    straight_min_part: float = 0.4  # ... and this long
     seat_z: tuple[float, float] = (0.28, 0.87)  # seat heights (0.30-0.85 with noise margin)
     low_seat_top: float = 0.6  # a seat higher than this (a bar stool, a high chair) ...
     high_seat_max_side: float = 0.6  # ... is at most this long (a larger top that high is a table or counter)
@@ -193,6 +198,7 @@ def analyze_object(points: np.ndarray, normals: np.ndarray, occupancy: Occupancy
         occupancy = own_occupancy(points)
     regions = [r for s in surfaces if (r := _seat_region(s, points, occupancy, params)) is not None]
     regions = _drop_armrest_tops(regions)
+    regions = _clip_to_neighbours(regions)
     # A board of the object itself over a "seat" makes it a shelf's lower board: nothing one
     # sits on has its own parts above the middle of its seat (backrest and armrests stand at its edges).
     boarded = [r for r in regions if _board_above(r, points, params)]
@@ -296,7 +302,11 @@ def _straight_parts(pts: np.ndarray, center: np.ndarray, axes: np.ndarray, cell:
 
     Greedy: the largest axis-aligned rectangle of occupied cells (in the patch's rectangle
     frame) is a part; its cells are removed and the next largest is looked for, while a
-    rectangle at least ``straight_min_side`` by ``straight_min_length`` remains.
+    rectangle at least ``straight_min_side`` by ``straight_min_part`` remains. An L may also be
+    cut the other way: its second arm takes the corner square (its rectangle grown along its
+    length into the first one), the first part keeps the rest. That cut is taken when the
+    second arm past the corner is too short to be a part on its own (seen in part, a short
+    chaise), or when its parts hold whole places more nearly, by ``_MODULE_MARGIN`` (``_off_module``).
     """
     loc = (pts[:, :2] - center) @ axes.T
     lo = loc.min(axis=0)
@@ -304,26 +314,92 @@ def _straight_parts(pts: np.ndarray, center: np.ndarray, axes: np.ndarray, cell:
     img = np.zeros(ij.max(axis=0) + 1, dtype=bool)
     img[ij[:, 0], ij[:, 1]] = True
     img = ndimage.binary_closing(np.pad(img, 2), structure=np.ones((3, 3)), iterations=2)[2:-2, 2:-2] | img
+    full = img.copy()
     owner = np.full(img.shape, -1, dtype=np.int64)
     rects = []
     for k in range(3):
         r = _largest_rectangle(img)
         if r is None:
             break
-        i0, i1, j0, j1 = r
-        sides = sorted(((i1 - i0) * cell, (j1 - j0) * cell))
-        if sides[0] < p.straight_min_side or sides[1] < p.straight_min_part:
+        other = _cut_other_way(full, rects[0], r, cell, p) if k == 1 else []
+        if other and (not _valid_part(r, cell, p) or
+                      _off_module(other, cell) < _off_module([rects[0], r], cell) - _MODULE_MARGIN):
+            rects = other
             break
-        owner[i0:i1, j0:j1] = k
-        img[i0:i1, j0:j1] = False
+        if not _valid_part(r, cell, p):
+            break
+        img[r[0]:r[1], r[2]:r[3]] = False
         rects.append(r)
     if len(rects) < 2:
         return []
+    for k, (i0, i1, j0, j1) in enumerate(rects):
+        owner[i0:i1, j0:j1] = k
     # Cells left over (corners, ragged edges) go to the nearest part.
     _, idx = ndimage.distance_transform_edt(owner < 0, return_indices=True)
     nearest = owner[idx[0], idx[1]]
     lab = nearest[ij[:, 0], ij[:, 1]]
     return [pts[lab == k] for k in range(len(rects)) if np.count_nonzero(lab == k) >= p.min_peak_points]
+
+
+def _off_module(rects: list[tuple[int, int, int, int]], cell: float) -> float:
+    """How far the lengths of an L's two parts (the first, and the arm across it: rectangles of
+    cells) are from whole numbers of places (``PLACE_WIDTH``), summed.
+
+    Sectionals are built from whole seat modules: of the two ways to cut an L, the one whose
+    parts hold whole places is the one its maker drew.
+    """
+    first, arm = rects
+    axis = 0 if first[1] - first[0] >= first[3] - first[2] else 1  # the first part's length runs along it
+    ext = (lambda r, a: (r[1] - r[0]) if a == 0 else (r[3] - r[2]))
+    lengths = [ext(first, axis) * cell / PLACE_WIDTH, ext(arm, 1 - axis) * cell / PLACE_WIDTH]
+    return float(sum(abs(x - max(1.0, round(x))) for x in lengths))
+
+
+def _valid_part(r: tuple[int, int, int, int], cell: float, p: SurfaceParams) -> bool:
+    """Whether a rectangle of cells (i0, i1, j0, j1) is large enough to be a straight part."""
+    sides = sorted(((r[1] - r[0]) * cell, (r[3] - r[2]) * cell))
+    return sides[0] >= p.straight_min_side and sides[1] >= p.straight_min_part
+
+
+def _cut_other_way(img: np.ndarray, first: tuple[int, int, int, int], stub: tuple[int, int, int, int],
+                   cell: float, p: SurfaceParams) -> list[tuple[int, int, int, int]]:
+    """[first shortened, stub grown through the corner] when both are parts, else [].
+
+    ``stub`` (the largest rectangle left beside ``first``) must be a seat deep across its
+    arm; it grows along the arm (rows or columns at least 80 % occupied in ``img``) through ``first``,
+    and ``first`` keeps what lies beyond the grown stub's far side.
+    """
+    i0, i1, j0, j1 = stub
+    along_i = (i1 - i0) <= (j1 - j0)  # the arm runs along i when the stub is wider across j ...
+    if (i1 - i0) * cell >= p.straight_min_side and (j1 - j0) * cell >= p.straight_min_side:
+        along_i = _touches_along(first, stub, axis=0)
+    full = 0.8  # a row counts as occupied with this share of its cells (ragged edges)
+    if along_i:
+        while i0 > 0 and img[i0 - 1, j0:j1].mean() >= full:
+            i0 -= 1
+        while i1 < img.shape[0] and img[i1, j0:j1].mean() >= full:
+            i1 += 1
+    else:
+        while j0 > 0 and img[i0:i1, j0 - 1].mean() >= full:
+            j0 -= 1
+        while j1 < img.shape[1] and img[i0:i1, j1].mean() >= full:
+            j1 += 1
+    grown = (i0, i1, j0, j1)
+    a0, a1, b0, b1 = first
+    if along_i:  # the stub crosses first's j range: first keeps the j side away from it
+        rest = (a0, a1, j1, b1) if b1 - j1 >= j0 - b0 else (a0, a1, b0, j0)
+    else:
+        rest = (i1, a1, b0, b1) if a1 - i1 >= i0 - a0 else (a0, i0, b0, b1)
+    if not (_valid_part(grown, cell, p) and _valid_part(rest, cell, p)):
+        return []
+    return [rest, grown]
+
+
+def _touches_along(first: tuple[int, int, int, int], stub: tuple[int, int, int, int], *, axis: int) -> bool:
+    """Whether ``stub`` lies beside ``first`` along ``axis`` (beyond its i range for axis 0)."""
+    if axis == 0:
+        return stub[1] <= first[0] or stub[0] >= first[1]
+    return stub[3] <= first[2] or stub[2] >= first[3]
 
 
 def _largest_rectangle(img: np.ndarray) -> tuple[int, int, int, int] | None:
@@ -603,7 +679,8 @@ def _clear_above(s: Surface, xy: np.ndarray, width_axis: np.ndarray, width: floa
     b = np.arange(-0.5, 0.5 + 1e-9, step / max(depth, step)) * p.clear_core * depth
     aa, bb = np.meshgrid(a, b, indexing="ij")
     cols = xy + aa.reshape(-1, 1) * width_axis + bb.reshape(-1, 1) * depth_axis
-    zs = s.height + np.arange(p.clear_above[0], p.clear_above[1] + 1e-9, step)
+    # Voxels reach up to one edge above their query point: the last query stays one edge below the band's top.
+    zs = s.height + np.arange(p.clear_above[0], max(p.clear_above[0], p.clear_above[1] - step) + 1e-9, step)
     xyz = np.concatenate([np.column_stack([cols, np.full(len(cols), z)]) for z in zs])
     blocked = occ.occupied(xyz).reshape(len(zs), len(cols)).any(axis=0)
     return float(blocked.mean()) <= p.max_blocked
@@ -625,6 +702,39 @@ def _board_above(r: SeatRegion, points: np.ndarray, p: SurfaceParams) -> bool:
     n = p.board_above_cells
     cells = np.unique(np.floor(a[sel] * n).astype(np.int64) * n + np.floor(b[sel] * n).astype(np.int64))
     return len(cells) >= p.board_above_fraction * n * n
+
+
+def _clip_to_neighbours(regions: list[SeatRegion], level: float = 0.05) -> list[SeatRegion]:
+    """Regions whose width, grown past their seen surface (to armrests), covers another region's
+    surface at the same level are cut back to its edge (the straight parts of an L: the second
+    part's "armrest" on the corner side is the first part's backrest, across the corner square).
+    """
+    out = []
+    for r in regions:
+        depth_axis = np.array([-r.width_axis[1], r.width_axis[0]])
+        own = (r.surface.xy - r.center[:2]) @ r.width_axis
+        lo, hi = -0.5 * r.width, 0.5 * r.width
+        seen_lo, seen_hi = float(np.percentile(own, 0.5)), float(np.percentile(own, 99.5))
+        for o in regions:
+            if o is r or abs(o.center[2] - r.center[2]) > level:
+                continue
+            rel = o.surface.xy - r.center[:2]
+            w, d = rel @ r.width_axis, rel @ depth_axis
+            band = np.abs(d) < 0.5 * r.depth
+            if np.count_nonzero(band) < 5:
+                continue
+            w = w[band]
+            beyond_hi, beyond_lo = w[w > seen_hi], w[w < seen_lo]
+            if len(beyond_hi) >= 5:
+                hi = min(hi, max(seen_hi, float(np.percentile(beyond_hi, 2))))
+            if len(beyond_lo) >= 5:
+                lo = max(lo, min(seen_lo, float(np.percentile(beyond_lo, 98))))
+        if hi < 0.5 * r.width or lo > -0.5 * r.width:
+            mid = 0.5 * (lo + hi)
+            r = dataclasses.replace(r, width=float(hi - lo),
+                                    center=r.center + np.array([mid * r.width_axis[0], mid * r.width_axis[1], 0.0]))
+        out.append(r)
+    return out
 
 
 def _drop_armrest_tops(regions: list[SeatRegion]) -> list[SeatRegion]:

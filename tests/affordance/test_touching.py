@@ -165,3 +165,48 @@ def test_bar_stool_faces_the_counter_it_stands_at(make_world, make_floor):
     seats = detect(world).seats
     assert len(seats) == 1 and seats[0].kind == "stool", [(s.kind, s.center.round(2)) for s in seats]
     assert seats[0].forward @ np.array([-1.0, 0.0, 0.0]) > np.cos(np.radians(10)), seats[0].forward
+
+
+def _bar_group(seed: int, n_stools: int = 3):
+    """Meshes of a breakfast bar (counter with a 0.3 m overhang, front along +X) and bar stools
+    pushed under it, facing it, as ``scenesit.synth.hard`` lays them out; and the stools."""
+    from scenesit.synth import household
+
+    rng = np.random.default_rng(seed)
+    seat_h, overhang, spacing = 0.72, 0.3, 0.56
+    counter = household.make_counter(rng, n_stools * spacing + 0.3, height=seat_h + 0.27, overhang=overhang)
+    front = counter.footprint[1, 0] - overhang
+    stools = []
+    for i, along in enumerate((np.arange(n_stools) - (n_stools - 1) / 2) * spacing):
+        stool = household.make_bar_stool(rng, seat_height=seat_h, backrest=False)
+        r = stool.mesh.extents[1] / 2
+        stools.append(stool.moved((front + r + 0.04, along), np.pi))  # faces the counter (-X)
+    return [counter.mesh] + [s.mesh for s in stools], stools
+
+
+def test_bar_stools_under_a_counter_overhang_are_split_off_and_found(make_world, make_floor):
+    meshes, stools = _bar_group(3)
+    world, n = _scan(meshes, make_world, make_floor, n=120_000)
+    detection = detect(world)
+    stool_seats = [s for s in detection.seats if s.kind == "stool"]
+    assert len(stool_seats) == len(stools), [(s.kind, s.center.round(2)) for s in detection.seats]
+    for seat in stool_seats:
+        # The seat's object is the stool alone, not the stool and the counter it touches.
+        obj = detection.objects[seat.object_id]
+        assert np.all(obj.bbox_max[:2] - obj.bbox_min[:2] < 0.6), (obj.bbox_min, obj.bbox_max)
+        assert seat.forward @ np.array([-1.0, 0.0, 0.0]) > np.cos(np.radians(15))
+        assert min(np.linalg.norm(seat.center - t.seats[0].center) for t in stools) < 0.05
+
+
+@pytest.mark.parametrize("seed", [1, 3])
+def test_sectional_places_run_along_both_straight_parts(seed, make_world, make_floor):
+    from scenesit.synth import household
+
+    sofa = household.make_sectional(np.random.default_rng(seed))
+    world, _ = _scan([sofa.mesh], make_world, make_floor, n=120_000)
+    detection = detect(world)
+    result = match_seats(detection.seats, sofa.seats, {o.id: sofa.id for o in detection.objects})
+    # Every place but perhaps the corner one (which straight part it belongs to is a convention).
+    assert result.n_matched >= len(sofa.seats) - 1, \
+        ([(s.center.round(2), s.forward.round(2)) for s in detection.seats], [s.center.round(2) for s in sofa.seats])
+    assert len(detection.seats) <= len(sofa.seats) + 1
