@@ -5,8 +5,8 @@ One rule set serves both places it runs: ``evaluate`` (batched, procedural chair
 Both decide at the meta controller's 2 Hz (``meta.DECISION_STEPS``), so the baseline is the same
 wherever it is measured.
 
-- The front point: ``front_distance(depth)`` in front of the seat centre, where the sit clip starts for
-  that seat depth (``tasks.sit.start_distance``) plus ``FRONT_MARGIN``.
+- The front point: ``front_distance(depth)`` in front of the seat centre, ``LEG_CLEARANCE`` clear of
+  the seat's front edge.
 - The last leg runs across the seat's front from a corner ``CORNER`` metres to one side of the front
   point, so a quarter turn (the turn clips are 90 degrees) ends facing the seat's forward direction:
   left when coming from the seat's left (+v), right from its right.
@@ -14,7 +14,7 @@ wherever it is measured.
   end): the walk policy sees only the target's direction, and its training targets were 3-5 m away,
   so a near waypoint's direction swinging round would be new to it.
 - The walk hands over to the turn ``HANDOVER`` metres before the front point (its momentum carries it
-  on); after the turn clip, sit when facing within ``FACING_TOL`` of the seat's forward direction,
+  on), or level with it within ``PASS`` of the leg's line; past it, it walks back to the point; after the turn clip, sit when facing within ``FACING_TOL`` of the seat's forward direction,
   else turn the shorter way, unless that is the turn just done (chosen again, a subtask goes on from
   its clip's end rather than restart, as the meta controller's choices do): then sit.
 """
@@ -26,17 +26,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from scenesit.control.reference import angle_diff
-from scenesit.control.tasks.sit import start_distance
 
-FRONT_MARGIN = 0.05
-"""The front point lies this much further out than the sit start, metres."""
+LEG_CLEARANCE = 0.35
+"""The last leg runs this far in front of the seat's front edge, metres: a walking body (shoulders and
+swinging arms about 0.2 m to each side) and the walk's drift off its line clear the seat."""
 CORNER = 0.6
 """The corner leg starts this far beyond the seating object's side, metres."""
 PASS = 0.5
 """A waypoint before the last counts as passed within this, metres."""
 HANDOVER = 0.45
 """The walk ends this close to the front point, metres."""
-LOOKAHEAD = 2.0
+LOOKAHEAD = 1.2
 """Pursuit distance along the legs, metres."""
 FACING_TOL = math.radians(40.0)
 """Sit when the heading is within this of the seat's forward direction, radians."""
@@ -44,8 +44,11 @@ TURNS = ("left-turn", "right-turn")
 
 
 def front_distance(seat_depth: float) -> float:
-    """Metres from the seat centre to its front point, along the seat's forward direction."""
-    return start_distance(seat_depth) + FRONT_MARGIN
+    """Metres from the seat centre to its front point, along the seat's forward direction: where the
+    walk ends and the turn begins, ``LEG_CLEARANCE`` in front of the seat's front edge (0.1-0.3 m
+    beyond where the sit clip starts, ``tasks.sit.start_distance``; the sit after a turn trains from
+    such distances)."""
+    return 0.5 * float(seat_depth) + LEG_CLEARANCE
 
 
 def front_point(center: np.ndarray, forward: np.ndarray, seat_depth: float) -> np.ndarray:
@@ -106,6 +109,21 @@ def pursuit_point(pos: np.ndarray, legs: list[np.ndarray], lookahead: float = LO
     return pts[-1]
 
 
+STEER_GAIN = 2.0
+"""The walk target's azimuth is this many times the heading error to the pursuit point (clipped)."""
+STEER_MAX = math.radians(150.0)
+
+
+def steer(pos: np.ndarray, yaw: float, aim: np.ndarray) -> np.ndarray:
+    """(2,) the walk target that turns the walker toward ``aim`` (2,): the heading error amplified by
+    ``STEER_GAIN`` (the walk policy turns less than the target's azimuth asks, and its turning circle
+    is wide), 2 m out."""
+    d = np.asarray(aim, dtype=np.float64) - np.asarray(pos, dtype=np.float64)
+    err = float(angle_diff(math.atan2(d[1], d[0]), yaw))
+    az = yaw + float(np.clip(STEER_GAIN * err, -STEER_MAX, STEER_MAX))
+    return np.asarray(pos, dtype=np.float64) + 2.0 * np.array([math.cos(az), math.sin(az)])
+
+
 @dataclass
 class ScriptedRules:
     """One person's walk -> turn -> sit rules, asked once per decision (2 Hz).
@@ -121,6 +139,33 @@ class ScriptedRules:
     turns: tuple[str, ...] = TURNS
     phase: str = field(default="walk")
     """walk, turn or sit."""
+    _from: np.ndarray | None = field(default=None, repr=False)
+    """Where the current leg started (the last waypoint passed; the first position seen)."""
+
+    def set_legs(self, legs: list[np.ndarray]) -> None:
+        """Re-plan: new waypoints (2,) each, the last the front point; the next leg starts where the
+        person is at the next decision."""
+        self.legs = [np.asarray(p, dtype=np.float64) for p in legs]
+        self._from = None
+
+    def _leg_frame(self, pos: np.ndarray) -> tuple[float, float]:
+        """(metres still to go along the last leg, metres off its line) at ``pos``."""
+        end = self.legs[0]
+        d = end - self._from
+        d = d / max(float(np.linalg.norm(d)), 1e-9)
+        rel = end - np.asarray(pos, dtype=np.float64)
+        return float(rel @ d), float(abs(rel[0] * d[1] - rel[1] * d[0]))
+
+    def _arrived(self, pos: np.ndarray) -> bool:
+        """Within ``HANDOVER`` of the front point, or level with it (less than ``HANDOVER`` to go along
+        the last leg) and within ``PASS`` of its line: a walk that misses the point by a little still
+        hands over instead of walking on past it."""
+        to_go, off = self._leg_frame(pos)
+        return bool(np.linalg.norm(pos - self.legs[0]) < HANDOVER or (abs(to_go) < HANDOVER and off < PASS))
+
+    def _overshot(self, pos: np.ndarray) -> bool:
+        """Past the front point's line along the last leg (the pursuit target would lead on away)."""
+        return self._leg_frame(pos)[0] < 0.0
 
     def decide(self, pos: np.ndarray, yaw: float, running: str, clock: int, clip_steps: int
                ) -> tuple[str, np.ndarray | None]:
@@ -132,12 +177,16 @@ class ScriptedRules:
             clip_steps: the running subtask's clip length, control steps.
         """
         if self.phase == "walk":
+            if self._from is None:
+                self._from = np.asarray(pos, dtype=np.float64).copy()
             while len(self.legs) > 1 and np.linalg.norm(pos - self.legs[0]) < PASS:
-                self.legs.pop(0)
-            if not self.legs or (len(self.legs) == 1 and np.linalg.norm(pos - self.legs[0]) < HANDOVER):
+                self._from = self.legs.pop(0)
+            if not self.legs or (len(self.legs) == 1 and self._arrived(pos)):
                 self.phase = "turn"
+            elif len(self.legs) == 1 and self._overshot(pos):
+                return "walk", steer(pos, yaw, self.legs[0])   # back to the front point, not on past it
             else:
-                return "walk", pursuit_point(pos, self.legs)
+                return "walk", steer(pos, yaw, pursuit_point(pos, self.legs))
         if self.phase == "turn":
             if running in self.turns and clock < clip_steps - 1:
                 return running, None

@@ -56,7 +56,9 @@ _FINE = {"lr": 1e-4}
 samples (PPO steps too large for the fixed 0.05 rad standard deviation)."""
 
 STAGES: tuple[Stage, ...] = (
-    Stage("sit-stage1", "sit", 8_000_000, "sit-stage1", args=_FINE),   # 0-4M ran at 3e-4, then 1e-4
+    # 0-4M at 3e-4, 4-8M at 1e-4 on 12 chairs; then 64 chairs (a failing eval chair was unlike all 12)
+    Stage("sit-stage1", "sit", 14_000_000, "sit-stage1", args=_FINE,
+          overrides={"extra": {"chairs": 64, "chair_seed": 1}}, select=({},)),
     Stage("walk-stage1", "walk", 5_000_000, "walk-stage1", overrides={"extra": {"stage": 1}}),
     Stage("left-turn-stage1", "left-turn", 3_000_000, "left-turn-stage1"),
     Stage("right-turn-stage1", "right-turn", 5_000_000, "right-turn-stage1", args=_FINE),  # 0-3M at 3e-4
@@ -64,12 +66,17 @@ STAGES: tuple[Stage, ...] = (
     Stage("walk-stage2", "walk", 40_000_000, "walk", init_from="walk-stage1",
           overrides={"extra": {"stage": 2}, "stand_prob": 0.5}, args=_FINE,
           select=({"mode": "target"}, {"mode": "target", "standing": True})),
-    Stage("left-turn-stage2", "left-turn", 2_000_000, "left-turn", init_from="left-turn-stage1",
-          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE),
-    Stage("right-turn-stage2", "right-turn", 2_000_000, "right-turn", init_from="right-turn-stage1",
-          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE),
-    Stage("sit-stage2", "sit", 2_000_000, "sit", init_from="sit-stage1",
-          bank_from=("left-turn-stage2", "right-turn-stage2"), overrides={"bank_prob": 0.8}, args=_FINE),
+    # turns and sit after: 0-2M from the 16M walk's (and those turns') end states; then the banks anew
+    Stage("left-turn-stage2", "left-turn", 6_000_000, "left-turn", init_from="left-turn-stage1",
+          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE,
+          select=({"from_subtask": "walk"},)),
+    Stage("right-turn-stage2", "right-turn", 6_000_000, "right-turn", init_from="right-turn-stage1",
+          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE,
+          select=({"from_subtask": "walk"},)),
+    Stage("sit-stage2", "sit", 6_000_000, "sit", init_from="sit-stage1",
+          bank_from=("left-turn-stage2", "right-turn-stage2"), args=_FINE,
+          overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 2}},
+          select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"})),
 )
 """Every stage, in training order."""
 
@@ -110,10 +117,17 @@ def _make_bank(root: Path, stage: Stage, threads: int) -> str:
     from scenesit.control.banks import collect_bank, save_bank
     path = root / stage.run / "start_bank.npz"
     if not path.is_file():
-        parts = [collect_bank(load_net(root / r / "policy.pt"), _task_of(r), _BANK_STATES // len(stage.bank_from),
+        parts = [collect_bank(load_net(weights_of(root / r)), _task_of(r), _BANK_STATES // len(stage.bank_from),
                               seed=11 + k, threads=threads) for k, r in enumerate(stage.bank_from)]
         save_bank(path, np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
     return str(path)
+
+
+def weights_of(run_dir: Path) -> Path:
+    """The weights a run hands on (to ``ship``, fine-tuning and start banks): the best-scoring
+    checkpoint when the run selects, else its latest."""
+    best = run_dir / "best.pt"
+    return best if best.is_file() else run_dir / "policy.pt"
 
 
 def _task_of(run: str) -> str:
@@ -139,7 +153,7 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR) -> Path:
             "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count() or 1} cores".strip(),
             "commit": _commit(), "trained": time.strftime("%Y-%m-%d"),
             "final_training_log": last, "figures": {}}
-    weights = run_dir / "best.pt" if (run_dir / "best.pt").is_file() else run_dir / "policy.pt"
+    weights = weights_of(run_dir)
     payload = torch.load(weights, map_location="cpu", weights_only=False)
     if "score" in payload:
         meta["selected"] = {"samples": int(payload["samples"]), "score": payload["score"],
@@ -168,7 +182,7 @@ def run_curriculum(root: str | Path = "training", *, only: tuple[str, ...] = (),
         if stage.bank_from:
             overrides["start_bank"] = _make_bank(root, stage, threads)
         args = Args(task=stage.task, out=str(run_dir), samples=stage.samples, resume=True,
-                    init_from=str(root / stage.init_from / "policy.pt") if stage.init_from else None,
+                    init_from=str(weights_of(root / stage.init_from)) if stage.init_from else None,
                     task_overrides=overrides, threads=threads, n_envs=n_envs, **stage.args)
         if (run_dir / "checkpoint.pt").is_file():
             args.init_from = None  # resuming: the checkpoint has the weights

@@ -105,7 +105,7 @@ class ScriptedHierarchy:
 
     def set_waypoints(self, waypoints: np.ndarray) -> None:
         """Re-plan: (k, 2) world xy, metres; the last one is the spot in front of the seat."""
-        self._rules.legs = [p for p in np.asarray(waypoints, dtype=np.float64).reshape(-1, 2)]
+        self._rules.set_legs(list(np.asarray(waypoints, dtype=np.float64).reshape(-1, 2)))
 
     def set_waiting(self, waiting: bool) -> None:
         """Hold the standing pose while True (only between subtasks' natural breaks: walking)."""

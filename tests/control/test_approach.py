@@ -9,10 +9,11 @@ from scenesit.control import approach
 from scenesit.control.tasks.sit import start_distance
 
 
-def test_front_point_is_the_sit_start_plus_the_margin() -> None:
-    for depth in (0.4, 0.5, 0.9):
+def test_front_point_clears_the_seat_edge_within_the_sit_starts_reach() -> None:
+    for depth in (0.3, 0.4, 0.5, 0.9):
         p = approach.front_point(np.array([1.0, 2.0, 0.45]), np.array([0.0, 1.0, 0.0]), depth)
-        np.testing.assert_allclose(p, [1.0, 2.0 + start_distance(depth) + approach.FRONT_MARGIN])
+        assert p[0] == 1.0 and abs(p[1] - 2.0 - depth / 2 - approach.LEG_CLEARANCE) < 1e-12
+        assert 0.05 <= p[1] - 2.0 - start_distance(depth) <= 0.35      # beyond the clip's start, not far
 
 
 def test_legs_round_go_behind_only_from_behind() -> None:
