@@ -56,6 +56,13 @@ def front_point(center: np.ndarray, forward: np.ndarray, seat_depth: float) -> n
     return np.asarray(center, dtype=np.float64)[:2] + front_distance(seat_depth) * np.asarray(forward, dtype=np.float64)[:2]
 
 
+def sit_ready_point(center: np.ndarray, forward: np.ndarray, seat_depth: float) -> np.ndarray:
+    """(2,) world xy, metres: where the sit clip starts for a seat (``tasks.sit.start_distance`` in front
+    of its centre), for a person placed ready to sit."""
+    from scenesit.control.tasks.sit import start_distance
+    return np.asarray(center, dtype=np.float64)[:2] + start_distance(seat_depth) * np.asarray(forward, dtype=np.float64)[:2]
+
+
 def corner_point(center: np.ndarray, forward: np.ndarray, seat_depth: float, side: float,
                  half_width: float) -> np.ndarray:
     """(2,) world xy: the start of the last leg, on the seat's left (``side`` +1) or right (-1)."""

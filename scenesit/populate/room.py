@@ -13,11 +13,12 @@ from typing import Callable, Sequence
 import mujoco
 import numpy as np
 
+from scenesit.control.approach import sit_ready_point
 from scenesit.errors import NoSeatsError, ScenesitError
 from scenesit.populate.controller import PersonController
 from scenesit.populate.freespace import FreeSpace, GridParams, free_space
 from scenesit.populate.planner import Route
-from scenesit.populate.seating import Assignment, approach_fields, approach_route, assign, cost_matrix, front_point
+from scenesit.populate.seating import Assignment, approach_fields, approach_route, assign, cost_matrix
 from scenesit.populate.simulate import Person
 from scenesit.populate.spawn import SpawnParams, main_region, reachable, spawn_points
 from scenesit.schema import Seat
@@ -155,7 +156,8 @@ def plan_person(scene_model: mujoco.MjModel, seats: Sequence[Seat], seat_id: int
         seat_id: the seat's ``id``, or a kind (its first seat of that kind); None: the first seat the
             open floor reaches.
         start: (x, y, yaw) world metres and radians, the person's start (a path is planned from it to
-            the seat's front); None: standing at the seat's front, facing its forward, ready to sit.
+            the seat's front); None: standing where the sit clip starts, facing the seat's forward
+            direction, ready to sit.
         grid: free-space grid settings.
 
     Raises:
@@ -183,7 +185,7 @@ def plan_person(scene_model: mujoco.MjModel, seats: Sequence[Seat], seat_id: int
         k = ids.index(seat_id)
     way = approached[k]
     if start is None:
-        front = front_point(way)
+        front = sit_ready_point(way.center, way.forward, float(way.size[1]))
         yaw = float(np.arctan2(way.forward[1], way.forward[0]))
         starts = np.array([[front[0], front[1], yaw]])
         path = Route(cells=np.zeros((0, 2), dtype=np.int64), waypoints=front[None].copy(), length=0.0)
