@@ -243,8 +243,9 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 def _add_train(sub) -> None:
     p = sub.add_parser("train", help="train a subtask controller with PPO (resumable), or every stage in order")
-    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit", "subtasks"),
-                   help="the subtask, or 'subtasks' for the whole staged curriculum (training/<stage>/)")
+    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit", "subtasks", "meta"),
+                   help="the subtask, 'subtasks' for the whole staged curriculum (training/<stage>/), or 'meta' "
+                        "for the meta controller's zone curriculum over the shipped subtask policies")
     p.add_argument("--out", help="run folder (default training/<subtask>; the curriculum: its root folder)")
     p.add_argument("--resume", action="store_true", help="continue from the run folder's checkpoint")
     p.add_argument("--samples", type=int, default=2_000_000, help="total environment samples to train to")
@@ -253,7 +254,7 @@ def _add_train(sub) -> None:
     p.add_argument("--init-from", help="start from these weights (a policy.pt): fine-tuning")
     p.add_argument("--start-bank", help="npz of start states (end states of the preceding subtask)")
     p.add_argument("--only", nargs="*", default=(), metavar="STAGE",
-                   help="with 'subtasks': train only these stages (names as in training/)")
+                   help="with 'subtasks' or 'meta': train only these stages (names as in training/)")
     p.add_argument("--envs", type=int, default=64, help="parallel worlds")
     p.add_argument("--threads", type=int, default=1, help="physics stepping threads (cores)")
     p.add_argument("--seed", type=int, default=0)
@@ -263,12 +264,14 @@ def _add_train(sub) -> None:
 def _cmd_train(args: argparse.Namespace) -> int:
     if args.envs <= 0 or args.threads <= 0 or args.samples <= 0:
         raise ScenesitError("--envs, --threads and --samples should be positive")
-    if args.subtask == "subtasks":
-        from scenesit.control.curriculum import STAGES, run_curriculum
-        unknown = sorted(set(args.only) - {s.run for s in STAGES})
+    if args.subtask in ("subtasks", "meta"):
+        from scenesit.control.curriculum import META_STAGES, STAGES, run_curriculum
+        stages = STAGES if args.subtask == "subtasks" else META_STAGES
+        unknown = sorted(set(args.only) - {s.run for s in stages})
         if unknown:
-            raise ScenesitError(f"unknown stage {unknown[0]!r}: expected one of {', '.join(s.run for s in STAGES)}")
-        run_curriculum(args.out or "training", only=tuple(args.only), threads=args.threads, n_envs=args.envs)
+            raise ScenesitError(f"unknown stage {unknown[0]!r}: expected one of {', '.join(s.run for s in stages)}")
+        run_curriculum(args.out or "training", only=tuple(args.only), threads=args.threads, n_envs=args.envs,
+                       stages=stages)
         return 0
     from pathlib import Path
 

@@ -78,7 +78,22 @@ STAGES: tuple[Stage, ...] = (
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 2}},
           select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"})),
 )
-"""Every stage, in training order."""
+"""Every subtask stage, in training order."""
+
+_META = {"n_steps": 16, "action_std": 0.3, "gamma": 0.95}
+"""Meta stages: a sample is a decision (30 control steps), so shorter rollouts per update; the walk
+target's Gaussian is in metres (0.3 m), not radians."""
+
+META_STAGES: tuple[Stage, ...] = (
+    Stage("meta-zone1", "meta", 200_000, "meta-zone1", overrides={"zones": [1]}, args=_META,
+          select=({"setting": "zone1"},)),
+    Stage("meta-zone2", "meta", 200_000, "meta-zone2", init_from="meta-zone1", overrides={"zones": [1, 2]},
+          args=_META, select=({"setting": "zone1"}, {"setting": "zone2"})),
+    Stage("meta-zone3", "meta", 200_000, "meta", init_from="meta-zone2", overrides={"zones": [1, 2, 3]},
+          args=_META, select=({"setting": "zone1"}, {"setting": "zone2"}, {"setting": "zone3"})),
+)
+"""The meta controller's curriculum (paper Fig. 4): spawns in Zone 1, then Zones 1-2, then all three,
+each stage fine-tuned from the one before; the last ships as ``meta``."""
 
 _BANK_STATES = 2048
 SELECT_TRIALS = 64
@@ -93,6 +108,10 @@ def _evaluator(stage: Stage, threads: int):
     from scenesit.control.evaluate_subtask import evaluate_subtask
 
     def score(net) -> float:
+        if stage.task == "meta":
+            from scenesit.control.evaluate import evaluate
+            return float(np.mean([evaluate(controller="meta", trials=SELECT_TRIALS, seed=SELECT_SEED, net=net,
+                                           threads=threads, **spec).success_rate for spec in stage.select]))
         return float(np.mean([evaluate_subtask(stage.task, trials=SELECT_TRIALS, seed=SELECT_SEED, net=net,
                                                threads=threads, **spec).success_rate for spec in stage.select]))
     return score
@@ -131,11 +150,13 @@ def weights_of(run_dir: Path) -> Path:
 
 
 def _task_of(run: str) -> str:
-    return next(s.task for s in STAGES if s.run == run)
+    return next(s.task for s in STAGES + META_STAGES if s.run == run)
 
 
-def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR) -> Path:
-    """Copy a stage's policy into ``directory`` as ``<policy>.pt`` with its metadata JSON."""
+def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR, stages: tuple[Stage, ...] = ()) -> Path:
+    """Copy a stage's policy into ``directory`` as ``<policy>.pt`` with its metadata JSON (``stages``: where
+    to find the stages it was fine-tuned from; default every curriculum stage)."""
+    stages = stages or STAGES + META_STAGES
     from scenesit.atomic import atomic_path
     run_dir = root / stage.run
     log = (run_dir / "log.csv").read_text().splitlines()
@@ -147,7 +168,7 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR) -> Path:
         chain.append(s.run)
         wall += float(ck["wall_s"])
         samples += int(ck["samples"])
-        s = next((p for p in STAGES if p.run == s.init_from), None)
+        s = next((p for p in stages if p.run == s.init_from), None)
     meta = {"name": stage.policy, "subtask": stage.task, "clip": stage.task, "stages": chain[::-1],
             "samples": samples, "wall_s": round(wall, 1), "cpu_hours": round(wall / 3600, 3),
             "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count() or 1} cores".strip(),
@@ -169,10 +190,12 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR) -> Path:
 
 
 def run_curriculum(root: str | Path = "training", *, only: tuple[str, ...] = (), threads: int = 1,
-                   n_envs: int = 64, progress: bool = True) -> None:
-    """Train every stage in order (or only the named runs), resuming each where it stopped."""
+                   n_envs: int = 64, progress: bool = True, stages: tuple[Stage, ...] = STAGES,
+                   policies_dir: Path = POLICIES_DIR) -> None:
+    """Train every stage of ``stages`` in order (or only the named runs), resuming each where it stopped,
+    and ship each finished one to ``policies_dir``."""
     root = Path(root)
-    for stage in STAGES:
+    for stage in stages:
         if only and stage.run not in only:
             continue
         run_dir = root / stage.run
@@ -187,4 +210,4 @@ def run_curriculum(root: str | Path = "training", *, only: tuple[str, ...] = (),
         if (run_dir / "checkpoint.pt").is_file():
             args.init_from = None  # resuming: the checkpoint has the weights
         train(args, progress=progress, evaluate=_evaluator(stage, threads))
-        ship(root, stage)
+        ship(root, stage, policies_dir, stages)

@@ -104,11 +104,11 @@ def _footprint(env: MetaEnv) -> tuple[np.ndarray, np.ndarray]:
 
 
 class LearnedMeta:
-    """The shipped meta policy (deterministic: the likeliest subtask, the mean target)."""
+    """A meta policy, the shipped one by default (deterministic: the likeliest subtask, the mean target)."""
 
-    def __init__(self, env: MetaEnv) -> None:
+    def __init__(self, env: MetaEnv, net=None) -> None:
         from scenesit.control.policy import load_policy
-        self.env, self.net = env, load_policy("meta").net
+        self.env, self.net = env, net if net is not None else load_policy("meta").net
 
     def start(self, ids: np.ndarray) -> None:
         """Nothing to plan: the policy reads the state."""
@@ -145,9 +145,9 @@ class EvaluationReport:
         return asdict(self)
 
 
-def _controller(name: str, env: MetaEnv):
+def _controller(name: str, env: MetaEnv, net=None):
     if name == "meta":
-        return LearnedMeta(env)
+        return LearnedMeta(env, net)
     turns = {"scripted": ("left-turn", "right-turn"), "scripted-left": ("left-turn",),
              "scripted-right": ("right-turn",)}[name]
     return ScriptedMeta(env, turns)
@@ -161,7 +161,7 @@ def _worlds(chairs: str, chair_mesh: str | None, seed: int):
 
 
 def run_waves(setting: str, controller: str, waves: list[int], trials: int, seed: int, chairs: str,
-              chair_mesh: str | None, threads: int, on_wave=None) -> list[dict]:
+              chair_mesh: str | None, threads: int, on_wave=None, net=None) -> list[dict]:
     """Run the given waves (64 trials each, the last one short) and return one dict per trial."""
     worlds = _worlds(chairs, chair_mesh, seed)
     out = []
@@ -169,7 +169,7 @@ def run_waves(setting: str, controller: str, waves: list[int], trials: int, seed
         n = min(_WAVE, trials - wave * _WAVE)
         env = MetaEnv(n, zones=SETTINGS[setting], worlds=worlds, threads=threads, seed=seed * 1000 + wave)
         try:
-            out += _wave(env, _controller(controller, env))
+            out += _wave(env, _controller(controller, env, net))
         finally:
             env.close()
         if on_wave is not None:
@@ -215,8 +215,10 @@ def transition_counts(histories: list[list[int]]) -> np.ndarray:
 
 def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int = 100, seed: int = 2000,
              chairs: str = "train", chair_mesh: str | None = None, workers: int = 1, threads: int = 1,
-             progress: bool = False) -> EvaluationReport:
+             progress: bool = False, net=None) -> EvaluationReport:
     """Run the seeded trials of a setting with a controller and report (see the module docstring).
+
+    ``net``: with ``controller="meta"``, this meta network instead of the shipped one (one process).
 
     Raises:
         InputError: unknown setting, controller or chair option, or a non-positive count.
@@ -229,13 +231,14 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
         raise InputError(f"`chairs` should be train or heldout: got {chairs!r}")
     if trials <= 0 or workers <= 0 or threads <= 0:
         raise InputError("trials, workers and threads should be positive")
-    if controller == "meta":
+    if controller == "meta" and net is None:
         from scenesit.control.policy import load_policy
         load_policy("meta")  # fail early and clearly when it is not shipped
     t0 = time.perf_counter()
     waves = list(range(-(-trials // _WAVE)))
     args = (setting, controller, trials, seed, chairs, chair_mesh, threads)
-    results = _run(waves, args, workers, progress, trials)
+    results = (run_waves(*args[:2], waves, *args[2:], net=net) if net is not None
+               else _run(waves, args, workers, progress, trials))
     success = np.array([r["success"] for r in results])
     min_dist = np.array([r["min_dist"] for r in results])
     zone = np.array([r["zone"] for r in results])

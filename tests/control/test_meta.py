@@ -62,3 +62,22 @@ def test_walk_target_is_in_the_heading_frame(box_world) -> None:
     expected = start + [2.0 * math.cos(yaw) - 0.5 * math.sin(yaw), 2.0 * math.sin(yaw) + 0.5 * math.cos(yaw)]
     np.testing.assert_allclose(env.target[0], expected, atol=1e-9)
     env.close()
+
+
+def test_meta_curriculum_trains_selects_and_ships(tmp_path) -> None:
+    """Two tiny zone stages: the second starts from the first's weights; each ships with its lineage."""
+    from scenesit.control.curriculum import Stage, run_curriculum
+    from scenesit.control.policy import load_net
+
+    tiny = {"n_steps": 4, "action_std": 0.3, "hidden": (16, 16), "checkpoint_minutes": 0.0}
+    stages = (Stage("m1", "meta", 4 * 4 * 2, "m1", overrides={"zones": [1], "chairs": 2}, args=tiny),
+              Stage("m2", "meta", 4 * 4 * 1, "m2", init_from="m1", overrides={"zones": [1, 2], "chairs": 2}, args=tiny))
+    run_curriculum(tmp_path / "runs", stages=stages, n_envs=4, progress=False, policies_dir=tmp_path)
+    for name in ("m1", "m2"):
+        net = load_net(tmp_path / f"{name}.pt")
+        assert net.obs_size == 57 and net.n_choices == len(SUBTASKS)
+    import json
+    meta = json.loads((tmp_path / "m2.json").read_text())
+    assert meta["stages"] == ["m1", "m2"] and meta["samples"] == 48
+    config = json.loads((tmp_path / "runs" / "m2" / "config.json").read_text())
+    assert config["init_from"].endswith("m1/policy.pt") and config["task_overrides"]["zones"] == [1, 2]
