@@ -28,6 +28,7 @@ _TOP_MIN_AREA = 0.15  # ... faces a counter or table top (at least this large, s
 _TOP_RISE = (0.15, 0.55)  # ... this much higher than the seat (metres) ...
 _TOP_REACH = (0.35, 0.35)  # ... the seat's centre at most this far outside / inside its edge
 _UNDER_SEAT = (0.1, 0.8)  # metres: a seat this far under another seat's surface is none
+_SAME_PLACE = 0.15  # metres: two regions' centres this close at one height are one place
 
 
 @dataclass(frozen=True)
@@ -87,7 +88,7 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
     regions = [r for analysis in seg.analyses for r in analysis.seats]
     for segment, analysis in zip(seg.segments, seg.analyses):
         for region in analysis.seats:
-            if _under_a_seat(region, regions):
+            if _under_a_seat(region, regions) or _seen_better(region, regions):
                 continue
             facing = _facing_top(region, tops) \
                 if region.kind == "stool" and region.center[2] > _HIGH_SEAT else None
@@ -177,6 +178,20 @@ def _under_a_seat(region: SeatRegion, regions: list[SeatRegion]) -> bool:
         if o is region or not _UNDER_SEAT[0] < o.center[2] - c[2] < _UNDER_SEAT[1]:
             continue
         if np.all(np.abs(o.surface.local(c[None, :2])[0]) <= o.surface.half):
+            return True
+    return False
+
+
+def _seen_better(region: SeatRegion, regions: list[SeatRegion]) -> bool:
+    """Whether another region (of another object: a seat split between two pieces) holds the
+    same place, ``_SAME_PLACE`` metres from it at the same height, seen by more points."""
+    n = len(region.surface.xy)
+    for k, o in enumerate(regions):
+        if o is region or abs(o.center[2] - region.center[2]) > 0.05 or \
+                np.linalg.norm(o.center[:2] - region.center[:2]) > _SAME_PLACE:
+            continue
+        m = len(o.surface.xy)
+        if m > n or (m == n and k < next(i for i, r in enumerate(regions) if r is region)):
             return True
     return False
 

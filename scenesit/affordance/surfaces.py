@@ -32,6 +32,7 @@ class SurfaceParams:
     max_tilt_deg: float = 25.0  # a point is "horizontal" when its normal is within this of +Z
     bin: float = 0.01  # height histogram bin
     slab_half: float = 0.03  # half thickness of the slab taken around a histogram peak
+    board_thickness: float = 0.06  # a peak this little above a stronger one is the same board's top
     cell: float = 0.025  # smallest 2-D occupancy cell of a slab
     max_cell: float = 0.07  # largest one (sparse scans)
     cell_per_spacing: float = 3.0  # cell = this x the median point spacing of the object, within limits
@@ -52,6 +53,9 @@ class SurfaceParams:
     clear_above: tuple[float, float] = (0.07, 0.25)  # above the seat, this band must be empty
     clear_core: float = 0.6  # fraction of each side of the seat that must be clear (central part)
     max_blocked: float = 0.3  # largest fraction of blocked central columns
+    backless_core: float = 0.7  # a backless top (stool, bench) has nothing standing on this much of each side ...
+    backless_max_blocked: float = 0.03  # ... (at most this fraction of its columns blocked): else it is a side table
+    backless_band: tuple[float, float] = (0.06, 0.20)  # things standing on a top fill this band above it (a counter's overhang over a bar stool lies higher)
     support_below: float = 0.10  # an object point this far below the seat is its support
     rise_band: float = 0.15  # backrest / armrest points lie this close to a seat edge
     back_reach: float = 0.3  # a backrest stands within this beyond the seen seat's edge (seats seen in part)
@@ -250,6 +254,10 @@ def _horizontal_surfaces(points: np.ndarray, normals: np.ndarray, cell: float,
         h = 0.5 * (edges[i] + edges[i + 1])
         if any(abs(h - t) < 1.5 * p.slab_half for t in taken):
             continue
+        # A board seen from both sides (a mesh's faces) peaks at its top and its underside: the top is the surface.
+        above = [j for j in peaks if 0 < j - i <= round(p.board_thickness / p.bin) and hist[j] >= 0.5 * hist[i]]
+        if above:
+            h = 0.5 * (edges[max(above)] + edges[max(above) + 1])
         taken.append(h)
         slab = flat_pts[np.abs(flat_pts[:, 2] - h) < p.slab_half]
         surfaces.extend(_patches(slab, cell, p))
@@ -501,6 +509,11 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
     xy = s.center + np.array([0.5 * (l_lo + l_hi), 0.5 * (d_lo + d_hi)]) @ frame
     if not _clear_above(s, xy, frame[0], width, depth, occ, p):
         return None
+    if back_dir is None and not _clear_above(s, xy, frame[0], width, depth, occ, p,
+                                             core=p.backless_core, max_blocked=p.backless_max_blocked,
+                                             band=p.backless_band, inset=2 * occ.voxel):
+        return None  # something stands on a backless top: a side table's lamp or cup
+        return None
     return SeatRegion(surface=s, width_axis=frame[0].copy(), width=float(width), depth=float(depth),
                       center=np.array([xy[0], xy[1], s.height]), backrest_dir=back_dir,
                       armrests=armrests,
@@ -671,19 +684,28 @@ def _armrest_faces(lateral: np.ndarray, dz: np.ndarray, l_lo: float, l_hi: float
 
 
 def _clear_above(s: Surface, xy: np.ndarray, width_axis: np.ndarray, width: float, depth: float,
-                 occ: Occupancy, p: SurfaceParams) -> bool:
-    """Whether the central part of the seat has free space above it."""
+                 occ: Occupancy, p: SurfaceParams, *, core: float | None = None,
+                 max_blocked: float | None = None, band: tuple[float, float] | None = None,
+                 inset: float = 0.0) -> bool:
+    """Whether the central part (``core`` of each side, default ``clear_core``) of the seat has
+    free space above it: at most ``max_blocked`` (default ``max_blocked``) of its columns hold
+    furniture in the ``band`` above it (default ``clear_above``); ``inset`` (metres) narrows
+    the central part (two voxels: occupancy reaches a voxel beyond each query point)."""
+    core = p.clear_core if core is None else core
+    band = p.clear_above if band is None else band
+    max_blocked = p.max_blocked if max_blocked is None else max_blocked
     depth_axis = np.array([-width_axis[1], width_axis[0]])
     step = occ.voxel
-    a = np.arange(-0.5, 0.5 + 1e-9, step / max(width, step)) * p.clear_core * width
-    b = np.arange(-0.5, 0.5 + 1e-9, step / max(depth, step)) * p.clear_core * depth
+    span_w, span_d = max(core * width - inset, step), max(core * depth - inset, step)
+    a = np.arange(-0.5, 0.5 + 1e-9, step / max(width, step)) * span_w
+    b = np.arange(-0.5, 0.5 + 1e-9, step / max(depth, step)) * span_d
     aa, bb = np.meshgrid(a, b, indexing="ij")
     cols = xy + aa.reshape(-1, 1) * width_axis + bb.reshape(-1, 1) * depth_axis
     # Voxels reach up to one edge above their query point: the last query stays one edge below the band's top.
-    zs = s.height + np.arange(p.clear_above[0], max(p.clear_above[0], p.clear_above[1] - step) + 1e-9, step)
+    zs = s.height + np.arange(band[0], max(band[0], band[1] - step) + 1e-9, step)
     xyz = np.concatenate([np.column_stack([cols, np.full(len(cols), z)]) for z in zs])
     blocked = occ.occupied(xyz).reshape(len(zs), len(cols)).any(axis=0)
-    return float(blocked.mean()) <= p.max_blocked
+    return float(blocked.mean()) <= max_blocked
 
 
 def _board_above(r: SeatRegion, points: np.ndarray, p: SurfaceParams) -> bool:

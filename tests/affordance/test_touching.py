@@ -210,3 +210,16 @@ def test_sectional_places_run_along_both_straight_parts(seed, make_world, make_f
     assert result.n_matched >= len(sofa.seats) - 1, \
         ([(s.center.round(2), s.forward.round(2)) for s in detection.seats], [s.center.round(2) for s in sofa.seats])
     assert len(detection.seats) <= len(sofa.seats) + 1
+
+
+def test_side_table_with_a_cup_on_it_is_no_seat(make_world, make_floor):
+    from scenesit.synth import household
+
+    rng = np.random.default_rng(4)
+    table = household.make_side_table(rng)  # seat-sized, 0.50-0.65 m high, legs: a stool's shape
+    top = table.mesh.bounds[1, 2]
+    cup = household.make_clutter("cup", rng, z0=top + 0.002).moved((0.06, -0.05), 0.0)
+    world, _ = _scan([table.mesh, cup.mesh], make_world, make_floor)
+    assert detect(world).seats == []
+    bare, _ = _scan([table.mesh], make_world, make_floor)  # nothing on it: it could be a stool
+    assert len(detect(bare).seats) == 1
