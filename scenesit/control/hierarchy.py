@@ -5,11 +5,12 @@ subtask's observation from that humanoid (``features``), keeps the subtask's ref
 returns PD targets (reference pose + the policy's residual). The same observation and action layouts
 as in training (``tasks``), so the policies see nothing new.
 
-``ScriptedHierarchy`` is the paper's fixed-order baseline (walk -> turn -> sit) with rule-timed
-transitions, a ``PersonController`` for ``populate-room`` and ``scenesit sit``: the rules of
-``approach`` (walk the waypoints by pursuit, a quarter turn at the seat's front point to face the
-seat's forward direction, sit), decided at 2 Hz as in ``scenesit evaluate``. While told to wait it
-holds the standing pose. The learned meta controller (issue 8) replaces these
+``HierarchicalController`` is the whole hierarchy for one person in any scene (a ``PersonController``
+for ``populate-room`` and ``scenesit sit``): at 2 Hz its meta level picks the subtask and the walk
+target, as in ``meta.MetaEnv`` and ``scenesit evaluate``; the meta level is either the scripted rules
+of ``approach`` (``ScriptedHierarchy``: the paper's fixed-order baseline walk -> turn -> sit; walk the
+waypoints by pursuit, a quarter turn at the seat's front point to face the seat's forward direction,
+sit) or the learned meta policy (``LearnedHierarchy``). While told to wait it holds the standing pose. The learned meta controller (issue 8) replaces these
 rules with a policy choosing the subtask and the walk target at 2 Hz.
 """
 from __future__ import annotations
@@ -22,6 +23,7 @@ import numpy as np
 from scenesit.control.approach import ScriptedRules
 from scenesit.control.features import chair_feature, proprioception, walk_goal_feature
 from scenesit.control.meta import DECISION_STEPS
+from scenesit.control.meta import SUBTASKS as META_SUBTASKS
 from scenesit.control.policy import Policy, load_policy
 from scenesit.control.reference import Reference, angle_diff
 from scenesit.motion.rotations import heading
@@ -67,20 +69,24 @@ class SubtaskDriver:
         return np.clip(targets, lo, hi)
 
 
-class ScriptedHierarchy:
-    """Fixed order walk -> turn(s) -> sit over the shipped subtask policies, rule-timed (a ``PersonController``).
+class HierarchicalController:
+    """meta -> subtask -> physics for one humanoid in any scene (a ``PersonController``).
 
-    The rules are ``approach.ScriptedRules``, asked every ``meta.DECISION_STEPS`` control steps (2 Hz),
-    as in ``scenesit evaluate``; between decisions the chosen subtask runs on its own clock.
+    Every ``meta.DECISION_STEPS`` control steps (2 Hz) the meta level picks a subtask and, for walk, a
+    target; between decisions the chosen subtask's policy runs on its own clock (restarted when the
+    choice changes, as in ``meta.MetaEnv``). The meta level is the scripted rules (``approach``) or a
+    learned meta policy, which sees the sit subtask's 57-d state (proprioception + chair feature) and
+    returns ``[subtask index, target x, target y]`` (target in the heading frame, metres).
 
     Args:
+        meta: "scripted", "meta" (the shipped meta policy) or a meta ``Policy``.
         policies: subtask name -> policy; a subtask not given loads its shipped policy when first needed
             (``shipped_policy``), so a person who only sits needs only a sit policy.
     """
 
-    name = "scripted"
-
-    def __init__(self, policies: dict[str, Policy] | None = None) -> None:
+    def __init__(self, meta: str | Policy = "scripted", policies: dict[str, Policy] | None = None) -> None:
+        self.name = meta if isinstance(meta, str) else "meta"
+        self._meta = None if meta == "scripted" else (load_policy("meta") if meta == "meta" else meta)
         self._given = dict(policies or {})
         self._drivers: dict[str, SubtaskDriver] = {}
         self._subtask = ""
@@ -94,14 +100,13 @@ class ScriptedHierarchy:
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidIndex, seat: Seat,
               waypoints: np.ndarray) -> None:
         """Start walking the path toward ``seat`` (the last waypoint: its front point)."""
-        del model  # Unused.
         self.seat = seat
         self._rules = ScriptedRules([], math.atan2(seat.forward[1], seat.forward[0]))
         self.set_waypoints(waypoints)
         self._waiting = False
         self._subtask, self._steps = "", 0
         self.history = []
-        self._decide(data, idx)
+        self._decide(model, data, idx)
 
     def set_waypoints(self, waypoints: np.ndarray) -> None:
         """Re-plan: (k, 2) world xy, metres; the last one is the spot in front of the seat."""
@@ -115,6 +120,11 @@ class ScriptedHierarchy:
     def subtask(self) -> str:
         """The current subtask ("walk", "left-turn", "right-turn", "sit" or "wait")."""
         return "wait" if self._waiting else self._subtask
+
+    @property
+    def walk_target(self) -> np.ndarray | None:
+        """(2,) world xy, metres: the walk's current target (None when not walking)."""
+        return None if self._target is None else self._target.copy()
 
     @property
     def drivers(self) -> dict[str, SubtaskDriver]:
@@ -132,11 +142,21 @@ class ScriptedHierarchy:
             self._drivers[key] = SubtaskDriver(given or shipped_policy(name, fine_tuned=key == name))
         return self._drivers[key]
 
-    def _decide(self, data: mujoco.MjData, idx: HumanoidIndex) -> None:
+    def _decide(self, model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidIndex) -> None:
         root = data.qpos[idx.root_qpos:idx.root_qpos + 7]
-        clock = self._driver(self._subtask).t if self._subtask else 0
-        steps = self._driver(self._subtask).ref.n_steps if self._subtask else 0
-        name, self._target = self._rules.decide(root[:2].copy(), float(heading(root[3:7])), self._subtask, clock, steps)
+        yaw = float(heading(root[3:7]))
+        if self._meta is None:
+            clock = self._driver(self._subtask).t if self._subtask else 0
+            steps = self._driver(self._subtask).ref.n_steps if self._subtask else 0
+            name, self._target = self._rules.decide(root[:2].copy(), yaw, self._subtask, clock, steps)
+        else:
+            seat_yaw = math.atan2(self.seat.forward[1], self.seat.forward[0])
+            obs = np.concatenate([proprioception(model, data, idx),
+                                  chair_feature(model, data, idx, self.seat.center, seat_yaw)])
+            k, x, y = self._meta.act(obs)[0]
+            name = META_SUBTASKS[int(np.clip(round(k), 0, len(META_SUBTASKS) - 1))]
+            c, s = math.cos(yaw), math.sin(yaw)
+            self._target = root[:2] + np.array([c * x - s * y, s * x + c * y])
         if name != self._subtask:
             self._subtask = name
             self.history.append(name)
@@ -147,7 +167,7 @@ class ScriptedHierarchy:
         if self._waiting:
             return standing_angles()
         if self._steps and self._steps % DECISION_STEPS == 0:
-            self._decide(data, idx)
+            self._decide(model, data, idx)
         self._steps += 1
         goal = {}
         if self._subtask == "walk":
@@ -155,6 +175,21 @@ class ScriptedHierarchy:
         elif self._subtask == "sit":
             goal["seat"] = self.seat
         return self._driver(self._subtask).act(model, data, idx, **goal)
+
+
+class ScriptedHierarchy(HierarchicalController):
+    """The fixed order walk -> turn(s) -> sit with rule-timed transitions (``approach``): the paper's
+    baseline, and ``populate-room``'s controller until the meta policy ships."""
+
+    def __init__(self, policies: dict[str, Policy] | None = None) -> None:
+        super().__init__("scripted", policies)
+
+
+class LearnedHierarchy(HierarchicalController):
+    """The shipped meta policy over the shipped subtask policies (``populate-room --controller meta``)."""
+
+    def __init__(self, policies: dict[str, Policy] | None = None) -> None:
+        super().__init__("meta", policies)
 
 
 def shipped_policy(subtask: str, *, fine_tuned: bool = True) -> Policy:

@@ -108,6 +108,7 @@ class HoldPoseController:
 _CONTROLLERS: dict[str, str] = {
     "hold-pose": "scenesit.populate.controller:HoldPoseController",
     "scripted": "scenesit.control.hierarchy:ScriptedHierarchy",
+    "meta": "scenesit.control.hierarchy:LearnedHierarchy",
 }
 """Controller name -> ``module:callable`` making one ``PersonController`` (imported when asked for).
 The learned hierarchy registers itself here as it lands in ``scenesit.control``."""

@@ -83,3 +83,39 @@ def test_scripted_switches_walk_turn_sit() -> None:
     ctrl.set_waiting(True)
     assert ctrl.subtask == "wait"
     env.close()
+
+
+def _meta_policy(choice: int, target: tuple[float, float]) -> Policy:
+    """A meta network whose output ignores its input: logits favour ``choice``, the target's mean is ``target``."""
+    import torch
+
+    from scenesit.control.policy import HybridActorCritic
+    net = HybridActorCritic(57, 4, (8,))
+    last = net.actor[-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.copy_(torch.tensor([0.0, 0.0, 0.0, 0.0, *target]))
+        last.bias[choice] = 5.0
+    return Policy(name="meta", net=net, metadata={})
+
+
+def test_learned_meta_picks_the_subtask_and_a_heading_frame_target() -> None:
+    from scenesit.control.hierarchy import HierarchicalController
+    from scenesit.sim.humanoid import standing_qpos
+    world, seat = _stool()
+    env = VecEnv(Sit, 1, worlds=[world], seed=2)
+    env.reset()
+    d = env.batch.datas[0]
+    env.batch.set_state(0, standing_qpos(2.0, 1.0, math.pi / 2), np.zeros(27))   # facing +Y
+    subtasks = {n: _policy(n) for n in _SIZES}
+    ctrl = HierarchicalController(_meta_policy(0, (1.0, 0.5)), subtasks)
+    ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
+    assert ctrl.subtask == "walk" and ctrl.name == "meta"
+    np.testing.assert_allclose(ctrl.walk_target, [2.0 - 0.5, 1.0 + 1.0], atol=1e-6)   # (1, 0.5) ahead/left of +Y
+    ctrl = HierarchicalController(_meta_policy(2, (0.0, 0.0)), subtasks)
+    ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
+    assert ctrl.subtask == "right-turn"
+    for _ in range(30):
+        ctrl.act(world.model, d, world.idx)
+    assert ctrl.history == ["right-turn"]            # chosen again at the next decision: the clip goes on
+    env.close()
