@@ -4,8 +4,9 @@
 (``surfaces.py``), and turns each region into one ``Seat`` per place: chairs and stools
 one, sofas and benches ``n_places(width)`` equal places along their width. A seat faces
 away from its backrest; a high stool (a bar stool) at a counter or table (a higher top
-beside it or over it) faces that top, another stool the center of the room's floor rectangle, and a backless
-bench the side of its long axis that points more toward it.
+beside it or over it) faces that top, another stool the center of the room's floor rectangle; a backless
+bench faces the side of its long axis toward the table it stands at (a higher top beside or
+over it), else the side that points more toward the room's centre.
 """
 from __future__ import annotations
 
@@ -90,8 +91,8 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
         for region in analysis.seats:
             if _under_a_seat(region, regions) or _seen_better(region, regions):
                 continue
-            facing = _facing_top(region, tops) \
-                if region.kind == "stool" and region.center[2] > _HIGH_SEAT else None
+            high_stool = region.kind == "stool" and region.center[2] > _HIGH_SEAT
+            facing = _facing_top(region, tops) if high_stool or region.kind == "bench" else None
             for center, forward, size in _places(region, room_xy, facing):
                 seats.append(Seat(id=len(seats), object_id=segment.id, kind=region.kind, center=center,
                                   forward=forward, size=size, height=float(center[2]),
@@ -224,15 +225,16 @@ def _places(region: SeatRegion, room_xy: np.ndarray, facing: np.ndarray | None =
     c = region.center
     if region.backrest_dir is not None:
         fwd = -region.backrest_dir
-    elif facing is not None:
+    elif facing is not None and region.kind == "stool":
         fwd = facing
     elif region.kind == "stool":
         fwd = room_xy - c[:2]
         if np.linalg.norm(fwd) < 1e-6:
             fwd = np.array([1.0, 0.0])
-    else:
+    else:  # a backless bench faces across its length: toward the table it stands at, else the room's centre
         normal = np.array([-region.width_axis[1], region.width_axis[0]])
-        fwd = normal if normal @ (room_xy - c[:2]) >= 0 else -normal
+        toward = facing if facing is not None else room_xy - c[:2]
+        fwd = normal if normal @ toward >= 0 else -normal
     forward = np.array([fwd[0], fwd[1], 0.0]) / np.linalg.norm(fwd)
     n = region.places
     step = region.width / n

@@ -223,3 +223,16 @@ def test_side_table_with_a_cup_on_it_is_no_seat(make_world, make_floor):
     assert detect(world).seats == []
     bare, _ = _scan([table.mesh], make_world, make_floor)  # nothing on it: it could be a stool
     assert len(detect(bare).seats) == 1
+
+
+def test_backless_bench_faces_the_table_it_stands_at(make_world, make_floor):
+    from scenesit.synth import household
+
+    bench = make_piece("bench", np.random.default_rng(3))  # long axis along Y
+    table = household.make_dining_table(np.random.default_rng(4), length=1.6, width=0.8)
+    table = table.moved((bench.mesh.bounds[1, 0] + 0.3, 0.0), np.pi / 2)  # its top reaches over the bench's edge
+    # The floor's centre (the room's) lies behind the bench, away from the table.
+    mesh = trimesh.util.concatenate([bench.mesh, table.mesh, make_floor((-1.5, 0.0), (5.0, 4.0))])
+    seats = detect(make_world(mesh.vertices, faces=mesh.faces)).seats
+    assert len(seats) == len(bench.seats) >= 2, [(s.kind, s.center.round(2)) for s in seats]
+    assert all(s.forward @ np.array([1.0, 0.0, 0.0]) > np.cos(np.radians(10)) for s in seats)
