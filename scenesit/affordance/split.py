@@ -74,7 +74,8 @@ class SplitParams:
     beside_gap: float = 0.3  # ... when it stands this close beside a seat-height seed ...
     top_rise: tuple[float, float] = (0.08, 0.7)  # ... and this much higher (with all seeds stacked on it)
     arm_rise: float = 0.3  # a smaller seat-height seed this much higher than one ...
-    arm_gap: float = 0.12  # ... this close beside it is a broad armrest's top
+    arm_gap: float = 0.12  # ... this close beside it is a broad armrest's top ...
+    arm_max_width: float = 0.35  # ... at most this wide (short side; a side table's top is wider)
     seat_band: tuple[float, float] = (0.25, 0.9)  # heights of seat-height seeds
     max_rise: float = 0.85  # a seat-height object keeps nothing higher above its seed (below surfaces.max_rise_above_seat)
     min_object_points: int = 80  # a smaller object joins its neighbour
@@ -183,6 +184,8 @@ def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.n
                 continue  # an arm's top is at seat height too, beside a seat (not beside a back's top)
             if stacked_top[find(arm)] - z_of[seat] > p.top_rise[1]:
                 continue  # a stack of boards (a shelf) beside the seat
+            if width[arm] > p.arm_max_width:
+                continue  # a side table's top against the arm, not the arm's own top
             if p.top_rise[0] <= rise <= p.arm_rise and _gap(xy_of[arm], xy_of[seat]) * p.voxel <= p.arm_gap:
                 parent[find(arm)] = find(seat)
                 break

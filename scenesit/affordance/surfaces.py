@@ -60,7 +60,7 @@ class SurfaceParams:
     rise_band: float = 0.15  # backrest / armrest points lie this close to a seat edge
     back_reach: float = 0.3  # a backrest stands within this beyond the seen seat's edge (seats seen in part)
     min_rectangularity: float = 0.95  # a seat this rectangular (hull area / rectangle area) ...
-    min_aspect: float = 1.35  # ... or this elongated (long side / short side) has its backrest along a side
+    min_aspect: float = 1.35  # ... or this elongated (long side / short side: then along a long side) has its backrest along a side
     snap_deg: float = 25.0  # on other seats a backrest direction this close to a rectangle axis takes the axis ...
     snap_round_deg: float = 12.0  # ... or only this close where it is the opposite of a tub back's opening
     back_over_arm: float = 0.08  # a backrest rises at least this much higher than armrests
@@ -468,8 +468,8 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
     shallow = 2 * s.half.min() < p.min_side  # only a strip seen (the rest hidden, e.g. under a table)
     if not p.seat_z[0] <= s.height <= p.seat_z[1] or 2 * s.half.min() < p.partial_min_side:
         return None
-    if shallow and not p.partial_width[0] <= 2 * s.half.max() <= p.partial_width[1]:
-        return None
+    if shallow and (not p.partial_width[0] <= 2 * s.half.max() <= p.partial_width[1] or s.height > p.low_seat_top):
+        return None  # a guessed seat is a chair's, tucked under a table (a strip that high is a shelf's board)
     if s.height > p.low_seat_top and 2 * s.half.max() > p.high_seat_max_side:
         return None  # a counter or table top
     if np.count_nonzero(points[:, 2] < s.height - p.support_below) < 5 and not _support_seen(s, occ, p):
@@ -582,7 +582,15 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
     axes = np.vstack([s.axes, -s.axes])
     aspect = s.half.max() / max(s.half.min(), 1e-9)
     direction, snap = dirs[best], p.snap_deg
-    if s.rectangularity >= p.min_rectangularity or aspect >= p.min_aspect:
+    if aspect >= p.min_aspect:
+        # An elongated seat (a sofa's, a bench's) has its back along a long side, whatever
+        # stands at its ends (a high arm, a side table): of the two long sides, the one whose
+        # edge band weighs more.
+        depth_axis = s.axes[int(np.argmin(s.half))]
+        beside = np.array([depth_axis, -depth_axis])
+        weight = (_edge_band(beside, slab, rel, p) * dz[:, None]).sum(axis=0)
+        return beside[int(np.argmax(weight))].copy()
+    if s.rectangularity >= p.min_rectangularity:
         # A straight back stands along one side of a rectangular seat. The sweep's best may
         # lie at a corner (backrest and armrest both in its band): of the two sides beside
         # it, take the one whose edge band weighs more.

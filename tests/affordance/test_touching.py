@@ -236,3 +236,20 @@ def test_backless_bench_faces_the_table_it_stands_at(make_world, make_floor):
     seats = detect(make_world(mesh.vertices, faces=mesh.faces)).seats
     assert len(seats) == len(bench.seats) >= 2, [(s.kind, s.center.round(2)) for s in seats]
     assert all(s.forward @ np.array([1.0, 0.0, 0.0]) > np.cos(np.radians(10)) for s in seats)
+
+
+def test_sofa_with_a_side_table_against_its_arm_keeps_its_places(make_world, make_floor):
+    from scenesit.synth import household
+
+    sofa = make_piece("sofa", np.random.default_rng(6), places=2)  # faces +X, along Y
+    table = household.make_side_table(np.random.default_rng(1))
+    lo, hi = sofa.footprint
+    table = table.moved((lo[0] - table.footprint[0, 0] + 0.002, hi[1] - table.footprint[0, 1] + 0.002), 0.0)
+    world, _ = _scan([sofa.mesh, table.mesh], make_world, make_floor, n=100_000)
+    detection = detect(world)
+    result = match_seats(detection.seats, sofa.seats, {o.id: sofa.id for o in detection.objects})
+    on_sofa = [s for s in detection.seats if s.kind == "sofa"]
+    assert result.n_matched == 2 == len(on_sofa), \
+        [(s.kind, s.center.round(2), s.forward.round(2)) for s in detection.seats]
+    sofa_obj = detection.objects[on_sofa[0].object_id]
+    assert sofa_obj.bbox_max[1] < hi[1] + 0.1  # the side table is an object of its own
