@@ -17,6 +17,7 @@ from scenesit.control.policy import POLICIES_DIR, load_net
 
 _ROWS = (  # (label, subtask, policy file, from_subtask, chairs, walk mode, paper figure)
     ("walk to a target 3-5 m away", "walk", "walk", None, "train", "target", "-"),
+    ("walk to a target 3-5 m away, from standing", "walk", "walk", None, "train", "target-standing", "-"),
     ("walk 30 s without a fall", "walk", "walk", None, "train", "endurance", "-"),
     ("left turn, clip's first frame", "left-turn", "left-turn-stage1", None, "train", "", "87.02 %"),
     ("right turn, clip's first frame", "right-turn", "right-turn-stage1", None, "train", "", "67.59 %"),
@@ -38,7 +39,8 @@ def main(trials: int = 200) -> str:
             lines.append(f"| {label} | `{policy}` | not shipped yet | | | | {paper} |")
             continue
         r = evaluate_subtask(subtask, trials=trials, seed=1000, from_subtask=after, net=load_net(path), chairs=chairs,
-                             mode=mode or "target", threads=2)
+                             mode=(mode or "target").removesuffix("-standing"), standing=mode.endswith("standing"),
+                             threads=2)
         meta_path = path.with_suffix(".json")
         meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
         cost = f"{meta.get('samples', 0) / 1e6:.1f}M / {meta.get('cpu_hours', 0):.2f} h"

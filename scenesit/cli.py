@@ -243,7 +243,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 def _add_train(sub) -> None:
     p = sub.add_parser("train", help="train a subtask controller with PPO (resumable), or every stage in order")
-    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit", "subtasks", "meta"),
+    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit", "stop", "subtasks", "meta"),
                    help="the subtask, 'subtasks' for the whole staged curriculum (training/<stage>/), or 'meta' "
                         "for the meta controller's zone curriculum over the shipped subtask policies")
     p.add_argument("--out", help="run folder (default training/<subtask>; the curriculum: its root folder)")
@@ -291,7 +291,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def _add_evaluate_subtask(sub) -> None:
     p = sub.add_parser("evaluate-subtask", help="success rate of a shipped subtask policy (paper Table 2)")
-    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit"))
+    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit", "stop"))
     p.add_argument("--from-subtask", help="start from end states of this preceding subtask")
     p.add_argument("--chair", help="sit: a chair mesh (.obj/.ply/.glb, metres) instead of procedural chairs")
     p.add_argument("--chairs", choices=("train", "heldout"), default="train", help="sit: procedural chair styles")
@@ -330,7 +330,7 @@ def _add_evaluate(sub) -> None:
     p = sub.add_parser("evaluate", help="sit down from a spawn about 2 m from a chair (the paper's Tables 1 and 3)")
     p.add_argument("--setting", choices=("easy", "hard", "zone1", "zone2", "zone3"), default="easy",
                    help="spawn zones: easy = zone 1 (front), hard = zones 2 and 3 (sides and back)")
-    p.add_argument("--controller", choices=("scripted", "scripted-left", "scripted-right", "meta"),
+    p.add_argument("--controller", choices=("scripted", "scripted-nostop", "scripted-left", "scripted-right", "meta"),
                    default="scripted", help="meta: the learned meta controller; scripted*: rule-timed baselines")
     p.add_argument("--chairs", choices=("train", "heldout"), default="train", help="procedural chair styles")
     p.add_argument("--chair", help="a chair mesh (.obj/.ply/.glb, metres) instead of procedural chairs")

@@ -13,8 +13,9 @@ wherever it is measured.
 - Walk targets are pursuit points ``LOOKAHEAD`` metres along the legs (the last leg extended past its
   end): the walk policy sees only the target's direction, and its training targets were 3-5 m away,
   so a near waypoint's direction swinging round would be new to it.
-- The walk hands over to the turn ``HANDOVER`` metres before the front point (its momentum carries it
-  on), or level with it within ``PASS`` of the leg's line; past it, it walks back to the point; after the turn clip, sit when facing within ``FACING_TOL`` of the seat's forward direction,
+- The walk hands over to the turn (or first to ``stop``, a recovery subtask beyond the paper, whose
+  clip ends standing still) ``HANDOVER`` metres before the front point (its momentum carries it on),
+  or level with it within ``PASS`` of the leg's line; past it, it walks back to the point; after the turn clip, sit when facing within ``FACING_TOL`` of the seat's forward direction,
   else turn the shorter way, unless that is the turn just done (chosen again, a subtask goes on from
   its clip's end rather than restart, as the meta controller's choices do): then sit.
 """
@@ -139,13 +140,16 @@ class ScriptedRules:
         legs: waypoints (2,) world xy to the front point (the last one).
         seat_yaw: the seat's forward direction, radians.
         turns: the turn subtasks it may use.
+        stop: stop walking before turning (a turn from standing runs its stage-1 policy).
     """
 
     legs: list[np.ndarray]
     seat_yaw: float
     turns: tuple[str, ...] = TURNS
+    stop: bool = False
+    """Come to a standstill (the stop subtask) between the walk and the turn."""
     phase: str = field(default="walk")
-    """walk, turn or sit."""
+    """walk, stop, turn or sit."""
     _from: np.ndarray | None = field(default=None, repr=False)
     """Where the current leg started (the last waypoint passed; the first position seen)."""
 
@@ -189,11 +193,15 @@ class ScriptedRules:
             while len(self.legs) > 1 and np.linalg.norm(pos - self.legs[0]) < PASS:
                 self._from = self.legs.pop(0)
             if not self.legs or (len(self.legs) == 1 and self._arrived(pos)):
-                self.phase = "turn"
+                self.phase = "stop" if self.stop else "turn"
             elif len(self.legs) == 1 and self._overshot(pos):
                 return "walk", steer(pos, yaw, self.legs[0])   # back to the front point, not on past it
             else:
                 return "walk", steer(pos, yaw, pursuit_point(pos, self.legs))
+        if self.phase == "stop":
+            if running != "stop" or clock < clip_steps - 1:
+                return "stop", None
+            self.phase = "turn"
         if self.phase == "turn":
             if running in self.turns and clock < clip_steps - 1:
                 return running, None

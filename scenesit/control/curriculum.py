@@ -2,7 +2,8 @@
 
 1. sit, walk stage 1 (velocity imitation), left turn and right turn from the clip's first frame
    (with reference-state starts);
-2. walk stage 2 (toward targets), fine-tuned from walk stage 1;
+2. walk stage 2 (toward targets), fine-tuned from walk stage 1; stop (a recovery subtask beyond the
+   paper) from its clip, then fine-tuned from end states of the stage-2 walk;
 3. left and right turn after walk (start states: end states of the stage-2 walk), fine-tuned;
 4. sit after a turn (start states: end states of both fine-tuned turns), fine-tuned.
 
@@ -66,6 +67,10 @@ STAGES: tuple[Stage, ...] = (
     Stage("walk-stage2", "walk", 40_000_000, "walk", init_from="walk-stage1",
           overrides={"extra": {"stage": 2}, "stand_prob": 0.5}, args=_FINE,
           select=({"mode": "target"}, {"mode": "target", "standing": True})),
+    # stop (beyond the paper): from its clip, then from the walk's end states
+    Stage("stop-stage1", "stop", 2_000_000, "stop-stage1", select=({},)),
+    Stage("stop-stage2", "stop", 2_000_000, "stop", init_from="stop-stage1", bank_from=("walk-stage2",),
+          overrides={"bank_prob": 0.8}, args=_FINE, select=({"from_subtask": "walk"},)),
     # turns and sit after: 0-2M from the 16M walk's (and those turns') end states; then the banks anew
     Stage("left-turn-stage2", "left-turn", 6_000_000, "left-turn", init_from="left-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE,

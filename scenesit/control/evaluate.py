@@ -10,11 +10,12 @@ split the waves.
 
 Controllers (``CONTROLLERS``):
 
-- ``scripted``: the fixed order walk -> turn -> sit with rule-timed transitions (``ScriptedMeta``, the
-  rules of ``approach``): walk round the chair to a corner beside its front, across to the front, a
-  quarter turn to face the seat's forward direction, sit. ``scripted-left`` / ``scripted-right`` use one
-  turn direction only (the paper's walk / left turn / sit baselines), approaching from the side that
-  needs it.
+- ``scripted``: rule-timed walk -> stop -> turn -> sit (``ScriptedMeta``, the rules of ``approach``):
+  walk round the chair to a corner beside its front, across to the front, stop, a quarter turn to face
+  the seat's forward direction, sit. ``stop`` is a recovery subtask beyond the paper's four.
+- ``scripted-nostop``: the same without stop (the paper's subtasks only; the turn follows the walk).
+- ``scripted-left`` / ``scripted-right``: one turn direction only and no stop (the paper's walk / left
+  turn / sit baselines), approaching from the side that needs it.
 - ``meta``: the learned meta controller (``load_policy("meta")``), when shipped.
 """
 from __future__ import annotations
@@ -32,7 +33,7 @@ from scenesit.errors import InputError
 
 SETTINGS = {"easy": (1,), "hard": (2, 3), "zone1": (1,), "zone2": (2,), "zone3": (3,)}
 """Setting -> spawn zones (drawn uniformly per trial)."""
-CONTROLLERS = ("scripted", "scripted-left", "scripted-right", "meta")
+CONTROLLERS = ("scripted", "scripted-nostop", "scripted-left", "scripted-right", "meta")
 WITHIN = 0.20
 """``success_within_20cm`` radius, metres."""
 _WAVE = 64
@@ -45,10 +46,11 @@ class ScriptedMeta:
     Args:
         env: the environment it drives (reads its worlds' seats and the humanoids' states).
         turns: the turn subtasks it may use; one only forces the side it approaches from.
+        stop: stop walking before the turn.
     """
 
-    def __init__(self, env: MetaEnv, turns: tuple[str, ...] = TURNS) -> None:
-        self.env, self.turns = env, turns
+    def __init__(self, env: MetaEnv, turns: tuple[str, ...] = TURNS, stop: bool = False) -> None:
+        self.env, self.turns, self.stop = env, turns, stop
         self.fwd = np.column_stack([np.cos(env.seat_yaw), np.sin(env.seat_yaw)])
         self.half_width, self.back = _footprint(env)
         self.rules: list[ScriptedRules] = [ScriptedRules([], 0.0, turns) for _ in range(env.n)]
@@ -64,7 +66,7 @@ class ScriptedMeta:
                 side = 1.0 if self.turns == ("left-turn",) else -1.0
             depth = env.batch.world(i).seat_size[1]
             legs = legs_round(pos, center, self.fwd[i], depth, self.half_width[i], self.back[i], side)
-            self.rules[i] = ScriptedRules(legs, float(env.seat_yaw[i]), self.turns)
+            self.rules[i] = ScriptedRules(legs, float(env.seat_yaw[i]), self.turns, self.stop)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """(n, 3) meta actions ``[subtask index, target x, target y]`` (target in the heading frame)."""
@@ -137,8 +139,8 @@ class EvaluationReport:
     zones: dict = field(default_factory=dict)
     """Zone -> {trials, success_rate, min_dist_mean}."""
     transitions: list = field(default_factory=list)
-    """(5, 5) counts: rows from (start, walk, left turn, right turn, sit), columns to (walk, left
-    turn, right turn, sit, end), over consecutive distinct subtasks of every trial (paper Fig. 6)."""
+    """(k + 1, k + 1) counts, k = len(meta.SUBTASKS): rows from start and each subtask, columns to each
+    subtask and end, over consecutive distinct subtasks of every trial (paper Fig. 6)."""
 
     def to_json(self) -> dict:
         """A JSON-ready dict."""
@@ -148,9 +150,8 @@ class EvaluationReport:
 def _controller(name: str, env: MetaEnv, net=None):
     if name == "meta":
         return LearnedMeta(env, net)
-    turns = {"scripted": ("left-turn", "right-turn"), "scripted-left": ("left-turn",),
-             "scripted-right": ("right-turn",)}[name]
-    return ScriptedMeta(env, turns)
+    turns = {"scripted-left": ("left-turn",), "scripted-right": ("right-turn",)}.get(name, TURNS)
+    return ScriptedMeta(env, turns, stop=name == "scripted")
 
 
 def _worlds(chairs: str, chair_mesh: str | None, seed: int):
@@ -201,7 +202,8 @@ def _wave(env: MetaEnv, ctrl) -> list[dict]:
 
 
 def transition_counts(histories: list[list[int]]) -> np.ndarray:
-    """(5, 5) int counts of consecutive distinct subtasks (rows: start + subtasks; columns: subtasks + end)."""
+    """(k + 1, k + 1) int counts of consecutive distinct subtasks (rows: start + subtasks; columns:
+    subtasks + end)."""
     m = np.zeros((len(SUBTASKS) + 1, len(SUBTASKS) + 1), dtype=np.int64)
     for h in histories:
         seq = [k for j, k in enumerate(h) if j == 0 or k != h[j - 1]]
@@ -295,13 +297,14 @@ def plot_transitions(report: EvaluationReport, path: str) -> None:
     from scenesit.atomic import atomic_path
     m = np.array(report.transitions, dtype=np.float64)
     frac = m / np.maximum(m.sum(axis=1, keepdims=True), 1)
-    fig, ax = plt.subplots(figsize=(4.8, 4.2), dpi=100)
+    k = len(SUBTASKS) + 1
+    fig, ax = plt.subplots(figsize=(5.2, 4.6), dpi=100)
     ax.imshow(frac, cmap="Blues", vmin=0, vmax=1)
-    names = ["walk", "left turn", "right turn", "sit"]
-    ax.set_xticks(range(5), [*names, "end"], rotation=30)
-    ax.set_yticks(range(5), ["start", *names])
-    for r in range(5):
-        for c in range(5):
+    names = [s.replace("-", " ") for s in SUBTASKS]
+    ax.set_xticks(range(k), [*names, "end"], rotation=30)
+    ax.set_yticks(range(k), ["start", *names])
+    for r in range(k):
+        for c in range(k):
             if m[r, c]:
                 ax.text(c, r, f"{int(m[r, c])}", ha="center", va="center", color="black" if frac[r, c] < 0.6 else "white")
     ax.set_xlabel("to")

@@ -4,6 +4,7 @@ Success definitions (issue 6, DESIGN.md):
 
 - turn: at the episode's end (the clip and 1 s more) the root heading is within 15 degrees of the
   clip's final heading, without a fall;
+- stop: at the episode's end (the clip and 1 s more) the root slower than 0.2 m/s, without a fall;
 - sit: the pelvis rests on the seat (DESIGN.md contact) for 3.0 s without a break, without a fall;
 - walk (``mode="target"``): the root comes within 0.3 m of a target drawn 3-5 m away in any direction,
   without a fall, within 15 s; walk (``mode="endurance"``): 30 s of walking without a fall.
@@ -23,12 +24,13 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from scenesit.control.policy import ActorCritic, load_policy
+from scenesit.control.sequencing import FOLLOWS
 from scenesit.control.tasks import TASKS
 from scenesit.control.vec_env import VecEnv
 from scenesit.conventions import CONTROL_HZ
 from scenesit.errors import InputError
 
-PREDECESSORS = {"left-turn": ("walk",), "right-turn": ("walk",), "sit": ("left-turn", "right-turn")}
+PREDECESSORS = FOLLOWS
 """Subtask -> the subtasks it may follow (``--from-subtask``)."""
 _WAVE = 64
 

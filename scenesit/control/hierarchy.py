@@ -25,7 +25,8 @@ from scenesit.control.features import chair_feature, proprioception, walk_goal_f
 from scenesit.control.meta import DECISION_STEPS
 from scenesit.control.meta import SUBTASKS as META_SUBTASKS
 from scenesit.control.policy import Policy, load_policy
-from scenesit.control.reference import Reference, angle_diff
+from scenesit.control.reference import Reference
+from scenesit.control.sequencing import policy_name, shipped_policy
 from scenesit.motion.rotations import heading
 from scenesit.schema import Seat
 from scenesit.sim.humanoid import HumanoidIndex, standing_angles
@@ -80,13 +81,16 @@ class HierarchicalController:
 
     Args:
         meta: "scripted", "meta" (the shipped meta policy) or a meta ``Policy``.
+        stop: the scripted rules stop walking before the turn (``approach``).
         policies: subtask name -> policy; a subtask not given loads its shipped policy when first needed
-            (``shipped_policy``), so a person who only sits needs only a sit policy.
+            (``sequencing.shipped_policy``), so a person who only sits needs only a sit policy.
     """
 
-    def __init__(self, meta: str | Policy = "scripted", policies: dict[str, Policy] | None = None) -> None:
+    def __init__(self, meta: str | Policy = "scripted", policies: dict[str, Policy] | None = None,
+                 stop: bool = True) -> None:
         self.name = meta if isinstance(meta, str) else "meta"
         self._meta = None if meta == "scripted" else (load_policy("meta") if meta == "meta" else meta)
+        self._stop = stop
         self._given = dict(policies or {})
         self._drivers: dict[str, SubtaskDriver] = {}
         self._subtask = ""
@@ -101,7 +105,7 @@ class HierarchicalController:
               waypoints: np.ndarray) -> None:
         """Start walking the path toward ``seat`` (the last waypoint: its front point)."""
         self.seat = seat
-        self._rules = ScriptedRules([], math.atan2(seat.forward[1], seat.forward[0]))
+        self._rules = ScriptedRules([], math.atan2(seat.forward[1], seat.forward[0]), stop=self._stop)
         self.set_waypoints(waypoints)
         self._waiting = False
         self._subtask, self._steps = "", 0
@@ -132,14 +136,12 @@ class HierarchicalController:
         return self._drivers
 
     def _driver(self, name: str) -> SubtaskDriver:
-        """The running subtask's driver: its fine-tuned policy after its predecessor (turn after walk,
-        sit after a turn), else its stage-1 policy (a subtask from a standstill starts like its clip)."""
-        after = {"left-turn": ("walk",), "right-turn": ("walk",), "sit": ("left-turn", "right-turn")}
+        """The running subtask's driver, its policy chosen by what came before (``sequencing``)."""
         previous = self.history[-2] if len(self.history) > 1 else None
-        key = name if previous in after.get(name, ()) or name == "walk" else f"{name}-stage1"
+        key = policy_name(name, previous)
         if key not in self._drivers:
             given = self._given.get(name)
-            self._drivers[key] = SubtaskDriver(given or shipped_policy(name, fine_tuned=key == name))
+            self._drivers[key] = SubtaskDriver(given or shipped_policy(key))
         return self._drivers[key]
 
     def _decide(self, model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidIndex) -> None:
@@ -178,11 +180,11 @@ class HierarchicalController:
 
 
 class ScriptedHierarchy(HierarchicalController):
-    """The fixed order walk -> turn(s) -> sit with rule-timed transitions (``approach``): the paper's
-    baseline, and ``populate-room``'s controller until the meta policy ships."""
+    """The fixed order walk -> stop -> turn(s) -> sit with rule-timed transitions (``approach``);
+    ``stop=False``: the paper's walk -> turn(s) -> sit baseline."""
 
-    def __init__(self, policies: dict[str, Policy] | None = None) -> None:
-        super().__init__("scripted", policies)
+    def __init__(self, policies: dict[str, Policy] | None = None, stop: bool = True) -> None:
+        super().__init__("scripted", policies, stop)
 
 
 class LearnedHierarchy(HierarchicalController):
@@ -190,21 +192,3 @@ class LearnedHierarchy(HierarchicalController):
 
     def __init__(self, policies: dict[str, Policy] | None = None) -> None:
         super().__init__("meta", policies)
-
-
-def shipped_policy(subtask: str, *, fine_tuned: bool = True) -> Policy:
-    """The shipped policy of a subtask: the fine-tuned one (``fine_tuned``) or its stage-1 policy,
-    whichever is asked for first, else the other.
-
-    Raises:
-        InputError: neither is shipped (the message lists what is).
-    """
-    from scenesit.errors import InputError
-    names = [subtask, f"{subtask}-stage1"] if fine_tuned else [f"{subtask}-stage1", subtask]
-    try:
-        return load_policy(names[0])
-    except InputError:
-        try:
-            return load_policy(names[1])
-        except InputError as exc:
-            raise InputError(f"no trained {subtask} policy is shipped yet ({exc})") from exc

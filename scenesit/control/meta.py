@@ -1,10 +1,12 @@
 """The meta controller's environment: a decision every 0.5 s over the frozen subtask policies.
 
 State (57-d): proprioception + chair feature, as sit's. Action (hybrid, ``distributions.Hybrid``):
-``[k, x, y]``, k the subtask (``SUBTASKS`` order: walk, left turn, right turn, sit) and (x, y) the
-walk target in the heading frame at the decision, metres (used when k is walk). One meta step runs
-the chosen subtask policy for ``DECISION_STEPS`` = 30 control steps (60 Hz; 2 Hz decisions); a
-subtask chosen again continues its reference clock, a new one starts it at 0.
+``[k, x, y]``, k the subtask (``SUBTASKS`` order: walk, left turn, right turn, sit, stop) and (x, y)
+the walk target in the heading frame at the decision, metres (used when k is walk). One meta step
+runs the chosen subtask policy for ``DECISION_STEPS`` = 30 control steps (60 Hz; 2 Hz decisions); a
+subtask chosen again continues its reference clock, a new one starts it at 0 with the policy that
+fits what ran before (``sequencing``: a turn after walk runs its fine-tuned policy, after stop its
+stage-1 policy).
 
 Reward (paper eq. 8): 1 when the pelvis touches the seat (the DESIGN.md seat contact) at the end of
 the meta step, else ``0.5 * (-V_sit)``, ``V_sit`` the rate of change of the pelvis-seat-centre
@@ -24,13 +26,15 @@ import numpy as np
 
 from scenesit.control.batch import BatchEnv, SimBatch, World
 from scenesit.control.features import chair_feature_batch, proprioception_batch, walk_goal_batch
-from scenesit.control.policy import ActorCritic, load_policy
+from scenesit.control.policy import ActorCritic
+from scenesit.control.sequencing import policy_name, shipped_policy
 from scenesit.control.reference import Reference, to_heading, yaw_pitch_roll
 from scenesit.conventions import CONTROL_HZ
 from scenesit.sim.humanoid import standing_qpos
 
-SUBTASKS = ("walk", "left-turn", "right-turn", "sit")
-"""The meta controller's choices, in action-index order."""
+SUBTASKS = ("walk", "left-turn", "right-turn", "sit", "stop")
+"""The meta controller's choices, in action-index order: the paper's four, then ``stop`` (beyond the
+paper: walk to a standstill, after which a turn runs its stage-1 policy, ``sequencing``)."""
 DECISION_STEPS = CONTROL_HZ // 2
 """Control steps per meta decision (30: 2 Hz)."""
 SEATED_STEPS = 3 * CONTROL_HZ
@@ -70,7 +74,8 @@ class MetaEnv:
         from scenesit.control.worlds import procedural_chair_worlds
         self.rng = np.random.default_rng(seed)
         self.n, self.zones = n, tuple(zones)
-        self.nets = policies or {s: load_policy(s).net for s in SUBTASKS}
+        self._given = dict(policies or {})
+        self.nets: dict[str, ActorCritic] = {}
         self.refs = {s: Reference.load(s) for s in SUBTASKS}
         self.batch = BatchEnv(worlds if worlds is not None else procedural_chair_worlds(12), n, threads=threads)
         self.obs_size, self.act_size = 57, 3
@@ -78,6 +83,7 @@ class MetaEnv:
         fwd = np.array([self.batch.world(i).seat_forward for i in range(n)])
         self.seat_yaw = np.arctan2(fwd[:, 1], fwd[:, 0])
         self.choice = np.full(n, -1)          # subtask index running in each world
+        self.previous = np.full(n, -1)        # the subtask before it (-1: none)
         self.clock = np.zeros(n, dtype=np.int64)
         self.target = np.zeros((n, 2))
         self.decisions = np.zeros(n, dtype=np.int64)
@@ -97,7 +103,7 @@ class MetaEnv:
             self.zone[i] = self.zones[int(self.rng.integers(len(self.zones)))]
             x, y, yaw = spawn_pose(self.batch.world(i), int(self.zone[i]), self.rng)
             self.batch.set_state(i, standing_qpos(x, y, yaw), np.zeros(27))
-            self.choice[i], self.clock[i], self.decisions[i], self.seated[i] = -1, 0, 0, 0
+            self.choice[i], self.previous[i], self.clock[i], self.decisions[i], self.seated[i] = -1, -1, 0, 0, 0
             self.min_dist[i] = np.linalg.norm(self.batch.sim.qpos[i, :3] - self.seat_center[i])
             self.history[i] = []
             self._return[i] = 0.0
@@ -113,23 +119,35 @@ class MetaEnv:
         return np.concatenate([proprioception_batch(sim.qpos, sim.qvel, sim.feet),
                                chair_feature_batch(sim.qpos, self.seat_center, self.seat_yaw)], axis=1)
 
+    def net(self, subtask: str, previous: str | None) -> ActorCritic:
+        """The network running ``subtask`` after ``previous`` (``sequencing.policy_name``): given at
+        construction (by policy name, else by subtask), else the shipped one."""
+        key = policy_name(subtask, previous)
+        if key not in self.nets:
+            given = self._given.get(key, self._given.get(subtask))
+            self.nets[key] = given if given is not None else shipped_policy(key).net
+        return self.nets[key]
+
     def _subtask_targets(self, sim: SimBatch) -> np.ndarray:
         """(n, 21) PD targets of every world's running subtask policy for the next control step."""
         targets = np.zeros((self.n, 21))
         prop = proprioception_batch(sim.qpos, sim.qvel, sim.feet)
         for k, name in enumerate(SUBTASKS):
-            ids = np.flatnonzero(self.choice == k)
-            if not len(ids):
-                continue
-            obs = prop[ids]
-            if name == "walk":
-                obs = np.concatenate([obs, walk_goal_batch(sim.qpos[ids], self.target[ids])], axis=1)
-            elif name == "sit":
-                obs = np.concatenate([obs, chair_feature_batch(sim.qpos[ids], self.seat_center[ids],
-                                                               self.seat_yaw[ids])], axis=1)
-            ref = self.refs[name]
-            targets[ids] = ref.joints[ref.row(self.clock[ids] + 1)] + np.clip(self.nets[name].act(obs), -1, 1)
+            for prev in np.unique(self.previous[self.choice == k]):
+                ids = np.flatnonzero((self.choice == k) & (self.previous == prev))
+                targets[ids] = self._targets(name, SUBTASKS[prev] if prev >= 0 else None, ids, sim, prop)
         return targets
+
+    def _targets(self, name: str, previous: str | None, ids: np.ndarray, sim: SimBatch, prop: np.ndarray) -> np.ndarray:
+        """(len(ids), 21) PD targets of subtask ``name`` (after ``previous``) in worlds ``ids``."""
+        obs = prop[ids]
+        if name == "walk":
+            obs = np.concatenate([obs, walk_goal_batch(sim.qpos[ids], self.target[ids])], axis=1)
+        elif name == "sit":
+            obs = np.concatenate([obs, chair_feature_batch(sim.qpos[ids], self.seat_center[ids], self.seat_yaw[ids])],
+                                 axis=1)
+        ref = self.refs[name]
+        return ref.joints[ref.row(self.clock[ids] + 1)] + np.clip(self.net(name, previous).act(obs), -1, 1)
 
     def step(self, action: np.ndarray):
         """One decision (30 control steps) for every world; worlds that end are respawned."""
@@ -142,7 +160,9 @@ class MetaEnv:
         world_offset = to_heading(local, -yaw)[:, :2]        # heading frame -> world (rotate by +yaw)
         walk = k == 0
         self.target[walk] = sim.qpos[walk, :2] + world_offset[walk]
-        self.clock[k != self.choice] = 0
+        changed = k != self.choice
+        self.clock[changed] = 0
+        self.previous[changed] = self.choice[changed]
         self.choice = k
         for i in range(self.n):
             self.history[i].append(int(k[i]))

@@ -9,7 +9,8 @@ mass over the feet until the pelvis reaches the seat.
 Clip frames (before placement): the humanoid starts at the origin facing +X. ``sit`` ends with
 the pelvis capsule resting on a seat of height ``SitParams.seat_height`` centred at
 ``sit_seat_center()``; ``left-turn`` turns counter-clockwise (+90 deg) in place;
-``right-turn`` is its mirror.
+``right-turn`` is its mirror; ``stop`` (a recovery subtask beyond the paper's four) starts at the
+walk's first frame and ends standing at rest.
 """
 from __future__ import annotations
 
@@ -253,6 +254,67 @@ def walk_clip(params: WalkParams = WalkParams(), *, fps: float = CONTROL_HZ,
     frames = [cycle + np.concatenate([[k * stride], np.zeros(27)]) for k in range(p.cycles)]
     closing = cycle[:1] + np.concatenate([[p.cycles * stride], np.zeros(27)])
     return MotionClip("walk", fps, hc.JOINT_NAMES, np.vstack(frames + [closing]), loop=True)
+
+
+@dataclass(frozen=True)
+class StopParams:
+    """Coming to a stop from the walk: one shorter step, the trailing foot beside it, standing still."""
+
+    stop_time: float = 1.1        # s from the walk's first frame to standing at rest
+    final_x: float = 0.62         # m, where the feet come together (the walk's next plants: 0.30, 0.79)
+    hold: float = 0.7             # s standing still
+
+
+def stop_clip(params: StopParams = StopParams(), walk: WalkParams = WalkParams(), *, fps: float = CONTROL_HZ,
+              kin: HumanoidKinematics | None = None) -> MotionClip:
+    """Stop walking: from the walk clip's first frame (left heel strike, at walking speed) the pelvis
+    slows on a cubic to rest above the feet, the right foot's step is shortened to ``final_x``, the left
+    foot steps beside it, and the walk's sway, bob, lean and arm swing fade into the standing pose."""
+    kin = kin or HumanoidKinematics()
+    p, w = params, walk
+    total = p.stop_time + p.hold
+    times = np.arange(int(round(total * fps)) + 1) / fps
+    z_stand = hc.STANDING_PELVIS_HEIGHT - 0.01
+    period = w.period
+
+    def fade(t: float) -> float:
+        return float(_minjerk(t / p.stop_time))
+
+    def x(t: float) -> float:
+        # Cubic Hermite from (0, walking speed) to (final_x, at rest).
+        u = min(t / p.stop_time, 1.0)
+        return w.speed * p.stop_time * (u ** 3 - 2 * u ** 2 + u) + p.final_x * (3 * u ** 2 - 2 * u ** 3)
+
+    def root(t: float) -> np.ndarray:
+        ph, b = t / period, fade(t)
+        zc, za = (w.pelvis_z_mid + w.pelvis_z_double) / 2, (w.pelvis_z_mid - w.pelvis_z_double) / 2
+        z = zc - za * np.cos(4 * np.pi * (ph - (1 - w.duty) / 4))
+        y = w.sway * np.cos(2 * np.pi * (ph - w.duty / 2))
+        return _root(x(t), (1 - b) * y, (1 - b) * z + b * z_stand, -(1 - b) * w.pelvis_yaw * np.cos(2 * np.pi * ph),
+                     pitch=(1 - b) * w.lean / 2)
+
+    def posture(t: float) -> np.ndarray:
+        ph, b = t / period, fade(t)
+        swing = (1 - b) * w.arm_swing * np.cos(2 * np.pi * (ph - 0.5))
+        walking = _angles(abdomen_y=w.lean / 2, abdomen_z=w.pelvis_yaw * np.cos(2 * np.pi * ph),
+                          left_shoulder_1=-swing, right_shoulder_1=swing,
+                          left_elbow=-0.35 - 0.15 * max(0.0, swing / w.arm_swing),
+                          right_elbow=-0.35 - 0.15 * max(0.0, -swing / w.arm_swing))
+        return (1 - b) * walking + b * _angles()
+
+    stance = w.duty * period
+    heel = dict(heel_pitch=w.heel_pitch, heel_time=w.heel_time * period)
+    left = [_Plant(-period, -period + stance, w.speed * (-period + stance / 2), w.foot_y, 0.0),
+            _Plant(0.0, stance, w.speed * stance / 2, w.foot_y, 0.0, toe_pitch=w.toe_pitch / 2,
+                   toe_time=w.toe_time * period, **heel),
+            _Plant(0.95, total + 1.0, p.final_x, w.foot_y, 0.0)]
+    right = [_Plant(-period / 2, -period / 2 + stance, w.speed * (-period / 2 + stance / 2), -w.foot_y, 0.0,
+                    toe_pitch=w.toe_pitch, toe_time=w.toe_time * period, **heel),
+             _Plant(period / 2, total + 1.0, p.final_x, -w.foot_y, 0.0, heel_pitch=0.6 * w.heel_pitch,
+                    heel_time=w.heel_time * period)]
+    plants = [left, right]
+    qpos = _solve_frames(times, root, posture, lambda t: {f: _foot_at(plants[f], t, w.lift) for f in (0, 1)}, kin)
+    return MotionClip("stop", fps, hc.JOINT_NAMES, qpos, loop=False)
 
 
 # ---------------------------------------------------------------------------------------- turn

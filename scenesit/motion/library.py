@@ -9,8 +9,8 @@ from pathlib import Path
 from scenesit.errors import InputError
 from scenesit.motion.clip import MotionClip
 
-CLIP_NAMES = ("walk", "left-turn", "right-turn", "sit")
-"""The subtasks' clips, in the paper's order."""
+CLIP_NAMES = ("walk", "left-turn", "right-turn", "sit", "stop")
+"""The subtasks' clips: the paper's four in its order, then ``stop`` (walk to standing still)."""
 CLIPS_DIR = Path(__file__).parent / "clips"
 """Where the shipped ``<name>.npz`` clips live."""
 
@@ -23,7 +23,7 @@ def build_clip(name: str, kin=None) -> MotionClip:
     """
     from scenesit.motion import authored
     builders = {"walk": authored.walk_clip, "left-turn": authored.left_turn_clip,
-                "right-turn": authored.right_turn_clip, "sit": authored.sit_clip}
+                "right-turn": authored.right_turn_clip, "sit": authored.sit_clip, "stop": authored.stop_clip}
     if name not in builders:
         raise InputError(f"unknown clip {name!r}: expected one of {', '.join(CLIP_NAMES)}")
     return builders[name](kin=kin)

@@ -26,16 +26,17 @@ def box_world():
 
 def test_transition_counts_by_hand() -> None:
     walk, left, right, sit = range(4)
+    end = len(SUBTASKS)
     m = transition_counts([[walk, walk, left, left, sit], [walk, right, walk], [sit]])
-    expected = np.zeros((5, 5), dtype=int)
+    expected = np.zeros((end + 1, end + 1), dtype=int)
     expected[0, walk] = 2           # two trials start walking
     expected[0, sit] = 1
     expected[1 + walk, left] = 1
     expected[1 + left, sit] = 1
-    expected[1 + sit, 4] = 2        # two trials end sitting
+    expected[1 + sit, end] = 2      # two trials end sitting
     expected[1 + walk, right] = 1
     expected[1 + right, walk] = 1
-    expected[1 + walk, 4] = 1
+    expected[1 + walk, end] = 1
     np.testing.assert_array_equal(m, expected)
 
 
@@ -67,13 +68,13 @@ def test_scripted_plan_goes_round_to_the_front_and_turns_to_face_forward(box_wor
 
 
 def test_evaluate_reports_the_protocol(tmp_path) -> None:
-    r = evaluate("hard", "scripted", trials=3, seed=9)
+    r = evaluate("hard", "scripted-nostop", trials=3, seed=9)
     assert r.trials == 3 and r.seed == 9 and 0.0 <= r.success_rate <= 1.0
     assert set(r.zones) <= {2, 3} and sum(z["trials"] for z in r.zones.values()) == 3
     assert np.asarray(r.transitions).sum(axis=1)[0] == 3        # every trial starts once
     assert r.min_dist_mean > 0.0 and np.isfinite(r.min_dist_std)
     json.dumps(r.to_json())
-    again = evaluate("hard", "scripted", trials=3, seed=9)
+    again = evaluate("hard", "scripted-nostop", trials=3, seed=9)
     assert again.min_dist_mean == r.min_dist_mean              # seeded: the same trials
     plot_transitions(r, str(tmp_path / "t.png"))
     assert (tmp_path / "t.png").stat().st_size > 2000

@@ -13,7 +13,7 @@ from scenesit.control.vec_env import VecEnv
 from scenesit.control.worlds import seat_world
 from scenesit.schema import Seat
 
-_SIZES = {"walk": 52, "left-turn": 50, "right-turn": 50, "sit": 57}
+_SIZES = {"walk": 52, "left-turn": 50, "right-turn": 50, "sit": 57, "stop": 50}
 
 
 def _policy(name: str) -> Policy:
@@ -67,11 +67,19 @@ def test_scripted_switches_walk_turn_sit() -> None:
     env.reset()
     d = env.batch.datas[0]
     front = front_point(seat.center, seat.forward, seat.size[1])
-    ctrl = ScriptedHierarchy({n: _policy(n) for n in _SIZES})
+    ctrl = ScriptedHierarchy({n: _policy(n) for n in _SIZES}, stop=False)
     from scenesit.sim.humanoid import standing_qpos
     env.batch.set_state(0, standing_qpos(front[0], front[1], math.pi / 2), np.zeros(27))  # facing +Y; seat faces +X
     ctrl.reset(world.model, d, world.idx, seat, front[None])
     assert ctrl.subtask == "right-turn"            # +Y -> +X is a quarter turn clockwise
+    with_stop = ScriptedHierarchy({n: _policy(n) for n in _SIZES})
+    with_stop.reset(world.model, d, world.idx, seat, front[None])
+    assert with_stop.subtask == "stop"             # first a standstill, then the turn
+    for _ in range(30 * 4 + 1):                       # the stop clip is 109 steps: the 5th decision turns
+        with_stop.act(world.model, d, world.idx)
+        env.batch.set_state(0, standing_qpos(front[0], front[1], math.pi / 2), np.zeros(27))
+    assert with_stop.history == ["stop", "right-turn"]
+    assert "right-turn-stage1" in with_stop.drivers      # a turn from a standstill runs its stage-1 policy
     env.batch.set_state(0, standing_qpos(front[0], front[1], 0.0), np.zeros(27))
     ctrl.reset(world.model, d, world.idx, seat, front[None])
     assert ctrl.subtask == "sit"

@@ -115,7 +115,7 @@ def kin() -> HumanoidKinematics:
 @pytest.fixture(scope="session")
 def clips() -> dict[str, MotionClip]:
     """The shipped clips by name."""
-    return {name: load_clip(name) for name in ("walk", "left-turn", "right-turn", "sit")}
+    return {name: load_clip(name) for name in ("walk", "left-turn", "right-turn", "sit", "stop")}
 
 
 @pytest.fixture(scope="session")

@@ -44,6 +44,17 @@ def test_turns_turn_ninety_degrees_in_place(clips, name, sign):
     assert np.linalg.norm(clip.qpos[-1, :2] - clip.qpos[0, :2]) < 0.05
 
 
+def test_stop_starts_as_the_walk_and_ends_standing_still(clips):
+    stop, walk = clips["stop"], clips["walk"]
+    np.testing.assert_allclose(stop.qpos[0], walk.qpos[0], atol=1e-9)      # switch from walk at its first frame
+    np.testing.assert_allclose(stop.qvel[0, :3], walk.qvel[0, :3], atol=0.15)
+    assert np.all(np.diff(stop.qpos[:, 0]) >= -1e-9)                       # slows down, never steps back
+    still = stop.qvel[-int(0.5 * stop.fps):]
+    assert np.abs(still).max() < 1e-6
+    assert stop.qpos[-1, 2] == pytest.approx(hc.STANDING_PELVIS_HEIGHT - 0.01, abs=1e-3)
+    assert abs(stop.qpos[:, 1]).max() < 0.05 and 0.4 < stop.qpos[-1, 0] < 0.8
+
+
 def test_right_turn_is_the_mirrored_left_turn(clips):
     assert np.allclose(clips["right-turn"].qpos, clips["left-turn"].mirror().qpos)
 

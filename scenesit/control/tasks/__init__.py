@@ -2,11 +2,13 @@
 from scenesit.control.tasks.base import Task
 from scenesit.control.tasks.base import TaskConfig
 from scenesit.control.tasks.sit import Sit
+from scenesit.control.tasks.stop import Stop
 from scenesit.control.tasks.turn import LeftTurn
 from scenesit.control.tasks.turn import RightTurn
 from scenesit.control.tasks.walk import Walk
 
-TASKS: dict[str, type[Task]] = {"walk": Walk, "left-turn": LeftTurn, "right-turn": RightTurn, "sit": Sit}
+TASKS: dict[str, type[Task]] = {"walk": Walk, "left-turn": LeftTurn, "right-turn": RightTurn, "sit": Sit,
+                                 "stop": Stop}
 """Subtask name -> task class."""
 
 __all__ = [
@@ -14,6 +16,7 @@ __all__ = [
     "LeftTurn",
     "RightTurn",
     "Sit",
+    "Stop",
     "Task",
     "TaskConfig",
     "Walk",

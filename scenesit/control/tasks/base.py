@@ -28,7 +28,7 @@ import numpy as np
 
 from scenesit.control.batch import SimBatch, World
 from scenesit.control.features import proprioception_batch
-from scenesit.control.reference import Reference, angle_diff
+from scenesit.control.reference import Reference, angle_diff, to_heading, yaw_pitch_roll
 from scenesit.conventions import yaw_quat
 from scenesit.motion.rotations import quat_mul
 
@@ -188,6 +188,13 @@ class Task:
     def goal_terms(self, sim: SimBatch) -> dict[str, np.ndarray]:
         """The subtask's goal reward terms (paper eqs. 4-7)."""
         raise NotImplementedError
+
+    def root_velocity_term(self, sim: SimBatch) -> np.ndarray:
+        """(n,) paper eq. 4: ``0.5 exp(-10 sum_i (v_i - v^_i)^2)``, the root's linear velocity against the
+        clip's, both in the heading frame."""
+        yaw = yaw_pitch_roll(sim.qpos[:, 3:7])[:, 0]
+        dv = to_heading(sim.qvel[:, :3], yaw) - self.ref.root_vel_heading[self.ref_rows()]
+        return 0.5 * np.exp(-10.0 * np.sum(dv * dv, axis=1))
 
     def reward_terms(self, sim: SimBatch) -> dict[str, np.ndarray]:
         """Every named reward term, (n,) each; the reward is their sum."""

@@ -68,10 +68,7 @@ class Walk(Task):
 
     def goal_terms(self, sim: SimBatch) -> dict[str, np.ndarray]:
         if self.stage == 1:
-            yaw = yaw_pitch_roll(sim.qpos[:, 3:7])[:, 0]
-            from scenesit.control.reference import to_heading
-            dv = to_heading(sim.qvel[:, :3], yaw) - self.ref.root_vel_heading[self.ref_rows()]
-            return {"root_velocity": 0.5 * np.exp(-10.0 * np.sum(dv * dv, axis=1))}
+            return {"root_velocity": self.root_velocity_term(sim)}
         dist = np.linalg.norm(sim.qpos[:, :2] - self.target, axis=1)
         rate = (dist - self.dist) / CTRL_DT
         self.dist = dist

@@ -1,0 +1,57 @@
+"""Tables 1 and 3 of the paper: sitting down from a DESIGN.md spawn, every controller in the same run.
+
+Each row is one ``scenesit evaluate`` call (seed 2000, never used by tests or checkpoint selection):
+the Easy setting (Zone 1) and the Hard zones 2 and 3, on the procedural training chair styles, and
+Easy on held-out styles. Controllers not shipped yet (the learned meta controller) are listed as such.
+
+Run: ``python -m benchmarks.bench_evaluate [TRIALS] [WORKERS]`` (default 200 trials per row, 2 worker
+processes; writes benchmarks/results/evaluate.md).
+"""
+from __future__ import annotations
+
+import os
+import sys
+
+from scenesit.control.evaluate import evaluate
+from scenesit.control.policy import POLICIES_DIR
+
+_CONTROLLERS = (  # (controller, label, paper Easy success / min dist)
+    ("scripted-left", "walk / left turn / sit (rule-timed)", "29.38 % / 0.391 m"),
+    ("scripted-right", "walk / right turn / sit (rule-timed)", "23.01 % / 0.362 m"),
+    ("scripted", "walk -> either turn -> sit (rule-timed)", "-"),
+    ("meta", "full model (learned meta controller)", "31.61 % / 0.330 m"),
+)
+_SETTINGS = (("easy", "train"), ("zone2", "train"), ("zone3", "train"), ("easy", "heldout"))
+
+
+def main(trials: int = 200, workers: int = 2) -> str:
+    """Evaluate every controller in every setting; return the markdown section."""
+    lines = []
+    for controller, label, paper in _CONTROLLERS:
+        if controller == "meta" and not (POLICIES_DIR / "meta.pt").is_file():
+            lines.append(f"| {label} | not shipped yet | | | | | {paper} |")
+            continue
+        cells, wall = [], 0.0
+        for setting, chairs in _SETTINGS:
+            r = evaluate(setting, controller, trials=trials, seed=2000, chairs=chairs, workers=workers)
+            wall += r.wall_s
+            cells.append(f"{100 * r.success_rate:.1f} %" + (f" / {r.min_dist_mean:.3f} m" if setting == "easy" else ""))
+        lines.append(f"| {label} | " + " | ".join(cells) + f" | {wall:.0f} | {paper} |")
+    return "\n".join([
+        "## evaluate",
+        "",
+        f"Command: `python -m benchmarks.bench_evaluate {trials} {workers}` ({trials} trials per cell, seed 2000, "
+        f"{workers} worker processes, {os.cpu_count()} cores). Protocol: DESIGN.md (spawn 1.75-2.25 m from the seat, "
+        "zone by azimuth, success = pelvis on the seat 3.0 s unbroken, 20 s limit); `scenesit.control.evaluate`.",
+        "",
+        "| controller | Easy success / min dist | Zone 2 | Zone 3 | Easy, held-out chairs | wall (s) | paper Easy |",
+        "|---|---|---|---|---|---|---|",
+        *lines,
+    ])
+
+
+if __name__ == "__main__":
+    from benchmarks.run import write_section
+
+    args = [int(a) for a in sys.argv[1:3]]
+    write_section("evaluate", main(*args))
