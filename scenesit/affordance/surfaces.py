@@ -288,6 +288,11 @@ def _patches(slab: np.ndarray, cell: float, p: SurfaceParams) -> list[Surface]:
         parts = [pts]
         if fill < p.straight_max_fill and 2 * half.max() >= p.straight_min_length:
             parts = _straight_parts(pts, center, axes, cell, p) or [pts]
+        elif 2 * half.min() < p.min_side and p.partial_width[1] < 2 * half.max() <= 2 * p.partial_width[1]:
+            # A strip too long for one hidden seat: the fronts of two chairs tucked side by side.
+            along = (pts[:, :2] - center) @ axes[int(np.argmax(half))]
+            parts = [pts[along < 0], pts[along >= 0]]
+            parts = [q for q in parts if len(q) >= p.min_peak_points] or [pts]
         for part in parts:
             out.append(_surface(part, cell, cells if len(parts) == 1 else None))
     return out
@@ -767,16 +772,28 @@ def _clip_to_neighbours(regions: list[SeatRegion], level: float = 0.05) -> list[
     return out
 
 
-def _drop_armrest_tops(regions: list[SeatRegion]) -> list[SeatRegion]:
-    """Drop regions that sit well above another region close beside them (armrest tops)."""
+def _drop_armrest_tops(regions: list[SeatRegion], reach: float = 0.35) -> list[SeatRegion]:
+    """Drop regions that sit well above another region of the object close beside them: armrest
+    tops, and a side table's top against a sofa's arm (within ``reach`` metres of the seat's
+    rectangle, an arm's width and a table's edge: the object's seat does not end in a higher seat)."""
     keep = []
     for r in regions:
         higher = any(o is not r and r.center[2] - o.center[2] > 0.08
-                     and np.linalg.norm(r.center[:2] - o.center[:2]) < 0.5 * (o.width + r.width) + 0.1
+                     and (np.linalg.norm(r.center[:2] - o.center[:2]) < 0.5 * (o.width + r.width) + 0.1
+                          or _rect_gap(r, o) < reach)
                      for o in regions)
         if not higher:
             keep.append(r)
     return keep
+
+
+def _rect_gap(r: SeatRegion, o: SeatRegion) -> float:
+    """Plan distance (metres) from the edge of region ``r`` (a disc of its half size) to region ``o``'s rectangle."""
+    depth_axis = np.array([-o.width_axis[1], o.width_axis[0]])
+    rel = r.center[:2] - o.center[:2]
+    loc = np.array([rel @ o.width_axis, rel @ depth_axis])
+    out = np.clip(np.abs(loc) - 0.5 * np.array([o.width, o.depth]), 0.0, None)
+    return float(np.linalg.norm(out) - 0.5 * min(r.width, r.depth))
 
 
 def _object_kind(points: np.ndarray, surfaces: list[Surface], regions: list[SeatRegion],

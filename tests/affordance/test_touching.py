@@ -106,7 +106,7 @@ def test_real_scene0451_chairs_sofa_and_no_table_seat():
     seats = _real_detect(scene / "scene0451_01.ply").seats
     score = score_scene0451(seats, np.load(scene / "scene0451_01_labelled.npy"))
     found = [c for c, (d, _) in score["chairs"].items() if d <= 0.15]
-    assert len(found) >= 2, score["chairs"]  # the two chairs pushed under the table are still missed
+    assert len(found) >= 3, score["chairs"]  # of the two chairs pushed under the table, one is guessed too far out
     assert score["sofa_places"] >= 2
     assert score["on_table"] == 0
 
@@ -253,3 +253,21 @@ def test_sofa_with_a_side_table_against_its_arm_keeps_its_places(make_world, mak
         [(s.kind, s.center.round(2), s.forward.round(2)) for s in detection.seats]
     sofa_obj = detection.objects[on_sofa[0].object_id]
     assert sofa_obj.bbox_max[1] < hi[1] + 0.1  # the side table is an object of its own
+
+
+def test_two_hidden_seats_side_by_side_give_two_guessed_seats(make_world, make_floor):
+    chair = make_chair("plain", np.random.default_rng(7))  # faces +X, back at -X
+    seat = chair.seats[0]
+    width = chair.mesh.extents[1]
+    chairs = [chair.moved((0.0, y), 0.0) for y in (-width / 2 - 0.001, width / 2 + 0.001)]  # touching
+    back_x = seat.center[0] - seat.size[1] / 2
+
+    def keep(p):  # both seat tops hidden but for a 12 cm strip along their backs (a table over them)
+        board = (p[:, 2] > seat.height - 0.10) & (p[:, 2] < seat.height + 0.03)
+        return ~(board & (p[:, 0] > back_x + 0.12))
+
+    world, _ = _scan([c.mesh for c in chairs], make_world, make_floor, n=100_000, keep=keep)
+    seats = detect(world).seats
+    assert len(seats) == 2, [(s.center.round(2), s.confidence) for s in seats]
+    for c in chairs:
+        assert min(np.linalg.norm(s.center[:2] - c.seats[0].center[:2]) for s in seats) < 0.12
