@@ -3,10 +3,10 @@
 ``detect`` segments the furniture (``segment.py``), finds each object's seat regions
 (``surfaces.py``), and turns each region into one ``Seat`` per place: chairs and stools
 one, sofas and benches ``n_places(width)`` equal places along their width. A seat faces
-away from its backrest; a high stool (a bar stool) at a counter or table (a higher top
-beside it or over it) faces that top, another stool the center of the room's floor rectangle; a backless
-bench faces the side of its long axis toward the table it stands at (a higher top beside or
-over it), else the side that points more toward the room's centre.
+away from its backrest; a stool at a counter or table (a higher top beside it or over it:
+a bar stool, or a chair tucked under a table whose back went unseen) faces that top, another
+stool the center of the room's floor rectangle; a backless bench faces the side of its long
+axis toward the table it stands at, else the side that points more toward the room's centre.
 """
 from __future__ import annotations
 
@@ -24,8 +24,7 @@ from scenesit.errors import InputError
 from scenesit.schema import SceneObject, Seat, SeatsDocument
 
 
-_HIGH_SEAT = 0.6  # metres: a stool this high (a bar stool) ...
-_TOP_MIN_AREA = 0.15  # ... faces a counter or table top (at least this large, square metres) ...
+_TOP_MIN_AREA = 0.15  # a backless seat faces a counter or table top (at least this large, square metres) ...
 _TOP_RISE = (0.15, 0.55)  # ... this much higher than the seat (metres) ...
 _TOP_REACH = (0.35, 0.35)  # ... the seat's centre at most this far outside / inside its edge
 _UNDER_SEAT = (0.1, 0.8)  # metres: a seat this far under another seat's surface is none
@@ -91,8 +90,7 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
         for region in analysis.seats:
             if _under_a_seat(region, regions) or _seen_better(region, regions):
                 continue
-            high_stool = region.kind == "stool" and region.center[2] > _HIGH_SEAT
-            facing = _facing_top(region, tops) if high_stool or region.kind == "bench" else None
+            facing = _facing_top(region, tops) if region.kind in ("stool", "bench") else None
             for center, forward, size in _places(region, room_xy, facing):
                 seats.append(Seat(id=len(seats), object_id=segment.id, kind=region.kind, center=center,
                                   forward=forward, size=size, height=float(center[2]),
@@ -198,7 +196,7 @@ def _seen_better(region: SeatRegion, regions: list[SeatRegion]) -> bool:
 
 
 def _facing_top(region: SeatRegion, tops: list) -> np.ndarray | None:
-    """(2,) unit xy a bar stool faces when it stands at a counter or table, else None.
+    """(2,) unit xy a backless seat (stool, bench) faces when it stands at a counter or table, else None.
 
     A top (of any object: a stool merged with its counter keeps it) ``_TOP_RISE`` higher than the seat, whose rectangle the seat's
     centre lies at most ``_TOP_REACH[0]`` outside of (or ``_TOP_REACH[1]`` inside of, tucked

@@ -271,3 +271,16 @@ def test_two_hidden_seats_side_by_side_give_two_guessed_seats(make_world, make_f
     assert len(seats) == 2, [(s.center.round(2), s.confidence) for s in seats]
     for c in chairs:
         assert min(np.linalg.norm(s.center[:2] - c.seats[0].center[:2]) for s in seats) < 0.12
+
+
+def test_low_stool_tucked_under_a_table_faces_it(make_world, make_floor):
+    from scenesit.synth import household
+
+    stool = make_piece("stool", np.random.default_rng(2), style="stool_square", seat_height=0.46)
+    table = household.make_dining_table(np.random.default_rng(4), length=1.4, width=0.8)
+    # The table's top reaches 0.1 m over the stool (a chair pushed in whose back was not seen).
+    table = table.moved((stool.mesh.bounds[1, 0] - 0.1 + 0.4, 0.0), np.pi / 2)
+    mesh = trimesh.util.concatenate([stool.mesh, table.mesh, make_floor((-1.5, 0.0), (5.0, 4.0))])
+    seats = detect(make_world(mesh.vertices, faces=mesh.faces)).seats
+    assert len(seats) == 1 and seats[0].kind == "stool", [(s.kind, s.center.round(2)) for s in seats]
+    assert seats[0].forward @ np.array([1.0, 0.0, 0.0]) > np.cos(np.radians(10)), seats[0].forward
