@@ -63,6 +63,9 @@ class SurfaceParams:
     min_aspect: float = 1.35  # ... or this elongated (long side / short side: then along a long side) has its backrest along a side
     snap_deg: float = 25.0  # on other seats a backrest direction this close to a rectangle axis takes the axis ...
     snap_round_deg: float = 12.0  # ... or only this close where it is the opposite of a tub back's opening
+    elongated_min_rectangularity: float = 0.8  # an elongated seat at least this rectangular has its back along a long side
+    straight_back_length: float = 0.25  # a backrest's raised points along a line this long ...
+    straight_back_ratio: float = 0.2  # ... spread across it less than this fraction of it: a straight back
     back_over_arm: float = 0.08  # a backrest rises at least this much higher than armrests
     backrest_z: tuple[float, float] = (0.10, 0.55)  # backrest band above the seat
     backrest_min_fraction: float = 0.15  # raised points behind the seat, per point of the seat itself
@@ -587,7 +590,7 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
     axes = np.vstack([s.axes, -s.axes])
     aspect = s.half.max() / max(s.half.min(), 1e-9)
     direction, snap = dirs[best], p.snap_deg
-    if aspect >= p.min_aspect:
+    if aspect >= p.min_aspect and s.rectangularity >= p.elongated_min_rectangularity:
         # An elongated seat (a sofa's, a bench's) has its back along a long side, whatever
         # stands at its ends (a high arm, a side table): of the two long sides, the one whose
         # edge band weighs more.
@@ -602,6 +605,11 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
         beside = axes[np.argsort(-(axes @ direction))[:2]]
         weight = (_edge_band(beside, slab, rel, p) * dz[:, None]).sum(axis=0)
         return beside[int(np.argmax(weight))].copy()
+    # A seat seen in part (a ragged patch) may still have a straight back: its raised points
+    # lie along a line, and the seat faces away from it, square to it.
+    straight = _straight_back(rel[pts], direction, p)
+    if straight is not None:
+        return straight
     # Maybe round with a curved back: the opening's opposite, unless the sweep's side
     # rises clearly higher (a backrest seen beside armrests, one of them hidden).
     opening = _opposite_of_opening(rel)
@@ -611,6 +619,23 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
     if close.max() > np.cos(np.radians(snap)):
         return axes[int(np.argmax(close))].copy()
     return direction
+
+
+def _straight_back(back: np.ndarray, direction: np.ndarray, p: SurfaceParams) -> np.ndarray | None:
+    """(2,) unit xy normal of a straight backrest (its raised points ``back`` (m, 2) along a line
+    at least ``straight_back_length`` long, spread across it less than ``straight_back_ratio`` of
+    their length), on the side of ``direction``; None for a curved or short one."""
+    if len(back) < 10:
+        return None
+    c = back - back.mean(axis=0)
+    _, sv, vt = np.linalg.svd(c, full_matrices=False)
+    loc = c @ vt.T
+    length = float(np.percentile(loc[:, 0], 98) - np.percentile(loc[:, 0], 2))
+    spread = float(np.percentile(loc[:, 1], 98) - np.percentile(loc[:, 1], 2))
+    if length < p.straight_back_length or spread > p.straight_back_ratio * length:
+        return None
+    normal = np.array([-vt[0, 1], vt[0, 0]])
+    return normal if normal @ direction >= 0 else -normal
 
 
 def _edge_band(dirs: np.ndarray, slab: np.ndarray, rel: np.ndarray, p: SurfaceParams) -> np.ndarray:

@@ -284,3 +284,19 @@ def test_low_stool_tucked_under_a_table_faces_it(make_world, make_floor):
     seats = detect(make_world(mesh.vertices, faces=mesh.faces)).seats
     assert len(seats) == 1 and seats[0].kind == "stool", [(s.kind, s.center.round(2)) for s in seats]
     assert seats[0].forward @ np.array([1.0, 0.0, 0.0]) > np.cos(np.radians(10)), seats[0].forward
+
+
+def test_ragged_seat_with_a_straight_back_faces_square_to_it(make_world, make_floor):
+    chair = make_chair("plain", np.random.default_rng(7))  # faces +X, back at -X
+    seat = chair.seats[0]
+    c = seat.center
+
+    def keep(p):  # the seat top seen as a ragged triangle (a table's edge and a cushion hid the rest)
+        board = (p[:, 2] > seat.height - 0.10) & (p[:, 2] < seat.height + 0.03)
+        hidden = (p[:, 0] - c[0]) + 1.4 * (p[:, 1] - c[1]) > -0.02
+        return ~(board & hidden)
+
+    world, _ = _scan([chair.mesh], make_world, make_floor, keep=keep)
+    seats = detect(world).seats
+    assert len(seats) == 1, [(s.center.round(2), s.forward.round(2)) for s in seats]
+    assert seats[0].forward @ seat.forward > np.cos(np.radians(10)), seats[0].forward
