@@ -168,8 +168,8 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR, stages: tuple
     last = dict(zip(log[0].split(","), log[-1].split(",")))
     chain, wall, samples = [], 0.0, 0
     s: Stage | None = stage
-    while s is not None:  # a fine-tuned stage's cost includes the stages it grew from
-        ck = torch.load(root / s.run / "checkpoint.pt", map_location="cpu", weights_only=False)
+    while s is not None:  # a fine-tuned stage's cost includes the stages it grew from (up to their weights)
+        ck = torch.load(weights_of(root / s.run), map_location="cpu", weights_only=False)
         chain.append(s.run)
         wall += float(ck["wall_s"])
         samples += int(ck["samples"])
@@ -186,10 +186,8 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR, stages: tuple
                             "by": [dict(s) for s in stage.select], "trials": SELECT_TRIALS, "seed": SELECT_SEED}
     dest = directory / f"{stage.policy}.pt"
     save_net(load_net(weights), dest, name=stage.policy)
-    old = dest.with_suffix(".json")
-    if old.is_file():  # keep evaluation figures recorded earlier for the same weights' lineage
-        meta["figures"] = json.loads(old.read_text()).get("figures", {})
-    with atomic_path(old) as tmp:
+    # figures are measured on these weights afterwards (benchmarks/bench_subtasks.py), never carried over
+    with atomic_path(dest.with_suffix(".json")) as tmp:
         tmp.write_text(json.dumps(meta, indent=1) + "\n")
     return dest
 

@@ -70,3 +70,17 @@ def test_cli_mistakes_are_one_line(tmp_path) -> None:
         out = subprocess.run([*cli, *args], capture_output=True, text=True, timeout=120)
         assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1, (args, out.stderr)
         assert "Traceback" not in out.stderr
+
+
+@_needs("walk")
+def test_shipped_walk_reaches_targets_from_standing() -> None:
+    """populate-room spawns people standing: the walk starts from rest and reaches targets 3-5 m away."""
+    r = evaluate_subtask("walk", trials=8, seed=80, net=load_net(POLICIES_DIR / "walk.pt"), standing=True, threads=1)
+    assert r.standing and r.success_rate >= 0.75, r
+
+
+@_needs("stop")
+def test_shipped_stop_stops_a_walk() -> None:
+    r = evaluate_subtask("stop", trials=8, seed=81, from_subtask="walk", net=load_net(POLICIES_DIR / "stop.pt"),
+                         threads=1)
+    assert r.success_rate >= 0.5, r
