@@ -80,6 +80,7 @@ class SurfaceParams:
     low_table_width: float = 0.85  # ... longer than this are (coffee) tables
     shelf_height: float = 1.2  # objects taller than this with several boards are shelves
     max_rise_above_seat: float = 0.9  # a seat's object never rises higher above it (high backs: 0.75)
+    sofa_min_depth: float = 0.33  # a seat two places long with a backrest is at least this deep (else a shelf's board)
     board_above_z: tuple[float, float] = (0.25, 0.9)  # a shelf board over a "seat" lies in this band above it
     board_above_core: float = 0.6  # fraction of each side of the seat searched for a board above (central part)
     board_above_cells: int = 4  # the central part is split into this many cells per side ...
@@ -835,6 +836,9 @@ def _object_kind(points: np.ndarray, surfaces: list[Surface], regions: list[Seat
                 and 2 * s.half.min() >= p.table_min_side]
     # Nothing one sits on rises this far above its seat: a board of a shelf or cabinet.
     regions[:] = [r for r in regions if top - r.center[2] <= p.max_rise_above_seat]
+    # A long seat with a back but shallower than any sofa's is a shelf's board before its back panel.
+    regions[:] = [r for r in regions if r.backrest_dir is None or n_places(r.width) < 2
+                  or r.depth >= p.sofa_min_depth or r.confidence <= p.partial_confidence]
     for r in regions:
         if r.backrest_dir is not None:
             r.kind = "sofa" if n_places(r.width) >= 2 else "chair"
