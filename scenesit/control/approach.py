@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from scenesit.control.reference import angle_diff
+from scenesit.motion.authored import StopParams
 
 LEG_CLEARANCE = 0.35
 """The last leg runs this far in front of the seat's front edge, metres: a walking body (shoulders and
@@ -36,7 +37,9 @@ CORNER = 0.6
 PASS = 0.5
 """A waypoint before the last counts as passed within this, metres."""
 HANDOVER = 0.45
-"""The walk ends this close to the front point, metres."""
+"""The walk ends this close to the front point, metres (straight into a turn)."""
+STOP_TRAVEL = StopParams().final_x
+"""The stop clip's travel, metres: with ``stop``, the walk ends this far before the front point."""
 LOOKAHEAD = 1.2
 """Pursuit distance along the legs, metres."""
 FACING_TOL = math.radians(40.0)
@@ -168,11 +171,12 @@ class ScriptedRules:
         return float(rel @ d), float(abs(rel[0] * d[1] - rel[1] * d[0]))
 
     def _arrived(self, pos: np.ndarray) -> bool:
-        """Within ``HANDOVER`` of the front point, or level with it (less than ``HANDOVER`` to go along
-        the last leg) and within ``PASS`` of its line: a walk that misses the point by a little still
-        hands over instead of walking on past it."""
+        """Within ``HANDOVER`` (with stop: ``STOP_TRAVEL``) of the front point, or that close along the
+        last leg and within ``PASS`` of its line: a walk that misses the point by a little still hands
+        over instead of walking on past it."""
         to_go, off = self._leg_frame(pos)
-        return bool(np.linalg.norm(pos - self.legs[0]) < HANDOVER or (abs(to_go) < HANDOVER and off < PASS))
+        handover = STOP_TRAVEL if self.stop else HANDOVER
+        return bool(np.linalg.norm(pos - self.legs[0]) < handover or (abs(to_go) < handover and off < PASS))
 
     def _overshot(self, pos: np.ndarray) -> bool:
         """Past the front point's line along the last leg (the pursuit target would lead on away)."""

@@ -10,7 +10,7 @@ reference-state starts only at clip times before the pelvis comes within 16 cm o
 (the clip is authored for a 0.45 m seat; seats here are 0.38-0.55 m); bank starts (after a turn) put
 the seat ``start_distance`` - 0.05 to + 0.35 m behind the humanoid (the scripted approach turns
 0.1-0.3 m beyond the clip's start, ``approach.front_distance``; sit-stage2's first 2M samples used
-+ 0.2), +- 0.1 m sideways, heading +- 0.3 rad off the seat's.
++ 0.2), +- 0.2 m sideways (first 2M: 0.1), heading +- 0.3 rad off the seat's.
 Success: the pelvis on the seat (DESIGN.md contact) for 3.0 s without a break.
 """
 from __future__ import annotations
@@ -80,7 +80,7 @@ class Sit(Task):
         back = start_distance(world.seat_size[1])
         if self.from_bank[i]:
             h = float(yaw_pitch_roll(qpos[3:7])[0])  # a bank state: the seat goes behind its heading
-            back, side = back + rng.uniform(-0.05, 0.35), rng.uniform(-0.1, 0.1)
+            back, side = back + rng.uniform(-0.05, 0.35), rng.uniform(-0.2, 0.2)
             seat_local = qpos[:2] + np.array([[math.cos(h), -math.sin(h)], [math.sin(h), math.cos(h)]]) @ [-back, side]
             dyaw = seat_yaw - h + rng.uniform(-0.3, 0.3)
         else:
