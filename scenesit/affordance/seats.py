@@ -7,6 +7,7 @@ away from its backrest; a stool at a counter or table (a higher top beside it or
 a bar stool, or a chair tucked under a table whose back went unseen) faces that top, another
 stool the center of the room's floor rectangle; a backless bench faces the side of its long
 axis toward the table it stands at, else the side that points more toward the room's centre.
+An object that is only a chair's back at a table's edge gives a guessed chair (``hidden.py``).
 """
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from scenesit.affordance.hidden import HiddenSeatParams, seat_behind_back
 from scenesit.affordance.segment import ObjectSegment, SegmentParams, segment_and_analyze
 from scenesit.affordance.surfaces import SeatRegion, _rectangle
 from scenesit.conventions import apply_transform
@@ -97,6 +99,17 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
                                   has_backrest=region.backrest_dir is not None,
                                   confidence=region.confidence,
                                   center_input=apply_transform(center, to_input)[0]))
+    for segment, analysis in zip(seg.segments, seg.analyses):
+        if segment.kind != "other" or analysis.seats:
+            continue
+        guess = seat_behind_back(points[segment.point_indices], tops)
+        if guess is not None:  # a chair pushed under a table, only its back seen
+            center, forward = guess
+            segment.kind = "chair"
+            seats.append(Seat(id=len(seats), object_id=segment.id, kind="chair", center=center, forward=forward,
+                              size=np.array([0.45, 0.42]), height=float(center[2]), has_backrest=True,
+                              confidence=HiddenSeatParams().confidence,
+                              center_input=apply_transform(center, to_input)[0]))
     objects = [SceneObject(id=s.id, kind=s.kind, bbox_min=s.bbox_min, bbox_max=s.bbox_max,
                            points=len(s.point_indices)) for s in seg.segments]
     return Detection(seats=seats, objects=objects, segments=seg.segments, floor_idx=seg.floor_idx,

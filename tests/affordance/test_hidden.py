@@ -1,0 +1,47 @@
+"""A chair pushed under a table, only its back seen, gives a guessed chair facing the table."""
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+
+from scenesit.affordance import detect
+from scenesit.affordance.hidden import seat_behind_back
+from scenesit.affordance.surfaces import Surface
+from scenesit.synth import household
+
+
+def _world(meshes, make_world, make_floor, n=60_000):
+    mesh = trimesh.util.concatenate(list(meshes) + [make_floor((0.0, 0.0), (5.0, 4.0))])
+    return make_world(mesh.vertices, faces=mesh.faces)
+
+
+def _back_plate(x: float) -> trimesh.Trimesh:
+    """A chair's back seen above a table's edge: 0.45 m wide, 4 cm thick, 0.62-0.95 m high, at ``x``."""
+    plate = trimesh.creation.box(extents=(0.04, 0.45, 0.33))
+    plate.apply_translation((x, 0.0, 0.785))
+    return plate
+
+
+def test_back_at_a_table_edge_gives_a_guessed_chair_facing_the_table(make_world, make_floor):
+    table = household.make_dining_table(np.random.default_rng(4), length=1.4, width=0.8)  # along X
+    edge = table.mesh.bounds[1, 0]
+    top = table.mesh.bounds[1, 2]
+    detection = detect(_world([table.mesh, _back_plate(edge + 0.03)], make_world, make_floor))
+    assert len(detection.seats) == 1, [(s.kind, s.center.round(2)) for s in detection.seats]
+    seat = detection.seats[0]
+    assert seat.kind == "chair" and seat.has_backrest and seat.confidence < 0.35
+    assert seat.forward @ np.array([-1.0, 0.0, 0.0]) > 0.99  # toward the table
+    assert abs(seat.center[0] - (edge + 0.03 - 0.22)) < 0.03 and abs(seat.center[1]) < 0.03
+    assert 0.40 <= seat.height <= top - 0.25
+
+
+def test_plate_far_from_any_table_is_no_seat():
+    rng = np.random.default_rng(0)
+    pts = np.column_stack([rng.uniform(-0.02, 0.02, 400), rng.uniform(-0.22, 0.22, 400), rng.uniform(0.62, 0.95, 400)])
+    table = Surface(height=0.75, center=np.array([3.0, 0.0]), axes=np.eye(2), half=np.array([0.7, 0.4]),
+                    fill=1.0, rectangularity=1.0, xy=np.zeros((0, 2)))
+    assert seat_behind_back(pts, [table]) is None
+    near = Surface(height=0.75, center=np.array([-0.45, 0.0]), axes=np.eye(2), half=np.array([0.4, 0.7]),
+                   fill=1.0, rectangularity=1.0, xy=np.zeros((0, 2)))
+    center, forward = seat_behind_back(pts, [near])
+    assert forward @ np.array([-1.0, 0.0, 0.0]) > 0.99 and abs(center[0] + 0.22) < 0.02
