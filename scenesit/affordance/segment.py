@@ -8,9 +8,7 @@ Furniture: 3-D connected components of a voxel occupancy grid of what is left (f
 stands on the floor and is separated from its neighbours by air); small fragments (leg
 tips, sparse edges) are attached to the nearest instance, and so are parts that do not
 reach the floor (a backrest on thin posts, cut off by occlusion). Each instance is then
-split into the touching objects it is made of (``split.py``), on a grid that grows for an
-instance seen sparsely (far from the scan path: a few of its point spacings), so that its
-seat stays one surface.
+split into the touching objects it is made of (``split.py``).
 
 Everything is in the world frame (metres, +Z up, floor z = 0).
 """
@@ -58,9 +56,6 @@ class SegmentParams:
     max_voxel: float = 0.05  # largest one, for sparse scans (pieces stand 10 cm apart)
     voxel_per_spacing: float = 2.0  # voxel = this x the median point spacing, within limits
     attach_voxels: int = 3  # fragments within this many voxels join the nearest instance
-    split_per_spacing: float = 3.0  # the touching-object split's grid: this x the instance's point spacing ...
-    split_max_voxel: float = 0.08  # ... at most this (metres), where it is this many times ...
-    split_sparse: float = 1.5  # ... the clustering voxel at least (a sparse instance); else that voxel
     min_points: int = 80  # smaller instances (after attaching) are dropped as noise
     floating_z: float = 0.15  # an instance whose lowest point is higher than this floats ...
     floating_top: float = 1.35  # ... (unless it reaches above this, as wall remnants do) ...
@@ -293,29 +288,14 @@ def _split_touching(points: np.ndarray, normals: np.ndarray, labels: np.ndarray,
     """Split each instance made of touching objects (``split.split_instance``); new labels (n,)."""
     out = labels.copy()
     next_label = int(labels.max()) + 1 if len(labels) else 0
-    base = max(voxel, SplitParams().voxel)
+    params = SplitParams(voxel=max(voxel, SplitParams().voxel))
     for lab in [int(v) for v in np.unique(labels) if v >= 0]:
         idx = np.flatnonzero(labels == lab)
-        # A sparsely seen instance (far from the scan path) gets a coarser grid, so that its
-        # surfaces stay whole seeds instead of scattered flat voxels.
-        coarse = p.split_per_spacing * _spacing(points[idx])
-        params = SplitParams(voxel=float(min(coarse, p.split_max_voxel)) if coarse >= p.split_sparse * base else base)
         sub = split_instance(points[idx], normals[idx], params)
         for k in range(1, int(sub.max()) + 1 if len(sub) else 0):
             out[idx[sub == k]] = next_label
             next_label += 1
     return out
-
-
-def _spacing(points: np.ndarray) -> float:
-    """Median nearest-neighbour distance of (n, 3) points (on up to 2000 of them), metres."""
-    from scipy.spatial import cKDTree
-
-    if len(points) < 3:
-        return 0.0
-    sample = points[:: max(1, len(points) // 2000)]
-    dist, _ = cKDTree(points).query(sample, k=2)
-    return float(np.median(dist[:, 1]))
 
 
 def _vertical_plane(pool: np.ndarray, rng: np.random.Generator, p: SegmentParams,

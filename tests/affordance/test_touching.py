@@ -302,19 +302,6 @@ def test_ragged_seat_with_a_straight_back_faces_square_to_it(make_world, make_fl
     assert seats[0].forward @ seat.forward > np.cos(np.radians(10)), seats[0].forward
 
 
-def test_sparsely_seen_sofa_in_a_hard_room_stays_one_object(make_world):
-    from scenesit.affordance import object_labels
-    from scenesit.synth import generate_room, scan_room
-
-    room = generate_room(615, "hard")  # a dev room: its sofa, far from the scan path, is seen sparsely
-    scan = scan_room(room, np.random.default_rng([615, 1]), n_points=200_000)
-    detection = detect(make_world(scan.points))
-    sofa = [t for t in room.seats if room.pieces[t.object_id].kind == "sofa"]
-    labels = object_labels({s.id: s.point_indices for s in detection.segments}, scan.labels)
-    result = match_seats(detection.seats, sofa, labels)
-    assert len(sofa) == 3 and result.n_matched == 3, [(s.kind, s.center.round(2)) for s in detection.seats]
-
-
 def test_long_shallow_board_before_a_back_panel_is_no_sofa(make_world, make_floor):
     board = trimesh.creation.box(extents=(0.28, 1.1, 0.02))
     board.apply_translation((0.0, 0.0, 0.41))
