@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from scenesit.control.reference import angle_diff
-from scenesit.motion.authored import StopParams
+from scenesit.motion.authored import StopParams, WalkParams
 
 LEG_CLEARANCE = 0.35
 """The last leg runs this far in front of the seat's front edge, metres: a walking body (shoulders and
@@ -40,6 +40,9 @@ HANDOVER = 0.45
 """The walk ends this close to the front point, metres (straight into a turn)."""
 STOP_TRAVEL = StopParams().final_x
 """The stop clip's travel, metres: with ``stop``, the walk ends this far before the front point."""
+DECISION_TRAVEL = 0.5 * WalkParams().speed * 0.5
+"""Half the walk's travel between two 2 Hz decisions, metres: handing over when this much short of the
+mark centres the error the decision times leave (+- 0.28 m instead of 0 to 0.55 m late)."""
 LOOKAHEAD = 1.2
 """Pursuit distance along the legs, metres."""
 FACING_TOL = math.radians(40.0)
@@ -175,7 +178,7 @@ class ScriptedRules:
         last leg and within ``PASS`` of its line: a walk that misses the point by a little still hands
         over instead of walking on past it."""
         to_go, off = self._leg_frame(pos)
-        handover = STOP_TRAVEL if self.stop else HANDOVER
+        handover = (STOP_TRAVEL if self.stop else HANDOVER) + DECISION_TRAVEL
         return bool(np.linalg.norm(pos - self.legs[0]) < handover or (abs(to_go) < handover and off < PASS))
 
     def _overshot(self, pos: np.ndarray) -> bool:
