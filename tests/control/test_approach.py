@@ -30,7 +30,7 @@ def test_rules_walk_turn_and_sit_in_order() -> None:
     rules = approach.ScriptedRules([np.array([0.3, 1.0]), front], seat_yaw=0.0)
     name, target = rules.decide(np.array([2.0, 2.0]), math.pi, "", 0, 0)
     assert name == "walk" and target is not None
-    assert rules.decide(np.array([0.3, 0.7]), -math.pi / 2, "walk", 70, 109)[0] == "walk"   # past the corner
+    assert rules.decide(np.array([0.3, 0.85]), -math.pi / 2, "walk", 70, 109)[0] == "walk"  # past the corner
     assert len(rules.legs) == 1
     name, _ = rules.decide(np.array([0.3, 0.2]), -math.pi / 2, "walk", 100, 109)     # at the front, facing -Y
     assert name == "left-turn"
