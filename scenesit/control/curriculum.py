@@ -69,7 +69,7 @@ STAGES: tuple[Stage, ...] = (
           select=({"mode": "target"}, {"mode": "target", "standing": True})),
     # stop (beyond the paper): from its clip, then from the walk's end states
     Stage("stop-stage1", "stop", 2_000_000, "stop-stage1", select=({},)),
-    Stage("stop-stage2", "stop", 2_000_000, "stop", init_from="stop-stage1", bank_from=("walk-stage2",),
+    Stage("stop-stage2", "stop", 6_000_000, "stop", init_from="stop-stage1", bank_from=("walk-stage2",),
           overrides={"bank_prob": 0.8}, args=_FINE, select=({"from_subtask": "walk"},)),
     # turns and sit after: 0-2M from the 16M walk's (and those turns') end states; then the banks anew
     Stage("left-turn-stage2", "left-turn", 6_000_000, "left-turn", init_from="left-turn-stage1",
