@@ -29,9 +29,10 @@ import numpy as np
 from scenesit.control.reference import angle_diff
 from scenesit.motion.authored import StopParams, WalkParams
 
-LEG_CLEARANCE = 0.35
-"""The last leg runs this far in front of the seat's front edge, metres: a walking body (shoulders and
-swinging arms about 0.2 m to each side) and the walk's drift off its line clear the seat."""
+LEG_CLEARANCE = 0.25
+"""The last leg runs this far in front of the seat's front edge, metres: a body walking sideways past the
+seat (torso and hands about 0.15 m toward it; the arms swing along the leg) and the walk's drift off
+its line (about 0.1 m) clear the seat, and the sit that follows starts close to where its clip does."""
 CORNER = 0.6
 """The corner leg starts this far beyond the seating object's side, metres."""
 PASS = 0.5
@@ -52,7 +53,7 @@ TURNS = ("left-turn", "right-turn")
 
 def front_distance(seat_depth: float) -> float:
     """Metres from the seat centre to its front point, along the seat's forward direction: where the
-    walk ends and the turn begins, ``LEG_CLEARANCE`` in front of the seat's front edge (0.1-0.3 m
+    walk ends and the turn begins, ``LEG_CLEARANCE`` in front of the seat's front edge (about 0.17 m
     beyond where the sit clip starts, ``tasks.sit.start_distance``; the sit after a turn trains from
     such distances)."""
     return 0.5 * float(seat_depth) + LEG_CLEARANCE

@@ -8,9 +8,9 @@ Starts: the clip's start placed so that its seat lands on the world's seat (+- 5
 moved forward for a deep seat so the feet stand clear of its front (``start_distance``);
 reference-state starts only at clip times before the pelvis comes within 16 cm of this seat's height
 (the clip is authored for a 0.45 m seat; seats here are 0.38-0.55 m); bank starts (after a turn) put
-the seat ``start_distance`` - 0.05 to + 0.35 m behind the humanoid (the scripted approach turns
-0.1-0.3 m beyond the clip's start, ``approach.front_distance``; sit-stage2's first 2M samples used
-+ 0.2), +- 0.2 m sideways (first 2M: 0.1), heading +- 0.3 rad off the seat's.
+the seat ``start_distance`` - 0.05 to + 0.35 m behind the humanoid (the scripted approach turns about
+0.17 m beyond the clip's start, ``approach.front_distance``, and drifts; sit-stage2's first 2M samples
+used + 0.2), +- 0.2 m sideways (first 2M: 0.1), heading +- 0.3 rad off the seat's.
 Success: the pelvis on the seat (DESIGN.md contact) for 3.0 s without a break.
 """
 from __future__ import annotations
