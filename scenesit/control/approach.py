@@ -33,8 +33,10 @@ LEG_CLEARANCE = 0.25
 """The last leg runs this far in front of the seat's front edge, metres: a body walking sideways past the
 seat (torso and hands about 0.15 m toward it; the arms swing along the leg) and the walk's drift off
 its line (about 0.1 m) clear the seat, and the sit that follows starts close to where its clip does."""
-CORNER = 0.6
-"""The corner leg starts this far beyond the seating object's side, metres."""
+CORNER = 1.2
+"""The last leg starts this far beyond the seating object's side, metres: long enough for the walk to
+settle on the leg's line (passing the corner within ``PASS``) before it hands over (with stop, 0.9 m
+before the front point)."""
 PASS = 0.5
 """A waypoint before the last counts as passed within this, metres."""
 HANDOVER = 0.45

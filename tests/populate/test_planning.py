@@ -7,6 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from scenesit.control import approach
 from scenesit.errors import ScenesitError
 from scenesit.populate.freespace import GridParams, free_space
 from scenesit.populate.planner import Disc, route
@@ -165,7 +166,7 @@ def test_approach_route_ends_across_the_seats_front(scene):
         np.testing.assert_allclose(r.waypoints[-1], front)
         assert abs(corner[1] - front[1]) < 1e-6                          # the last leg is parallel to the sofa
         assert np.sign(corner[0] - front[0]) == np.sign(start[0] - front[0])   # on the side the person comes from
-        assert abs(corner[0] - front[0]) >= sofa_mid.size[0] / 2 + 0.6 - 1e-6
+        assert abs(corner[0] - front[0]) >= sofa_mid.size[0] / 2 + approach.CORNER - 1e-6
         assert r.length >= np.linalg.norm(front - start)
 
 
