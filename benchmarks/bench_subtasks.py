@@ -27,6 +27,8 @@ _ROWS = (  # (label, subtask, policy file, from_subtask, chairs, walk mode, pape
     ("right turn after walk (fine-tuned)", "right-turn", "right-turn", "walk", "train", "", "58.31 %"),
     ("sit after a left turn (fine-tuned)", "sit", "sit", "left-turn", "train", "", "87.41 %"),
     ("sit after a right turn (fine-tuned)", "sit", "sit", "right-turn", "train", "", "87.41 %"),
+    ("stop, clip's first frame (beyond the paper)", "stop", "stop-stage1", None, "train", "", "-"),
+    ("stop after walk (fine-tuned; beyond the paper)", "stop", "stop", "walk", "train", "", "-"),
 )
 
 
