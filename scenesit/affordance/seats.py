@@ -3,8 +3,8 @@
 ``detect`` segments the furniture (``segment.py``), finds each object's seat regions
 (``surfaces.py``), and turns each region into one ``Seat`` per place: chairs and stools
 one, sofas and benches ``n_places(width)`` equal places along their width. A seat faces
-away from its backrest; a stool at a counter or table (a higher top beside it or over it:
-a bar stool, or a chair tucked under a table whose back went unseen) faces that top, another
+away from its backrest; a stool at a counter or table (a bar stool: a higher top beside it or
+over it; a low stool: a top over it, a chair tucked under a table whose back went unseen) faces that top, another
 stool the center of the room's floor rectangle; a backless bench faces the side of its long
 axis toward the table it stands at, else the side that points more toward the room's centre.
 An object that is only a chair's back at a table's edge gives a guessed chair (``hidden.py``).
@@ -26,6 +26,8 @@ from scenesit.errors import InputError
 from scenesit.schema import SceneObject, Seat, SeatsDocument
 
 
+_HIGH_SEAT = 0.6  # metres: a stool this high (a bar stool) faces a top within _TOP_REACH; a lower one only
+_TUCKED_REACH = 0.1  # ... when its centre is at most this far outside the top (metres): tucked under it
 _TOP_MIN_AREA = 0.15  # a backless seat faces a counter or table top (at least this large, square metres) ...
 _TOP_RISE = (0.15, 0.55)  # ... this much higher than the seat (metres) ...
 _TOP_REACH = (0.35, 0.35)  # ... the seat's centre at most this far outside / inside its edge
@@ -92,7 +94,11 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
         for region in analysis.seats:
             if _under_a_seat(region, regions) or _seen_better(region, regions):
                 continue
-            facing = _facing_top(region, tops) if region.kind in ("stool", "bench") else None
+            facing = None
+            if region.kind == "bench" or (region.kind == "stool" and region.center[2] > _HIGH_SEAT):
+                facing = _facing_top(region, tops)
+            elif region.kind == "stool":  # a low stool faces a table only tucked under it (a chair whose back went unseen)
+                facing = _facing_top(region, tops, reach_out=_TUCKED_REACH)
             for center, forward, size in _places(region, room_xy, facing):
                 seats.append(Seat(id=len(seats), object_id=segment.id, kind=region.kind, center=center,
                                   forward=forward, size=size, height=float(center[2]),
@@ -208,13 +214,13 @@ def _seen_better(region: SeatRegion, regions: list[SeatRegion]) -> bool:
     return False
 
 
-def _facing_top(region: SeatRegion, tops: list) -> np.ndarray | None:
+def _facing_top(region: SeatRegion, tops: list, *, reach_out: float = _TOP_REACH[0]) -> np.ndarray | None:
     """(2,) unit xy a backless seat (stool, bench) faces when it stands at a counter or table, else None.
 
     A top (of any object: a stool merged with its counter keeps it) ``_TOP_RISE`` higher than the seat, whose rectangle the seat's
-    centre lies at most ``_TOP_REACH[0]`` outside of (or ``_TOP_REACH[1]`` inside of, tucked
-    under it), is what a person on the stool faces: the direction into the rectangle across
-    its nearest edge. The nearest such top wins.
+    centre lies at most ``reach_out`` (default ``_TOP_REACH[0]``) outside of (or ``_TOP_REACH[1]``
+    inside of, tucked under it), is what a person on the stool faces: the direction into the
+    rectangle across its nearest edge. The nearest such top wins.
     """
     c = region.center
     best, best_out = None, np.inf
@@ -225,7 +231,7 @@ def _facing_top(region: SeatRegion, tops: list) -> np.ndarray | None:
         beyond = np.abs(loc) - t.half  # per rectangle axis: how far outside its edge (negative: inside)
         k = int(np.argmax(beyond))
         out = float(beyond[k])
-        if -_TOP_REACH[1] <= out <= _TOP_REACH[0] and np.all(beyond[1 - k] <= _TOP_REACH[0] - 0.1) and out < best_out:
+        if -_TOP_REACH[1] <= out <= reach_out and np.all(beyond[1 - k] <= _TOP_REACH[0] - 0.1) and out < best_out:
             best, best_out = -np.sign(loc[k] or 1.0) * t.axes[k], out
     return best
 

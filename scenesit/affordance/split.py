@@ -41,7 +41,9 @@ the same height that touch edge to edge (a chair against a sofa's end) make one 
 object (the seat surfaces are then split into straight parts); a shelf whose boards were
 each seen in a different part (no two of similar area over each other) is not recognised as
 a stack and may be cut between its boards, its lowest board then read as a seat; a bar stool
-whose seat touches a counter's overhang along a wide edge can stay with the counter.
+whose seat touches a counter's overhang along a wide edge can stay with the counter; an
+object seen sparsely (far from the scan path) has its seat in scattered flat voxels, no
+seed of the minimum area, and may be cut into pieces (a sofa read as chairs).
 
 Everything is in the world frame (metres, +Z up, floor z = 0).
 """

@@ -1,11 +1,25 @@
 """Horizontal surfaces of one object, and which of them a person can sit on.
 
 Per object: a height histogram of the points whose normals point up finds horizontal
-surfaces; each surface is a connected patch of a 2-D occupancy grid at that height, with
-an oriented rectangle (minimum-area rectangle of its points). A seat region is a patch at
-seat height, large enough, with support below and clear space above; raised points along
-one side make a backrest (the seat faces away from it), raised points along both lateral
-sides make armrests (the place lies between them).
+surfaces (a board seen from both sides gives its top); each surface is a connected patch of
+a 2-D occupancy grid at that height, with an oriented rectangle (minimum-area rectangle of
+its points). An L-shaped patch (a sectional's seat) is cut into straight parts, either
+way round the corner (``_straight_parts``); a hidden-seat strip as long as two seats is two
+strips. A seat region is a patch at seat height, large enough, with support below and clear
+space above (a backless top with anything standing on it is a side table); raised points
+along one side make a backrest (the seat faces away from it: along a long side of an
+elongated seat, square to a straight back's line on a ragged one), raised points along both
+lateral sides make armrests (the place lies between them). A region that, past its seen
+surface, reaches over another part of the same patch is cut back at it; a region beside
+another and higher (an arm's top, a side table against an arm) is dropped.
+
+Failure cases: which straight part an L's corner square belongs to is a convention (the
+cut that holds whole places, by ``_MODULE_MARGIN``; else the larger part first), and a part
+seen short of its end (cushions, occlusion) may take the other cut; a side table with
+nothing on it, or only a book, is a stool (as a backless top it is one); a side table or
+nightstand whose neighbour's arm or headboard fell into its object gets that as a backrest
+and reads as a chair; a partly seen seat is guessed 0.40 m deep in front of its back, so a
+chair pushed far under a table may lie more than 10 cm off.
 
 Everything is in the world frame (metres, +Z up, floor z = 0).
 """
@@ -41,6 +55,7 @@ class SurfaceParams:
     straight_min_length: float = 1.0  # ... (this long at least) may be an L or U: split into straight parts ...
     straight_min_side: float = 0.3  # ... each at least this deep ...
     straight_min_part: float = 0.4  # ... and this long
+    straight_min_stub: float = 0.15  # an L's second arm is seen at least this far past the first part
     seat_z: tuple[float, float] = (0.28, 0.87)  # seat heights (0.30-0.85 with noise margin)
     low_seat_top: float = 0.6  # a seat higher than this (a bar stool, a high chair) ...
     high_seat_max_side: float = 0.6  # ... is at most this long (a larger top that high is a table or counter)
@@ -338,6 +353,8 @@ def _straight_parts(pts: np.ndarray, center: np.ndarray, axes: np.ndarray, cell:
         r = _largest_rectangle(img)
         if r is None:
             break
+        if k >= 1 and not _beside_depth(rects[0], r):
+            break  # a gap or a seam across a straight seat, not a second arm
         other = _cut_other_way(full, rects[0], r, cell, p) if k == 1 else []
         if other and (not _valid_part(r, cell, p) or
                       _off_module(other, cell) < _off_module([rects[0], r], cell) - _MODULE_MARGIN):
@@ -372,6 +389,13 @@ def _off_module(rects: list[tuple[int, int, int, int]], cell: float) -> float:
     return float(sum(abs(x - max(1.0, round(x))) for x in lengths))
 
 
+def _beside_depth(first: tuple[int, int, int, int], r: tuple[int, int, int, int]) -> bool:
+    """Whether rectangle ``r`` lies beyond ``first`` across its length (an arm of an L or U), not
+    beyond one of its ends (the rest of the same straight seat, past a seam)."""
+    along_i = first[1] - first[0] >= first[3] - first[2]  # first's length runs along i
+    return _touches_along(first, r, axis=1 if along_i else 0)
+
+
 def _valid_part(r: tuple[int, int, int, int], cell: float, p: SurfaceParams) -> bool:
     """Whether a rectangle of cells (i0, i1, j0, j1) is large enough to be a straight part."""
     sides = sorted(((r[1] - r[0]) * cell, (r[3] - r[2]) * cell))
@@ -390,6 +414,8 @@ def _cut_other_way(img: np.ndarray, first: tuple[int, int, int, int], stub: tupl
     along_i = (i1 - i0) <= (j1 - j0)  # the arm runs along i when the stub is wider across j ...
     if (i1 - i0) * cell >= p.straight_min_side and (j1 - j0) * cell >= p.straight_min_side:
         along_i = _touches_along(first, stub, axis=0)
+    if ((i1 - i0) if along_i else (j1 - j0)) * cell < p.straight_min_stub:
+        return []  # a ragged edge along the first part, no arm's end
     full = 0.8  # a row counts as occupied with this share of its cells (ragged edges)
     if along_i:
         while i0 > 0 and img[i0 - 1, j0:j1].mean() >= full:
