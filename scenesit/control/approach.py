@@ -203,7 +203,7 @@ class ScriptedRules:
             while len(self.legs) > 1 and np.linalg.norm(pos - self.legs[0]) < PASS:
                 self._from = self.legs.pop(0)
             if not self.legs or (len(self.legs) == 1 and self._arrived(pos)):
-                self.phase = "stop" if self.stop else "turn"
+                self.phase = "stop" if self.stop and running == "walk" else "turn"   # standing: no stop
             elif len(self.legs) == 1 and self._overshot(pos):
                 return "walk", steer(pos, yaw, self.legs[0])   # back to the front point, not on past it
             else:

@@ -74,11 +74,18 @@ def test_scripted_switches_walk_turn_sit() -> None:
     assert ctrl.subtask == "right-turn"            # +Y -> +X is a quarter turn clockwise
     with_stop = ScriptedHierarchy({n: _policy(n) for n in _SIZES})
     with_stop.reset(world.model, d, world.idx, seat, front[None])
-    assert with_stop.subtask == "stop"             # first a standstill, then the turn
-    for _ in range(30 * 4 + 1):                       # the stop clip is 109 steps: the 5th decision turns
-        with_stop.act(world.model, d, world.idx)
+    assert with_stop.subtask == "right-turn"       # standing at the front already: no stop
+    env.batch.set_state(0, standing_qpos(front[0], front[1] - 3.0, math.pi / 2), np.zeros(27))
+    with_stop.reset(world.model, d, world.idx, seat, front[None])
+    assert with_stop.subtask == "walk"
+    for _ in range(30 + 1):                           # arrived while walking: the next decision stops
         env.batch.set_state(0, standing_qpos(front[0], front[1], math.pi / 2), np.zeros(27))
-    assert with_stop.history == ["stop", "right-turn"]
+        with_stop.act(world.model, d, world.idx)
+    assert with_stop.subtask == "stop"
+    for _ in range(30 * 4):                           # the stop clip is 109 steps: the 5th decision turns
+        env.batch.set_state(0, standing_qpos(front[0], front[1], math.pi / 2), np.zeros(27))
+        with_stop.act(world.model, d, world.idx)
+    assert with_stop.history == ["walk", "stop", "right-turn"]
     assert "right-turn-stage1" in with_stop.drivers      # a turn from a standstill runs its stage-1 policy
     env.batch.set_state(0, standing_qpos(front[0], front[1], 0.0), np.zeros(27))
     ctrl.reset(world.model, d, world.idx, seat, front[None])
