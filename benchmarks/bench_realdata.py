@@ -11,7 +11,8 @@ given, as its README states) and reports:
   14) is found when a detected seat lies within 15 cm of a point of the sofa's seat layer;
   places closer than 0.4 m to one another count once. A seat on the table (instance 38):
   the labelled point nearest to its centre belongs to the table.
-- The three ScanNet crops and the SUN RGB-D view: seats by kind and confidence.
+- The three ScanNet crops, the SUN RGB-D view and the TUM RGB-D frame (colour + depth, its
+  up axis found by ``prepare``): seats by kind and confidence.
 
 None of the data is stored in the repository; only these figures are.
 """
@@ -121,7 +122,25 @@ def main() -> str:
             continue
         detection, wall = _detect(path)
         rows.append(f"| {path.name} | {len(detection.seats)} | {_kinds(detection.seats)} | {wall:.2f} |")
+    tum = _ROOT / "rgbd_frames" / "TUM_color.png"
+    if tum.exists():
+        detection, wall = _detect_tum(tum)
+        rows.append(f"| {tum.name} + TUM_depth.png (one RGB-D frame, up axis found) | {len(detection.seats)} | "
+                    f"{_kinds(detection.seats)} | {wall:.2f} |")
     return "\n".join(lines + rows)
+
+
+def _detect_tum(color: Path):
+    """``detect`` on the TUM RGB-D frame (depth / 5000 = metres, fx = fy = 525, cx 319.5, cy 239.5)."""
+    from scenesit.affordance import detect
+    from scenesit.reconstruct import Intrinsics, RGBDInput, prepare
+
+    rgbd = RGBDInput(depth=color.with_name("TUM_depth.png"), intrinsics=Intrinsics.parse("525,525,319.5,239.5"),
+                     depth_scale=5000.0)
+    world = prepare(color, rgbd=rgbd)
+    t0 = time.perf_counter()
+    detection = detect(world)
+    return detection, time.perf_counter() - t0
 
 
 if __name__ == "__main__":
