@@ -78,7 +78,7 @@ STAGES: tuple[Stage, ...] = (
     Stage("right-turn-stage2", "right-turn", 6_000_000, "right-turn", init_from="right-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE,
           select=({"from_subtask": "walk"},)),
-    Stage("sit-stage2", "sit", 6_000_000, "sit", init_from="sit-stage1",
+    Stage("sit-stage2", "sit", 10_000_000, "sit", init_from="sit-stage1",
           bank_from=("left-turn-stage2", "right-turn-stage2"), args=_FINE,
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 2}},
           select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"})),
