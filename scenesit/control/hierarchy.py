@@ -10,7 +10,8 @@ for ``populate-room`` and ``scenesit sit``): at 2 Hz its meta level picks the su
 target, as in ``meta.MetaEnv`` and ``scenesit evaluate``; the meta level is either the scripted rules
 of ``approach`` (``ScriptedHierarchy``: the paper's fixed-order baseline walk -> turn -> sit; walk the
 waypoints by pursuit, a quarter turn at the seat's front point to face the seat's forward direction,
-sit) or the learned meta policy (``LearnedHierarchy``). While told to wait it holds the standing pose. The learned meta controller (issue 8) replaces these
+sit) or the learned meta policy (``LearnedHierarchy``). Told to wait while walking, it stops (the
+stop policy, holding its final standing frame) and walks on from a standstill afterwards. The learned meta controller (issue 8) replaces these
 rules with a policy choosing the subtask and the walk target at 2 Hz.
 """
 from __future__ import annotations
@@ -98,6 +99,7 @@ class HierarchicalController:
         self._rules = ScriptedRules([], 0.0)
         self._steps = 0
         self._waiting = False
+        self._wait_driver: SubtaskDriver | None = None
         self.seat: Seat | None = None
         self.history: list[str] = []
 
@@ -117,8 +119,16 @@ class HierarchicalController:
         self._rules.set_legs(list(np.asarray(waypoints, dtype=np.float64).reshape(-1, 2)))
 
     def set_waiting(self, waiting: bool) -> None:
-        """Hold the standing pose while True (only between subtasks' natural breaks: walking)."""
-        self._waiting = bool(waiting) and self._subtask == "walk"
+        """Wait while True (only while walking): with ``stop``, the stop policy brings the person to a
+        standstill and holds it (its clip ends standing); without, the standing pose's PD targets. When
+        the wait ends the walk starts again from its clip's first frame."""
+        waiting = bool(waiting) and self._subtask == "walk"
+        if waiting and not self._waiting and self._stop:
+            self._wait_driver = self._wait_driver or SubtaskDriver(self._given.get("stop") or shipped_policy("stop"))
+            self._wait_driver.restart()
+        if self._waiting and not waiting:
+            self._driver("walk").restart()
+        self._waiting = waiting
 
     @property
     def subtask(self) -> str:
@@ -167,7 +177,7 @@ class HierarchicalController:
     def act(self, model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidIndex) -> np.ndarray:
         """(21,) PD targets for this 60 Hz step."""
         if self._waiting:
-            return standing_angles()
+            return self._wait_driver.act(model, data, idx) if self._stop else standing_angles()
         if self._steps and self._steps % DECISION_STEPS == 0:
             self._decide(model, data, idx)
         self._steps += 1
