@@ -91,12 +91,18 @@ def test_scripted_switches_walk_turn_sit() -> None:
     ctrl.reset(world.model, d, world.idx, seat, front[None])
     assert ctrl.subtask == "sit"
     env.batch.set_state(0, standing_qpos(3.0, 0.0, math.pi), np.zeros(27))
+    policies = {n: _policy(n) for n in _SIZES}
+    ctrl = ScriptedHierarchy(policies)
     ctrl.reset(world.model, d, world.idx, seat, np.array([[2.0, 0.0], front]))
     assert ctrl.subtask == "walk"
     ctrl.act(world.model, d, world.idx)
     assert ctrl.history == ["walk"] and ctrl.drivers["walk"].t == 1
     ctrl.set_waiting(True)
     assert ctrl.subtask == "wait"
+    expected = SubtaskDriver(policies["stop"]).act(world.model, d, world.idx)
+    np.testing.assert_allclose(ctrl.act(world.model, d, world.idx), expected)  # waiting runs the stop policy
+    ctrl.set_waiting(False)
+    assert ctrl.subtask == "walk" and ctrl.drivers["walk"].t == 0   # walks on from the clip's start
     env.close()
 
 
