@@ -18,7 +18,8 @@ from scenesit.control.policy import POLICIES_DIR
 _CONTROLLERS = (  # (controller, label, paper Easy success / min dist)
     ("scripted-left", "walk / left turn / sit (rule-timed)", "29.38 % / 0.391 m"),
     ("scripted-right", "walk / right turn / sit (rule-timed)", "23.01 % / 0.362 m"),
-    ("scripted", "walk -> either turn -> sit (rule-timed)", "-"),
+    ("scripted-nostop", "walk -> either turn -> sit (rule-timed)", "-"),
+    ("scripted", "walk -> stop -> either turn -> sit (rule-timed; stop is beyond the paper)", "-"),
     ("meta", "full model (learned meta controller)", "31.61 % / 0.330 m"),
 )
 _SETTINGS = (("easy", "train"), ("zone2", "train"), ("zone3", "train"), ("easy", "heldout"))
