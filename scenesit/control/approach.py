@@ -15,9 +15,10 @@ wherever it is measured.
   so a near waypoint's direction swinging round would be new to it.
 - The walk hands over to the turn (or first to ``stop``, a recovery subtask beyond the paper, whose
   clip ends standing still) ``HANDOVER`` metres before the front point (its momentum carries it on),
-  or level with it within ``PASS`` of the leg's line; past it, it walks back to the point; after the turn clip, sit when facing within ``FACING_TOL`` of the seat's forward direction,
-  else turn the shorter way, unless that is the turn just done (chosen again, a subtask goes on from
-  its clip's end rather than restart, as the meta controller's choices do): then sit.
+  or level with it within ``PASS`` of the leg's line; past it, it walks back to the point.
+- After the turn clip, sit when facing within ``FACING_TOL`` of the seat's forward direction, else
+  turn the shorter way, unless that is the turn just done (chosen again, a subtask goes on from its
+  clip's end rather than restart, as the meta controller's choices do): then sit.
 """
 from __future__ import annotations
 
@@ -53,6 +54,18 @@ FACING_TOL = math.radians(40.0)
 TURNS = ("left-turn", "right-turn")
 
 
+def seat_axes(forward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(forward (2,), left (2,)) unit axes of a seat's frame from its forward direction (2+,): u along
+    the way a seated person faces, v to their left."""
+    f = np.asarray(forward, dtype=np.float64)[:2]
+    return f, np.array([-f[1], f[0]])
+
+
+def _ahead(center: np.ndarray, forward: np.ndarray, distance: float) -> np.ndarray:
+    """(2,) world xy ``distance`` metres in front of a seat centre."""
+    return np.asarray(center, dtype=np.float64)[:2] + distance * seat_axes(forward)[0]
+
+
 def front_distance(seat_depth: float) -> float:
     """Metres from the seat centre to its front point, along the seat's forward direction: where the
     walk ends and the turn begins, ``LEG_CLEARANCE`` in front of the seat's front edge (about 0.17 m
@@ -63,29 +76,26 @@ def front_distance(seat_depth: float) -> float:
 
 def front_point(center: np.ndarray, forward: np.ndarray, seat_depth: float) -> np.ndarray:
     """(2,) world xy, metres: where the walk ends for a seat (centre (2+,), forward (2+,) unit)."""
-    return np.asarray(center, dtype=np.float64)[:2] + front_distance(seat_depth) * np.asarray(forward, dtype=np.float64)[:2]
+    return _ahead(center, forward, front_distance(seat_depth))
 
 
 def sit_ready_point(center: np.ndarray, forward: np.ndarray, seat_depth: float) -> np.ndarray:
     """(2,) world xy, metres: where the sit clip starts for a seat (``tasks.sit.start_distance`` in front
     of its centre), for a person placed ready to sit."""
     from scenesit.control.tasks.sit import start_distance
-    return np.asarray(center, dtype=np.float64)[:2] + start_distance(seat_depth) * np.asarray(forward, dtype=np.float64)[:2]
+    return _ahead(center, forward, start_distance(seat_depth))
 
 
 def corner_point(center: np.ndarray, forward: np.ndarray, seat_depth: float, side: float,
                  half_width: float) -> np.ndarray:
     """(2,) world xy: the start of the last leg, on the seat's left (``side`` +1) or right (-1)."""
-    f = np.asarray(forward, dtype=np.float64)[:2]
-    lat = np.array([-f[1], f[0]])
-    return front_point(center, f, seat_depth) + side * (half_width + CORNER) * lat
+    return front_point(center, forward, seat_depth) + side * (half_width + CORNER) * seat_axes(forward)[1]
 
 
 def side_of(pos: np.ndarray, center: np.ndarray, forward: np.ndarray) -> float:
     """+1 when ``pos`` (2,) lies on the seat's left (+v, seen from a person sitting), else -1."""
-    f = np.asarray(forward, dtype=np.float64)[:2]
     rel = np.asarray(pos, dtype=np.float64)[:2] - np.asarray(center, dtype=np.float64)[:2]
-    return 1.0 if float(rel @ np.array([-f[1], f[0]])) >= 0 else -1.0
+    return 1.0 if float(rel @ seat_axes(forward)[1]) >= 0 else -1.0
 
 
 def turn_for_side(side: float) -> str:
@@ -101,8 +111,7 @@ def legs_round(pos: np.ndarray, center: np.ndarray, forward: np.ndarray, seat_de
     corner ``(back - 0.5, side (half_width + CORNER))`` (seat frame; ``back`` the object's rearmost u,
     metres, negative), then the front corner, then the front point.
     """
-    f = np.asarray(forward, dtype=np.float64)[:2]
-    lat = np.array([-f[1], f[0]])
+    f, lat = seat_axes(forward)
     rel = np.asarray(pos, dtype=np.float64)[:2] - np.asarray(center, dtype=np.float64)[:2]
     u, v = float(rel @ f), float(rel @ lat)
     reach = half_width + CORNER

@@ -110,15 +110,15 @@ def _evaluator(stage: Stage, threads: int):
     """The checkpoint score of a stage (None when it ships its last weights)."""
     if not stage.select:
         return None
+    from functools import partial
+
+    from scenesit.control.evaluate import evaluate
     from scenesit.control.evaluate_subtask import evaluate_subtask
+    run = partial(evaluate, controller="meta") if stage.task == "meta" else partial(evaluate_subtask, stage.task)
 
     def score(net) -> float:
-        if stage.task == "meta":
-            from scenesit.control.evaluate import evaluate
-            return float(np.mean([evaluate(controller="meta", trials=SELECT_TRIALS, seed=SELECT_SEED, net=net,
-                                           threads=threads, **spec).success_rate for spec in stage.select]))
-        return float(np.mean([evaluate_subtask(stage.task, trials=SELECT_TRIALS, seed=SELECT_SEED, net=net,
-                                               threads=threads, **spec).success_rate for spec in stage.select]))
+        return float(np.mean([run(trials=SELECT_TRIALS, seed=SELECT_SEED, net=net, threads=threads, **spec).success_rate
+                              for spec in stage.select]))
     return score
 
 

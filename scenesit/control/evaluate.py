@@ -22,10 +22,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, field
+from functools import partial
 
 import numpy as np
 
-from scenesit.control.approach import TURNS, ScriptedRules, legs_round, side_of
+from scenesit.control import approach
+from scenesit.control.approach import TURNS, ScriptedRules
 from scenesit.control.meta import DECISION_STEPS, SUBTASKS, MetaEnv
 from scenesit.control.reference import to_heading, yaw_pitch_roll
 from scenesit.conventions import CONTROL_HZ
@@ -61,11 +63,11 @@ class ScriptedMeta:
         for i in np.asarray(ids, dtype=int):
             pos, center = sim.qpos[i, :2], env.seat_center[i]
             if len(self.turns) > 1:
-                side = side_of(pos, center, self.fwd[i])
-            else:
-                side = 1.0 if self.turns == ("left-turn",) else -1.0
+                side = approach.side_of(pos, center, self.fwd[i])
+            else:  # one turn only: come from the side it faces the seat's forward direction from
+                side = next(s for s in (1.0, -1.0) if approach.turn_for_side(s) == self.turns[0])
             depth = env.batch.world(i).seat_size[1]
-            legs = legs_round(pos, center, self.fwd[i], depth, self.half_width[i], self.back[i], side)
+            legs = approach.legs_round(pos, center, self.fwd[i], depth, self.half_width[i], self.back[i], side)
             self.rules[i] = ScriptedRules(legs, float(env.seat_yaw[i]), self.turns, self.stop)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -88,21 +90,19 @@ class ScriptedMeta:
 
 def _footprint(env: MetaEnv) -> tuple[np.ndarray, np.ndarray]:
     """Per world, the seating object's half width across the seat and its back's u (seat frame), metres,
-    from its geoms' bounding spheres (a safe over-estimate)."""
+    from its geoms' bounding spheres (a safe over-estimate); measured once per scene variant."""
     import mujoco
-    half, back = np.zeros(env.n), np.zeros(env.n)
-    for i in range(env.n):
-        world = env.batch.world(i)
+    half, back = np.zeros(len(env.batch.worlds)), np.zeros(len(env.batch.worlds))
+    for k, world in enumerate(env.batch.worlds):
         data = mujoco.MjData(world.model)
         mujoco.mj_kinematics(world.model, data)
         g = world.seat_geoms
         rel = data.geom_xpos[g, :2] - world.seat_center[:2]
-        f = world.seat_forward[:2]
-        u, v = rel @ f, rel @ np.array([-f[1], f[0]])
+        f, lat = approach.seat_axes(world.seat_forward)
         r = world.model.geom_rbound[g]
-        half[i] = min(float(np.max(np.abs(v) + r)), 1.5)
-        back[i] = float(np.min(u - r))
-    return half, back
+        half[k] = min(float(np.max(np.abs(rel @ lat) + r)), 1.5)
+        back[k] = float(np.min(rel @ f - r))
+    return half[env.batch.world_of], back[env.batch.world_of]
 
 
 class LearnedMeta:
@@ -161,13 +161,18 @@ def _worlds(chairs: str, chair_mesh: str | None, seed: int):
     return procedural_chair_worlds(12, seed=seed, styles=TRAIN_STYLES if chairs == "train" else HELDOUT_STYLES)
 
 
-def run_waves(setting: str, controller: str, waves: list[int], trials: int, seed: int, chairs: str,
+def _wave_size(wave: int, trials: int) -> int:
+    """Trials in wave ``wave``: 64, the last one short."""
+    return min(_WAVE, trials - wave * _WAVE)
+
+
+def run_waves(waves: list[int], *, setting: str, controller: str, trials: int, seed: int, chairs: str,
               chair_mesh: str | None, threads: int, on_wave=None, net=None) -> list[dict]:
-    """Run the given waves (64 trials each, the last one short) and return one dict per trial."""
+    """Run the given waves (``_wave_size`` trials each) and return one dict per trial."""
     worlds = _worlds(chairs, chair_mesh, seed)
     out = []
     for wave in waves:
-        n = min(_WAVE, trials - wave * _WAVE)
+        n = _wave_size(wave, trials)
         env = MetaEnv(n, zones=SETTINGS[setting], worlds=worlds, threads=threads, seed=seed * 1000 + wave)
         try:
             out += _wave(env, _controller(controller, env, net))
@@ -238,9 +243,9 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
         load_policy("meta")  # fail early and clearly when it is not shipped
     t0 = time.perf_counter()
     waves = list(range(-(-trials // _WAVE)))
-    args = (setting, controller, trials, seed, chairs, chair_mesh, threads)
-    results = (run_waves(*args[:2], waves, *args[2:], net=net) if net is not None
-               else _run(waves, args, workers, progress, trials))
+    job = partial(run_waves, setting=setting, controller=controller, trials=trials, seed=seed, chairs=chairs,
+                  chair_mesh=chair_mesh, threads=threads)
+    results = job(waves, net=net) if net is not None else _run(job, waves, workers, progress, trials)
     success = np.array([r["success"] for r in results])
     min_dist = np.array([r["min_dist"] for r in results])
     zone = np.array([r["zone"] for r in results])
@@ -257,7 +262,7 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
         transitions=transition_counts([r["subtasks"] for r in results]).tolist())
 
 
-def _run(waves: list[int], args: tuple, workers: int, progress: bool, trials: int) -> list[dict]:
+def _run(job: partial, waves: list[int], workers: int, progress: bool, trials: int) -> list[dict]:
     bar = None
     if progress:
         from rich.progress import Progress
@@ -267,17 +272,17 @@ def _run(waves: list[int], args: tuple, workers: int, progress: bool, trials: in
     tick = (lambda n: bar.update(job, advance=n)) if bar is not None else None
     try:
         if workers == 1 or len(waves) == 1:
-            return run_waves(*args[:2], waves, *args[2:], on_wave=tick)
+            return job(waves, on_wave=tick)
         from concurrent.futures import ProcessPoolExecutor
         chunks = [waves[k::workers] for k in range(workers) if waves[k::workers]]
         with ProcessPoolExecutor(len(chunks)) as pool:
-            futures = [pool.submit(run_waves, *args[:2], c, *args[2:]) for c in chunks]
+            futures = [pool.submit(job, c) for c in chunks]
             by_wave: dict[int, list[dict]] = {}
             for c, f in zip(chunks, futures):
                 res = f.result()
                 pos = 0
                 for w in c:
-                    n = min(_WAVE, trials - w * _WAVE)
+                    n = _wave_size(w, trials)
                     by_wave[w] = res[pos:pos + n]
                     pos += n
                     if tick:

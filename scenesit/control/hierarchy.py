@@ -26,7 +26,7 @@ from scenesit.control.features import chair_feature, proprioception, walk_goal_f
 from scenesit.control.meta import DECISION_STEPS
 from scenesit.control.meta import SUBTASKS as META_SUBTASKS
 from scenesit.control.policy import Policy, load_policy
-from scenesit.control.reference import Reference
+from scenesit.control.reference import Reference, to_heading
 from scenesit.control.sequencing import policy_name, shipped_policy
 from scenesit.motion.rotations import heading
 from scenesit.schema import Seat
@@ -99,7 +99,6 @@ class HierarchicalController:
         self._rules = ScriptedRules([], 0.0)
         self._steps = 0
         self._waiting = False
-        self._wait_driver: SubtaskDriver | None = None
         self.seat: Seat | None = None
         self.history: list[str] = []
 
@@ -124,8 +123,7 @@ class HierarchicalController:
         the wait ends the walk starts again from its clip's first frame."""
         waiting = bool(waiting) and self._subtask == "walk"
         if waiting and not self._waiting and self._stop:
-            self._wait_driver = self._wait_driver or SubtaskDriver(self._given.get("stop") or shipped_policy("stop"))
-            self._wait_driver.restart()
+            self._driver("stop", after="walk").restart()
         if self._waiting and not waiting:
             self._driver("walk").restart()
         self._waiting = waiting
@@ -145,9 +143,10 @@ class HierarchicalController:
         """Subtask name -> its driver (those used so far)."""
         return self._drivers
 
-    def _driver(self, name: str) -> SubtaskDriver:
-        """The running subtask's driver, its policy chosen by what came before (``sequencing``)."""
-        previous = self.history[-2] if len(self.history) > 1 else None
+    def _driver(self, name: str, after: str | None = None) -> SubtaskDriver:
+        """The driver of subtask ``name``, its policy chosen by what came before (``sequencing``):
+        ``after``, else the subtask before it in ``history``."""
+        previous = after or (self.history[-2] if len(self.history) > 1 else None)
         key = policy_name(name, previous)
         if key not in self._drivers:
             given = self._given.get(name)
@@ -158,8 +157,8 @@ class HierarchicalController:
         root = data.qpos[idx.root_qpos:idx.root_qpos + 7]
         yaw = float(heading(root[3:7]))
         if self._meta is None:
-            clock = self._driver(self._subtask).t if self._subtask else 0
-            steps = self._driver(self._subtask).ref.n_steps if self._subtask else 0
+            running = self._driver(self._subtask) if self._subtask else None
+            clock, steps = (running.t, running.ref.n_steps) if running else (0, 0)
             name, self._target = self._rules.decide(root[:2].copy(), yaw, self._subtask, clock, steps)
         else:
             seat_yaw = math.atan2(self.seat.forward[1], self.seat.forward[0])
@@ -167,8 +166,7 @@ class HierarchicalController:
                                   chair_feature(model, data, idx, self.seat.center, seat_yaw)])
             k, x, y = self._meta.act(obs)[0]
             name = META_SUBTASKS[int(np.clip(round(k), 0, len(META_SUBTASKS) - 1))]
-            c, s = math.cos(yaw), math.sin(yaw)
-            self._target = root[:2] + np.array([c * x - s * y, s * x + c * y])
+            self._target = root[:2] + to_heading(np.array([[x, y, 0.0]]), np.array([-yaw]))[0, :2]  # heading -> world
         if name != self._subtask:
             self._subtask = name
             self.history.append(name)
@@ -177,7 +175,7 @@ class HierarchicalController:
     def act(self, model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidIndex) -> np.ndarray:
         """(21,) PD targets for this 60 Hz step."""
         if self._waiting:
-            return self._wait_driver.act(model, data, idx) if self._stop else standing_angles()
+            return self._driver("stop", after="walk").act(model, data, idx) if self._stop else standing_angles()
         if self._steps and self._steps % DECISION_STEPS == 0:
             self._decide(model, data, idx)
         self._steps += 1

@@ -40,7 +40,8 @@ def approach_route(space: FreeSpace, start_xy: np.ndarray, seat: Seat, *, field:
     The last leg runs from a corner beside the front point to it, so the walk arrives sideways and a
     quarter turn faces the seat's forward direction. The corner on the side the plain path arrives
     from is tried first, then the other; a corner is used when the leg from it to the front point has
-    the front point's clearance (at most ``goal_radius``) less one cell. Else (a seat between others, a chair at a table) the plain path.
+    the front point's clearance (at most ``goal_radius``) less one cell. Else (a seat between others,
+    a chair at a table) the plain path.
 
     Args:
         space: the grid.
@@ -62,7 +63,8 @@ def approach_route(space: FreeSpace, start_xy: np.ndarray, seat: Seat, *, field:
     need = min(space.params.goal_radius, float(space.clearance_at(front)[0])) - space.cell
     for side in (first, -first):
         corner = approach.corner_point(seat.center, seat.forward, float(seat.size[1]), side, float(seat.size[0]) / 2)
-        leg = corner + np.linspace(0.0, 1.0, 12)[:, None] * (front - corner)
+        cells = int(np.ceil(np.linalg.norm(front - corner) / space.cell)) + 1   # a sample per grid cell
+        leg = corner + np.linspace(0.0, 1.0, cells)[:, None] * (front - corner)
         if np.min(space.clearance_at(leg)) < need:
             continue
         to_corner = route(space, start_xy, corner, blocked=blocked)

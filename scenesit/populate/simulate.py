@@ -17,11 +17,12 @@ from typing import Callable, Sequence
 import mujoco
 import numpy as np
 
+from scenesit.control.batch import geom_mask, pelvis_seat_points
 from scenesit.conventions import CONTROL_HZ, CTRL_DT
 from scenesit.populate import traffic
 from scenesit.populate.controller import PersonController
 from scenesit.populate.freespace import FreeSpace
-from scenesit.populate.success import SitDetector, SuccessParams, on_seat
+from scenesit.populate.success import SitDetector, SuccessParams, in_footprint, on_seat
 from scenesit.schema import Seat
 from scenesit.sim.humanoid import HumanoidIndex
 
@@ -191,6 +192,7 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, people: Sequence[Person
         raise ValueError(f"physics timestep {model.opt.timestep} s should divide the control step {CTRL_DT} s")
     contacts = _Contacts(model, people)
     detectors = [SitDetector(params.success) for _ in people]
+    masks = [(geom_mask(model, p.idx.pelvis_geoms), geom_mask(model, p.seat_geoms)) for p in people]
     outcomes = [PersonOutcome(waypoints=np.asarray(p.waypoints, dtype=np.float64).reshape(-1, 2),
                               final_xy=np.array(data.xpos[p.idx.pelvis_body][:2])) for p in people]
     rule = traffic.Traffic(people, params.traffic)
@@ -206,8 +208,8 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, people: Sequence[Person
         mujoco.mj_step(model, data, nstep=n_sub)
         t = float(data.time) - t0
         geoms, points = contacts.read(data)
-        for p, det, out in zip(people, detectors, outcomes):
-            _observe(p, det, out, model, data, geoms, points, t, params)
+        for p, det, out, mask in zip(people, detectors, outcomes, masks):
+            _observe(p, det, out, model, data, mask, geoms, points, t, params)
         if (step + 1) % check_every == 0:
             rule.check(model, data, t, outcomes, space)
         record(data)
@@ -227,19 +229,18 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, people: Sequence[Person
 
 
 def _observe(p: Person, det: SitDetector, out: PersonOutcome, model: mujoco.MjModel, data: mujoco.MjData,
-             geoms: np.ndarray, points: np.ndarray, t: float, params: SimParams) -> None:
+             masks: tuple[np.ndarray, np.ndarray], geoms: np.ndarray, points: np.ndarray, t: float,
+             params: SimParams) -> None:
     """Update one person's outcome after a control step (t seconds) from its pelvis and the contacts.
 
     A pelvis within ``conventions.SEAT_TOUCH`` of the seat with no listed contact (a resting body drops
-    out of the contact list for single solver steps) touches it too, as in ``control.batch``.
+    out of the contact list for single solver steps) touches it too, as in ``control.batch``; ``masks``
+    are the person's pelvis and seat geom masks (``control.batch.geom_mask``).
     """
-    from scenesit.control.batch import geom_mask, pelvis_seat_points
-    from scenesit.populate.success import in_footprint
-
     pelvis = data.xpos[p.idx.pelvis_body]
     touching = on_seat(geoms, points, p.idx.pelvis_geoms, p.seat_geoms, p.seat, params.success)
     if not touching and np.linalg.norm(pelvis - p.seat.center) < 0.4:
-        near = pelvis_seat_points(model, data, geom_mask(model, p.idx.pelvis_geoms), geom_mask(model, p.seat_geoms))
+        near = pelvis_seat_points(model, data, *masks)
         touching = bool(len(near)) and bool(in_footprint(near, p.seat, params.success).any())
     if det.update(t, touching) and not out.success:
         out.success, out.time_to_sit = True, det.time_to_sit
