@@ -167,7 +167,7 @@ def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.n
             small, large = sorted((len(cells[a]), len(cells[b])))
             if inter >= p.stack_iou * small and small >= p.stack_iou * large and abs(z_of[a] - z_of[b]) > 0.1:
                 parent[find(b)] = find(a)
-    width = {s: min(_short_side(xy_of[s]), _thickness(xy_of[s])) * p.voxel for s in seeds}
+    width = {s: min(_sides(xy_of[s])[0], _thickness(xy_of[s])) * p.voxel for s in seeds}
     for a in seeds:  # one surface seen in pieces (a gap of non-flat voxels across a table top)
         for b in seeds:
             if a < b and abs(z_of[a] - z_of[b]) <= p.same_level and _gap(xy_of[a], xy_of[b]) <= 1.0:
@@ -245,8 +245,8 @@ def _join_boards_of_stacks(seeds: list[int], z_of: dict[int, float], cells: dict
                     len(cells[x] & grown[low]) >= p.stack_below_cover * len(cells[x])
                 over = 0.1 < z_of[x] - z_of[high] <= p.stack_below_gap and \
                     len(cells[high] & grown[x]) >= p.stack_below_cover * len(cells[high]) and \
-                    _long_side(np.array(sorted(set().union(*(cells[m] for m in members))))) >= \
-                    p.stack_over_length * _long_side(np.array(sorted(cells[x])))
+                    _sides(np.array(sorted(set().union(*(cells[m] for m in members)))))[1] >= \
+                    p.stack_over_length * _sides(np.array(sorted(cells[x])))[1]
                 if under or over:
                     parent[find(x)] = find(root)
                     changed = True
@@ -255,24 +255,15 @@ def _join_boards_of_stacks(seeds: list[int], z_of: dict[int, float], cells: dict
                 break
 
 
-def _long_side(ij: np.ndarray) -> float:
-    """Long side (in cells) of the principal-axis bounding box of 2-D cells."""
+def _sides(ij: np.ndarray) -> tuple[float, float]:
+    """(short, long) sides (in cells) of the principal-axis bounding box of 2-D cells (2nd-98th percentile)."""
     if len(ij) < 3:
-        return 1.0
+        return 1.0, 1.0
     c = ij - ij.mean(axis=0)
     _, _, vt = np.linalg.svd(c.astype(np.float64), full_matrices=False)
     loc = c @ vt.T
-    return float(np.max(np.percentile(loc, 98, axis=0) - np.percentile(loc, 2, axis=0)) + 1.0)
-
-
-def _short_side(ij: np.ndarray) -> float:
-    """Short side (in cells) of the principal-axis bounding box of 2-D cells."""
-    if len(ij) < 3:
-        return 1.0
-    c = ij - ij.mean(axis=0)
-    _, _, vt = np.linalg.svd(c.astype(np.float64), full_matrices=False)
-    loc = c @ vt.T
-    return float(np.min(np.percentile(loc, 98, axis=0) - np.percentile(loc, 2, axis=0)) + 1.0)
+    extent = np.percentile(loc, 98, axis=0) - np.percentile(loc, 2, axis=0)
+    return float(np.min(extent) + 1.0), float(np.max(extent) + 1.0)
 
 
 def _thickness(ij: np.ndarray) -> float:
