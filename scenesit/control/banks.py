@@ -4,9 +4,16 @@ The paper fine-tunes each subtask "by setting the initial pose to a sampled endi
 subtask" (turn after walk, sit after a turn). ``collect_bank`` runs a trained policy of the preceding
 subtask and records, once per episode at a random step in a window, the humanoid's state moved to the
 origin with heading 0 (``normalise_state``); a bank is an npz of ``qpos`` (m, 28) and ``qvel`` (m, 27).
+
+``collect_handover_bank`` records where the whole scripted chain hands over to a subtask (``evaluate``'s
+rule-timed controllers over the shipped policies, spawned by the DESIGN.md protocol): the humanoid's
+state and the seat's pose relative to it, ``seat`` (m, 3). A subtask then trains from the states the
+chain really reaches: after a real walk and turn, the seat lay up to 0.4-0.7 m further behind, 0.5 m
+aside and 0.5-0.9 rad off where stage 2's placements put it (35 of 40 sits outside them).
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -76,8 +83,73 @@ def collect_bank(net: ActorCritic, subtask: str, n_states: int, *, seed: int = 0
     return np.array(qpos[:n_states]), np.array(qvel[:n_states])
 
 
-def save_bank(path: str | Path, qpos: np.ndarray, qvel: np.ndarray) -> None:
-    """Write a bank npz atomically."""
+def seat_relative(qpos: np.ndarray, seat_center: np.ndarray, seat_yaw: float, seat_depth: float) -> np.ndarray:
+    """(3,) a seat's pose relative to a humanoid ``qpos`` (28,): (how much further behind the heading
+    than the sit clip's start puts it, ``tasks.sit.start_distance``; to the left; seat yaw minus
+    heading), metres, metres, radians. What ``tasks.sit.Sit`` places the seat by for a bank row."""
+    from scenesit.control.reference import angle_diff
+    from scenesit.control.tasks.sit import start_distance
+    h = float(yaw_pitch_roll(qpos[3:7])[0])
+    rel = np.asarray(seat_center, dtype=np.float64)[:2] - qpos[:2]
+    ahead = math.cos(h) * rel[0] + math.sin(h) * rel[1]
+    left = -math.sin(h) * rel[0] + math.cos(h) * rel[1]
+    return np.array([-ahead - start_distance(seat_depth), left, float(angle_diff(seat_yaw, h))])
+
+
+def collect_handover_bank(n_states: int, subtask: str = "sit", *, controller: str = "scripted-nostop",
+                          zones: tuple[int, ...] = (1, 2, 3), seed: int = 0, n_envs: int = 64, threads: int = 1,
+                          policies: dict | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Run a rule-timed ``evaluate`` controller from DESIGN.md spawns on the procedural training chairs
+    and record, at each trial's first decision for ``subtask``, the humanoid's state and the seat's pose.
+
+    Args:
+        n_states: states to record (one per trial that reaches ``subtask``; one that falls first gives none).
+        subtask: one of ``meta.SUBTASKS``.
+        controller: one of ``evaluate.CONTROLLERS`` but ``meta``.
+        zones: spawn zones; seed: seeds the chairs (12, ``worlds.procedural_chair_worlds``) and spawns.
+        policies: subtask networks replacing the shipped ones (``meta.MetaEnv``).
+
+    Returns:
+        qpos (n_states, 28) and qvel (n_states, 27) normalised by ``normalise_state``, and seat
+        (n_states, 3) from ``seat_relative``.
+    """
+    from scenesit.control.evaluate import _controller
+    from scenesit.control.meta import SUBTASKS, MetaEnv
+    from scenesit.control.worlds import TRAIN_STYLES, procedural_chair_worlds
+    env = MetaEnv(n_envs, zones=zones, policies=policies, threads=threads, seed=seed,
+                  worlds=procedural_chair_worlds(12, seed=seed, styles=TRAIN_STYLES))
+    k = SUBTASKS.index(subtask)
+    qpos, qvel, seat = [], [], []
+    try:
+        ctrl = _controller(controller, env)
+        obs = env.reset()
+        ctrl.start(np.arange(env.n))
+        while len(qpos) < n_states:
+            action = ctrl.act(obs)
+            ready = np.flatnonzero((np.round(action[:, 0]) == k) & (env.choice != k))
+            sim = env.batch.sim
+            for i in ready:
+                world = env.batch.world(i)
+                seat.append(seat_relative(sim.qpos[i], env.seat_center[i], float(env.seat_yaw[i]), world.seat_size[1]))
+                q, v = normalise_state(sim.qpos[i], sim.qvel[i])
+                qpos.append(q)
+                qvel.append(v)
+            if len(ready):  # recorded: spawn afresh rather than watch the rest
+                env.reset_worlds(ready)
+                ctrl.start(ready)
+                action[ready] = ctrl.act(env.observe())[ready]
+            obs, _, _, _, info = env.step(action)
+            done = info.get("done_ids", np.zeros(0, dtype=int))
+            if len(done):
+                ctrl.start(done)
+    finally:
+        env.close()
+    return np.array(qpos[:n_states]), np.array(qvel[:n_states]), np.array(seat[:n_states])
+
+
+def save_bank(path: str | Path, qpos: np.ndarray, qvel: np.ndarray, seat: np.ndarray | None = None) -> None:
+    """Write a bank npz atomically (``seat``: a handover bank's seat poses, ``collect_handover_bank``)."""
     from scenesit.atomic import atomic_path
+    extra = {} if seat is None else {"seat": seat}
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        np.savez_compressed(f, qpos=qpos, qvel=qvel)
+        np.savez_compressed(f, qpos=qpos, qvel=qvel, **extra)

@@ -5,7 +5,10 @@
 2. walk stage 2 (toward targets), fine-tuned from walk stage 1; stop (a recovery subtask beyond the
    paper) from its clip, then fine-tuned from end states of the stage-2 walk;
 3. left and right turn after walk (start states: end states of the stage-2 walk), fine-tuned;
-4. sit after a turn (start states: end states of both fine-tuned turns), fine-tuned.
+4. sit after a turn (start states: end states of both fine-tuned turns), fine-tuned;
+5. the turns, then sit, where the whole rule-timed chain hands over to them (start states and seat
+   poses: ``banks.collect_handover_bank`` over the policies shipped by then), fine-tuned again and
+   selected on the chain's own Easy and Hard success (``evaluate``) rather than on a subtask trial.
 
 Each stage is a run folder ``training/<stage>/`` (``ppo`` writes checkpoint, log and curve there);
 a stage whose checkpoint already holds its samples is skipped, an unfinished one resumes. When a
@@ -43,18 +46,25 @@ class Stage:
     """Run whose policy it starts from."""
     bank_from: tuple[str, ...] = ()
     """Runs whose policies provide its start states (their subtasks' end states)."""
+    handover_from: str | None = None
+    """An ``evaluate`` controller whose hand-overs to this subtask provide its start states (and the
+    seat's pose), over the policies shipped when the bank is made."""
     overrides: dict = field(default_factory=dict)
     """``TaskConfig`` fields to replace."""
     args: dict = field(default_factory=dict)
     """``ppo.Args`` fields to replace (e.g. a lower learning rate for fine-tuning)."""
     select: tuple[dict, ...] = ()
     """``evaluate_subtask`` settings that score each checkpoint (mean success over them, ``SELECT_TRIALS``
-    seeded trials each); the best-scoring weights ship. Empty: the last weights ship."""
+    seeded trials each); the best-scoring weights ship. Empty: the last weights ship. A setting with a
+    ``controller`` is an ``evaluate`` trial instead, the candidate running the stage's subtask."""
 
 
 _FINE = {"lr": 1e-4}
 """Fine-tuning and continued runs: at 3e-4 a continued sit run fell from 79 % to 38 % success in 2.2M
 samples (PPO steps too large for the fixed 0.05 rad standard deviation)."""
+
+_CHAIN = ({"setting": "easy", "controller": "scripted-nostop"}, {"setting": "hard", "controller": "scripted-nostop"})
+"""Stage-3 selection: the rule-timed chain's success, the candidate running its subtask."""
 
 STAGES: tuple[Stage, ...] = (
     # 0-4M at 3e-4, 4-8M at 1e-4 on 12 chairs; then 64 chairs (a failing eval chair was unlike all 12)
@@ -72,16 +82,24 @@ STAGES: tuple[Stage, ...] = (
     Stage("stop-stage2", "stop", 6_000_000, "stop", init_from="stop-stage1", bank_from=("walk-stage2",),
           overrides={"bank_prob": 0.8}, args=_FINE, select=({"from_subtask": "walk"},)),
     # turns and sit after: 0-2M from the 16M walk's (and those turns') end states; then the banks anew
-    Stage("left-turn-stage2", "left-turn", 6_000_000, "left-turn", init_from="left-turn-stage1",
+    Stage("left-turn-stage2", "left-turn", 6_000_000, "left-turn-stage2", init_from="left-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE,
           select=({"from_subtask": "walk"},)),
-    Stage("right-turn-stage2", "right-turn", 6_000_000, "right-turn", init_from="right-turn-stage1",
+    Stage("right-turn-stage2", "right-turn", 6_000_000, "right-turn-stage2", init_from="right-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE,
           select=({"from_subtask": "walk"},)),
-    Stage("sit-stage2", "sit", 10_000_000, "sit", init_from="sit-stage1",
+    Stage("sit-stage2", "sit", 10_000_000, "sit-stage2", init_from="sit-stage1",
           bank_from=("left-turn-stage2", "right-turn-stage2"), args=_FINE,
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 2}},
           select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"})),
+    # the chain's hand-overs: turns 36-42 % after the bank walk, sits outside stage 2's seat placements
+    Stage("left-turn-stage3", "left-turn", 3_000_000, "left-turn", init_from="left-turn-stage2",
+          handover_from="scripted-nostop", args=_FINE, overrides={"bank_prob": 0.8}, select=_CHAIN),
+    Stage("right-turn-stage3", "right-turn", 3_000_000, "right-turn", init_from="right-turn-stage2",
+          handover_from="scripted-nostop", args=_FINE, overrides={"bank_prob": 0.8}, select=_CHAIN),
+    Stage("sit-stage3", "sit", 8_000_000, "sit", init_from="sit-stage2", handover_from="scripted-nostop",
+          args=_FINE, overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 3}},
+          select=_CHAIN),
 )
 """Every subtask stage, in training order."""
 
@@ -114,11 +132,17 @@ def _evaluator(stage: Stage, threads: int):
 
     from scenesit.control.evaluate import evaluate
     from scenesit.control.evaluate_subtask import evaluate_subtask
-    run = partial(evaluate, controller="meta") if stage.task == "meta" else partial(evaluate_subtask, stage.task)
+
+    def run(net, spec: dict):
+        if stage.task == "meta":
+            return evaluate(controller="meta", net=net, **spec)
+        if "controller" in spec:
+            return evaluate(policies={stage.task: net}, **spec)
+        return evaluate_subtask(stage.task, net=net, **spec)
 
     def score(net) -> float:
-        return float(np.mean([run(trials=SELECT_TRIALS, seed=SELECT_SEED, net=net, threads=threads, **spec).success_rate
-                              for spec in stage.select]))
+        return float(np.mean([run(net, {"trials": SELECT_TRIALS, "seed": SELECT_SEED, "threads": threads, **spec}
+                                  ).success_rate for spec in stage.select]))
     return score
 
 
@@ -138,9 +162,12 @@ def _commit() -> str:
 
 
 def _make_bank(root: Path, stage: Stage, threads: int) -> str:
-    from scenesit.control.banks import collect_bank, save_bank
+    from scenesit.control.banks import collect_bank, collect_handover_bank, save_bank
     path = root / stage.run / "start_bank.npz"
-    if not path.is_file():
+    if not path.is_file() and stage.handover_from:
+        save_bank(path, *collect_handover_bank(_BANK_STATES, stage.task, controller=stage.handover_from, seed=13,
+                                               threads=threads))
+    elif not path.is_file():
         parts = [collect_bank(load_net(weights_of(root / r)), _task_of(r), _BANK_STATES // len(stage.bank_from),
                               seed=11 + k, threads=threads) for k, r in enumerate(stage.bank_from)]
         save_bank(path, np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
@@ -205,7 +232,7 @@ def run_curriculum(root: str | Path = "training", *, only: tuple[str, ...] = (),
         if _samples_done(run_dir) >= stage.samples:
             continue
         overrides = dict(stage.overrides)
-        if stage.bank_from:
+        if stage.bank_from or stage.handover_from:
             overrides["start_bank"] = _make_bank(root, stage, threads)
         args = Args(task=stage.task, out=str(run_dir), samples=stage.samples, resume=True,
                     init_from=str(weights_of(root / stage.init_from)) if stage.init_from else None,

@@ -167,13 +167,15 @@ def _wave_size(wave: int, trials: int) -> int:
 
 
 def run_waves(waves: list[int], *, setting: str, controller: str, trials: int, seed: int, chairs: str,
-              chair_mesh: str | None, threads: int, on_wave=None, net=None) -> list[dict]:
-    """Run the given waves (``_wave_size`` trials each) and return one dict per trial."""
+              chair_mesh: str | None, threads: int, on_wave=None, net=None, policies=None) -> list[dict]:
+    """Run the given waves (``_wave_size`` trials each) and return one dict per trial (``net``: the meta
+    network; ``policies``: subtask networks replacing the shipped ones, ``meta.MetaEnv``)."""
     worlds = _worlds(chairs, chair_mesh, seed)
     out = []
     for wave in waves:
         n = _wave_size(wave, trials)
-        env = MetaEnv(n, zones=SETTINGS[setting], worlds=worlds, threads=threads, seed=seed * 1000 + wave)
+        env = MetaEnv(n, zones=SETTINGS[setting], worlds=worlds, threads=threads, seed=seed * 1000 + wave,
+                      policies=policies)
         try:
             out += _wave(env, _controller(controller, env, net))
         finally:
@@ -222,10 +224,11 @@ def transition_counts(histories: list[list[int]]) -> np.ndarray:
 
 def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int = 100, seed: int = 2000,
              chairs: str = "train", chair_mesh: str | None = None, workers: int = 1, threads: int = 1,
-             progress: bool = False, net=None) -> EvaluationReport:
+             progress: bool = False, net=None, policies: dict | None = None) -> EvaluationReport:
     """Run the seeded trials of a setting with a controller and report (see the module docstring).
 
-    ``net``: with ``controller="meta"``, this meta network instead of the shipped one (one process).
+    ``net``: with ``controller="meta"``, this meta network instead of the shipped one; ``policies``:
+    subtask name -> network run instead of the shipped one (either: one process).
 
     Raises:
         InputError: unknown setting, controller or chair option, or a non-positive count.
@@ -245,7 +248,8 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
     waves = list(range(-(-trials // _WAVE)))
     job = partial(run_waves, setting=setting, controller=controller, trials=trials, seed=seed, chairs=chairs,
                   chair_mesh=chair_mesh, threads=threads)
-    results = job(waves, net=net) if net is not None else _run(job, waves, workers, progress, trials)
+    given = net is not None or policies is not None
+    results = job(waves, net=net, policies=policies) if given else _run(job, waves, workers, progress, trials)
     success = np.array([r["success"] for r in results])
     min_dist = np.array([r["min_dist"] for r in results])
     zone = np.array([r["zone"] for r in results])

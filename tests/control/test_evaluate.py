@@ -80,6 +80,17 @@ def test_evaluate_reports_the_protocol(tmp_path) -> None:
     assert (tmp_path / "t.png").stat().st_size > 2000
 
 
+def test_evaluate_runs_given_subtask_policies() -> None:
+    """``policies`` replaces a shipped subtask policy (how a sit checkpoint is scored on the chain): an
+    untrained walk net (near-zero residuals, the clip played open loop) falls where the shipped walk
+    does not."""
+    shipped = evaluate("easy", "scripted-nostop", trials=4, seed=3)
+    untrained = evaluate("easy", "scripted-nostop", trials=4, seed=3,
+                         policies={"walk": ActorCritic(52, 21, (8,))})
+    assert untrained.falls == 4 and untrained.min_dist_mean > 1.5 > shipped.min_dist_mean + 0.5
+    assert untrained.transitions[0] == shipped.transitions[0]    # the same spawns: every trial walks first
+
+
 def test_evaluate_refuses_bad_options() -> None:
     for kwargs in ({"setting": "medium"}, {"controller": "magic"}, {"trials": 0}, {"chairs": "other"}):
         with pytest.raises(InputError):

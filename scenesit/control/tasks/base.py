@@ -46,7 +46,8 @@ class TaskConfig:
     rsi: float = 0.5
     """Probability of a reference-state start at a random clip time (else the first frame)."""
     start_bank: str | None = None
-    """npz of start states (``qpos`` (m, 28), ``qvel`` (m, 27), heading 0 at the origin) for fine-tuning."""
+    """npz of start states (``qpos`` (m, 28), ``qvel`` (m, 27), heading 0 at the origin; optionally
+    ``seat`` (m, 3), ``banks.collect_handover_bank``) for fine-tuning."""
     bank_prob: float = 1.0
     """With a bank, the share of starts drawn from it (the rest as stage 1)."""
     stand_prob: float = 0.0
@@ -101,10 +102,13 @@ class Task:
         self.yaw0 = np.zeros(n)                       # world yaw of the reference frame
         self.fell = np.zeros(n, dtype=bool)
         self.from_bank = np.zeros(n, dtype=bool)     # this episode started from a bank state
+        self.bank_row = np.zeros(n, dtype=np.int64)  # ... and which
         self._bank = None
+        self.bank_seat: np.ndarray | None = None      # a handover bank's seat poses (m, 3), else None
         if self.config.start_bank:
             with np.load(self.config.start_bank) as z:
                 self._bank = (z["qpos"].copy(), z["qvel"].copy())
+                self.bank_seat = z["seat"].copy() if "seat" in z.files else None
 
     @classmethod
     def default_config(cls) -> TaskConfig:
@@ -137,6 +141,7 @@ class Task:
             qpos, qvel = self._bank[0][k], self._bank[1][k]
             self.offset[i] = 0
             self.from_bank[i] = True
+            self.bank_row[i] = k
         else:
             k = self.rsi_row(world, rng) if rng.random() < self.config.rsi else 0
             qpos, qvel = self.ref.qpos[k], self.ref.qvel[k]

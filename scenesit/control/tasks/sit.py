@@ -10,7 +10,9 @@ reference-state starts only at clip times before the pelvis comes within 16 cm o
 (the clip is authored for a 0.45 m seat; seats here are 0.38-0.55 m); bank starts (after a turn) put
 the seat ``start_distance`` - 0.05 to + 0.35 m behind the humanoid (the scripted approach turns about
 0.17 m beyond the clip's start, ``approach.front_distance``, and drifts; sit-stage2's first 2M samples
-used + 0.2), +- 0.2 m sideways (first 2M: 0.1), heading +- 0.3 rad off the seat's.
+used + 0.2), +- 0.2 m sideways (first 2M: 0.1), heading +- 0.3 rad off the seat's; handover-bank
+starts (``banks.collect_handover_bank``: where the scripted chain hands over) put it where the chain
+found it, +- ``HANDOVER_JITTER``.
 Success: the pelvis on the seat (DESIGN.md contact) for 3.0 s without a break.
 """
 from __future__ import annotations
@@ -32,6 +34,8 @@ CLIP_SEAT_BACK = 0.22
 """How far behind the sit clip's start the clip's seat centre is, metres (``motion.authored.sit_seat_center``)."""
 HEEL_CLEARANCE = 0.08
 """The heels start at least this far in front of the seat's front edge, metres (seats are solid to the floor)."""
+HANDOVER_JITTER = np.array([0.05, 0.05, 0.1])
+"""Half-ranges of the uniform noise on a handover bank's seat pose (behind m, aside m, yaw rad)."""
 
 
 def start_distance(seat_depth: float) -> float:
@@ -80,9 +84,13 @@ class Sit(Task):
         back = start_distance(world.seat_size[1])
         if self.from_bank[i]:
             h = float(yaw_pitch_roll(qpos[3:7])[0])  # a bank state: the seat goes behind its heading
-            back, side = back + rng.uniform(-0.05, 0.35), rng.uniform(-0.2, 0.2)
+            if self.bank_seat is not None:  # where the chain put it, a little jittered
+                extra, side, rel_yaw = self.bank_seat[self.bank_row[i]] + rng.uniform(-1, 1, 3) * HANDOVER_JITTER
+                back += extra
+            else:
+                back, side, rel_yaw = back + rng.uniform(-0.05, 0.35), rng.uniform(-0.2, 0.2), rng.uniform(-0.3, 0.3)
             seat_local = qpos[:2] + np.array([[math.cos(h), -math.sin(h)], [math.sin(h), math.cos(h)]]) @ [-back, side]
-            dyaw = seat_yaw - h + rng.uniform(-0.3, 0.3)
+            dyaw = seat_yaw - h - rel_yaw  # the heading after the move: seat yaw - rel_yaw
         else:
             seat_local = self.ref.qpos[0, :2] - [back, 0.0]   # the clip starts facing +X
             dyaw = seat_yaw + rng.uniform(-0.15, 0.15)
