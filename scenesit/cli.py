@@ -243,9 +243,11 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 def _add_train(sub) -> None:
     p = sub.add_parser("train", help="train a subtask controller with PPO (resumable), or every stage in order")
-    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit", "stop", "subtasks", "meta"),
-                   help="the subtask, 'subtasks' for the whole staged curriculum (training/<stage>/), or 'meta' "
-                        "for the meta controller's zone curriculum over the shipped subtask policies")
+    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit", "stop", "subtasks", "meta",
+                                       "baselines"),
+                   help="the subtask, 'subtasks' for the whole staged curriculum (training/<stage>/), 'meta' "
+                        "for the meta controller's zone curriculum over the shipped subtask policies, or "
+                        "'baselines' for the holistic imitation baseline")
     p.add_argument("--out", help="run folder (default training/<subtask>; the curriculum: its root folder)")
     p.add_argument("--resume", action="store_true", help="continue from the run folder's checkpoint")
     p.add_argument("--samples", type=int, default=2_000_000, help="total environment samples to train to")
@@ -254,7 +256,7 @@ def _add_train(sub) -> None:
     p.add_argument("--init-from", help="start from these weights (a policy.pt): fine-tuning")
     p.add_argument("--start-bank", help="npz of start states (end states of the preceding subtask)")
     p.add_argument("--only", nargs="*", default=(), metavar="STAGE",
-                   help="with 'subtasks' or 'meta': train only these stages (names as in training/)")
+                   help="with 'subtasks', 'meta' or 'baselines': train only these stages (names as in training/)")
     p.add_argument("--envs", type=int, default=64, help="parallel worlds")
     p.add_argument("--threads", type=int, default=1, help="physics stepping threads (cores)")
     p.add_argument("--seed", type=int, default=0)
@@ -264,9 +266,9 @@ def _add_train(sub) -> None:
 def _cmd_train(args: argparse.Namespace) -> int:
     if args.envs <= 0 or args.threads <= 0 or args.samples <= 0:
         raise ScenesitError("--envs, --threads and --samples should be positive")
-    if args.subtask in ("subtasks", "meta"):
-        from scenesit.control.curriculum import META_STAGES, STAGES, run_curriculum
-        stages = STAGES if args.subtask == "subtasks" else META_STAGES
+    if args.subtask in ("subtasks", "meta", "baselines"):
+        from scenesit.control.curriculum import BASELINE_STAGES, META_STAGES, STAGES, run_curriculum
+        stages = {"subtasks": STAGES, "meta": META_STAGES, "baselines": BASELINE_STAGES}[args.subtask]
         unknown = sorted(set(args.only) - {s.run for s in stages})
         if unknown:
             raise ScenesitError(f"unknown stage {unknown[0]!r}: expected one of {', '.join(s.run for s in stages)}")
@@ -330,8 +332,9 @@ def _add_evaluate(sub) -> None:
     p = sub.add_parser("evaluate", help="sit down from a spawn about 2 m from a chair (the paper's Tables 1 and 3)")
     p.add_argument("--setting", choices=("easy", "hard", "zone1", "zone2", "zone3"), default="easy",
                    help="spawn zones: easy = zone 1 (front), hard = zones 2 and 3 (sides and back)")
-    p.add_argument("--controller", choices=("scripted", "scripted-nostop", "scripted-left", "scripted-right", "meta"),
-                   default="scripted", help="meta: the learned meta controller; scripted*: rule-timed baselines")
+    p.add_argument("--controller", default="scripted",
+                   help="meta: the learned meta controller; scripted, scripted-nostop, scripted-left, scripted-right: "
+                        "rule-timed baselines; kinematic, holistic: the paper's non-hierarchical baselines (Easy only)")
     p.add_argument("--chairs", choices=("train", "heldout"), default="train", help="procedural chair styles")
     p.add_argument("--chair", help="a chair mesh (.obj/.ply/.glb, metres) instead of procedural chairs")
     p.add_argument("--trials", type=int, default=100)

@@ -118,6 +118,12 @@ META_STAGES: tuple[Stage, ...] = (
 """The meta controller's curriculum (paper Fig. 4): spawns in Zone 1, then Zones 1-2, then all three,
 each stage fine-tuned from the one before; the last ships as ``meta``."""
 
+BASELINE_STAGES: tuple[Stage, ...] = (
+    Stage("holistic", "holistic", 4_000_000, "holistic", select=({"setting": "easy", "controller": "holistic"},)),
+)
+"""The paper's non-hierarchical physics baseline (Table 1, "Physics"): one policy imitating the holistic
+clip from Zone-1 spawns (``tasks.holistic``)."""
+
 _BANK_STATES = 2048
 SELECT_TRIALS = 64
 SELECT_SEED = 77
@@ -182,7 +188,7 @@ def weights_of(run_dir: Path) -> Path:
 
 
 def _task_of(run: str) -> str:
-    return next(s.task for s in STAGES + META_STAGES if s.run == run)
+    return next(s.task for s in STAGES + META_STAGES + BASELINE_STAGES if s.run == run)
 
 
 def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR, stages: tuple[Stage, ...] = ()) -> Path:

@@ -17,6 +17,11 @@ Controllers (``CONTROLLERS``):
 - ``scripted-left`` / ``scripted-right``: one turn direction only and no stop (the paper's walk / left
   turn / sit baselines), approaching from the side that needs it.
 - ``meta``: the learned meta controller (``load_policy("meta")``), when shipped.
+- ``kinematic`` and ``holistic``: the paper's non-hierarchical baselines, Easy only. Kinematic plays
+  the holistic clip (walk, stop, half turn, sit; ``motion.library.holistic_clip``) from the spawn, its
+  first frame aligned to the spawn's position and yaw, with no physics: only its min dist means
+  anything (success is reported as 0, the pelvis never touching a simulated seat). Holistic runs the
+  policy trained to imitate that clip in physics (``tasks.holistic``, ``load_policy("holistic")``).
 """
 from __future__ import annotations
 
@@ -35,7 +40,9 @@ from scenesit.errors import InputError
 
 SETTINGS = {"easy": (1,), "hard": (2, 3), "zone1": (1,), "zone2": (2,), "zone3": (3,)}
 """Setting -> spawn zones (drawn uniformly per trial)."""
-CONTROLLERS = ("scripted", "scripted-nostop", "scripted-left", "scripted-right", "meta")
+CONTROLLERS = ("scripted", "scripted-nostop", "scripted-left", "scripted-right", "meta", "kinematic", "holistic")
+HOLISTIC = ("kinematic", "holistic")
+"""The non-hierarchical baselines (Easy only, no subtasks)."""
 WITHIN = 0.20
 """``success_within_20cm`` radius, metres."""
 _WAVE = 64
@@ -172,6 +179,8 @@ def run_waves(waves: list[int], *, setting: str, controller: str, trials: int, s
     network; ``policies``: subtask networks replacing the shipped ones, ``meta.MetaEnv``)."""
     worlds = _worlds(chairs, chair_mesh, seed)
     out = []
+    if controller in HOLISTIC:
+        return _holistic_trials(waves, controller, trials, seed, worlds, threads, on_wave, (policies or {}).get("holistic"))
     for wave in waves:
         n = _wave_size(wave, trials)
         env = MetaEnv(n, zones=SETTINGS[setting], worlds=worlds, threads=threads, seed=seed * 1000 + wave,
@@ -182,6 +191,50 @@ def run_waves(waves: list[int], *, setting: str, controller: str, trials: int, s
             env.close()
         if on_wave is not None:
             on_wave(n)
+    return out
+
+
+def _holistic_trials(waves: list[int], controller: str, trials: int, seed: int, worlds, threads: int, on_wave,
+                     net=None) -> list[dict]:
+    """The non-hierarchical baselines' trials (Zone-1 spawns of ``tasks.holistic.Holistic``), per wave."""
+    from scenesit.control.evaluate_subtask import run_trials
+    from scenesit.control.tasks import Holistic
+    config = Holistic.with_overrides(rsi=0.0)
+    out = []
+    for wave in waves:
+        n = _wave_size(wave, trials)
+        if controller == "kinematic":
+            min_dist = _kinematic_min_dist(n, worlds, seed * 1000 + wave)
+            success, fell, length, final = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n), min_dist * np.nan
+        else:
+            if net is None:
+                from scenesit.control.policy import load_policy
+                net = load_policy("holistic").net
+            success, fell, length, _, min_dist, final = run_trials("holistic", net, config, worlds, n,
+                                                                   seed * 1000 + wave, threads, False)
+        out += [{"zone": 1, "success": bool(success[i]), "fell": bool(fell[i]), "min_dist": float(min_dist[i]),
+                 "final_dist": float(final[i]), "decisions": int(np.ceil(length[i] / DECISION_STEPS)),
+                 "subtasks": []} for i in range(n)]
+        if on_wave is not None:
+            on_wave(n)
+    return out
+
+
+def _kinematic_min_dist(n: int, worlds, seed: int) -> np.ndarray:
+    """(n,) the kinematic baseline's min pelvis-seat-centre distance, metres: the holistic clip's root
+    path from ``n`` seeded Zone-1 spawns, the worlds taken in turn."""
+    from scenesit.control.reference import Reference
+    from scenesit.control.tasks import Holistic
+    ref, rng = Reference.load("holistic"), np.random.default_rng(seed)
+    task = Holistic(1)
+    out = np.zeros(n)
+    for i in range(n):
+        world = worlds[i % len(worlds)]
+        dx, dy, dyaw = task.placement(0, world, ref.qpos[0], rng)
+        c, s = np.cos(dyaw), np.sin(dyaw)
+        path = np.column_stack([c * ref.qpos[:, 0] - s * ref.qpos[:, 1] + dx, s * ref.qpos[:, 0] + c * ref.qpos[:, 1] + dy,
+                                ref.qpos[:, 2]])
+        out[i] = float(np.min(np.linalg.norm(path - world.seat_center, axis=1)))
     return out
 
 
@@ -241,9 +294,11 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
         raise InputError(f"`chairs` should be train or heldout: got {chairs!r}")
     if trials <= 0 or workers <= 0 or threads <= 0:
         raise InputError("trials, workers and threads should be positive")
-    if controller == "meta" and net is None:
+    if controller in HOLISTIC and setting not in ("easy", "zone1"):
+        raise InputError(f"the {controller} baseline runs the Easy setting only (the paper's Table 1)")
+    if controller in ("meta", "holistic") and net is None and not (policies or {}).get(controller):
         from scenesit.control.policy import load_policy
-        load_policy("meta")  # fail early and clearly when it is not shipped
+        load_policy(controller)  # fail early and clearly when it is not shipped
     t0 = time.perf_counter()
     waves = list(range(-(-trials // _WAVE)))
     job = partial(run_waves, setting=setting, controller=controller, trials=trials, seed=seed, chairs=chairs,
@@ -259,7 +314,7 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
     return EvaluationReport(
         setting=setting, controller=controller, trials=trials, seed=seed, chairs="mesh" if chair_mesh else chairs,
         success_rate=float(np.mean(success)),
-        success_within_20cm=float(np.mean([r["final_dist"] <= WITHIN for r in results])),
+        success_within_20cm=float(np.mean([r["final_dist"] <= WITHIN for r in results])),  # NaN: False
         min_dist_mean=float(np.mean(min_dist)), min_dist_std=float(np.std(min_dist)),
         falls=int(sum(r["fell"] for r in results)), mean_time_to_sit_s=float(np.mean(sit_t)) if sit_t else None,
         wall_s=round(time.perf_counter() - t0, 2), zones=zones,

@@ -32,6 +32,8 @@ from scenesit.errors import InputError
 
 PREDECESSORS = FOLLOWS
 """Subtask -> the subtasks it may follow (``--from-subtask``)."""
+SEATED = ("sit", "holistic")
+"""Tasks whose trial ends at its success, 3.0 s on the seat (``tasks.sit.Sit`` and its subclass)."""
 _WAVE = 64
 
 
@@ -119,8 +121,7 @@ def evaluate_subtask(subtask: str, *, trials: int = 200, seed: int = 1000, from_
             styles = TRAIN_STYLES if chairs == "train" else HELDOUT_STYLES
             worlds = procedural_chair_worlds(12, seed=seed, styles=styles)
     config = _config(subtask, mode, bank, standing)
-    results = _run_trials(subtask, net, config, worlds, trials, seed, threads, progress)
-    success, fell, length, rp, min_dist = results
+    success, fell, length, rp, min_dist, _ = run_trials(subtask, net, config, worlds, trials, seed, threads, progress)
     return SubtaskReport(subtask=subtask, trials=trials, seed=seed, success_rate=float(np.mean(success)),
                          falls=int(np.sum(fell)), mean_episode_length=float(np.mean(length)), mean_rp=float(rp),
                          min_dist_mean=float(np.mean(min_dist)), min_dist_std=float(np.std(min_dist)),
@@ -145,8 +146,15 @@ def _bank_file(from_subtask: str, trials: int, seed: int, threads: int) -> str:
     return path
 
 
-def _run_trials(subtask, net, config, worlds, trials, seed, threads, progress):
-    success, fell, length, min_dist = [], [], [], []
+def run_trials(subtask: str, net: ActorCritic, config, worlds, trials: int, seed: int, threads: int,
+               progress: bool) -> tuple[np.ndarray, ...]:
+    """Seeded trials of a task (``TASKS`` name) with ``config``, in waves of up to 64 worlds.
+
+    Returns:
+        (success, fell, length in control steps, mean rp, min dist, final dist), each (trials,) but rp;
+        distances as ``SubtaskReport.min_dist_mean`` (a seat task: pelvis to seat centre, m).
+    """
+    success, fell, length, min_dist, final = [], [], [], [], []
     rp_sum, rp_n = 0.0, 0
     bar = None
     if progress:
@@ -162,7 +170,7 @@ def _run_trials(subtask, net, config, worlds, trials, seed, threads, progress):
             wave += 1
             obs = env.reset()
             alive = np.ones(n, dtype=bool)
-            best = np.full(n, np.inf)
+            best, last = np.full(n, np.inf), np.zeros(n)
             w_success, w_fell, w_len = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n)
             while alive.any():
                 obs, _, term, trunc, info = env.step(net.act(obs))
@@ -170,8 +178,10 @@ def _run_trials(subtask, net, config, worlds, trials, seed, threads, progress):
                 rp = task.pose_similarity(sim)
                 rp_sum += float(rp[alive].sum())
                 rp_n += int(alive.sum())
-                best = np.minimum(best, _distance(subtask, task, sim))
-                if subtask == "sit":  # a sit trial ends at its success
+                dist = _distance(subtask, task, sim)
+                best = np.minimum(best, dist)
+                last = np.where(alive, dist, last)
+                if subtask in SEATED:  # a sit trial ends at its success
                     seated = task.done_sitting & alive
                     for i in np.flatnonzero(seated):
                         w_success[i], w_len[i], alive[i] = True, task.t[i], False
@@ -190,17 +200,18 @@ def _run_trials(subtask, net, config, worlds, trials, seed, threads, progress):
             fell += w_fell.tolist()
             length += w_len.tolist()
             min_dist += best.tolist()
+            final += last.tolist()
             if bar is not None:
                 bar.update(job, completed=len(success))
     finally:
         if bar is not None:
             bar.stop()
     return (np.array(success[:trials]), np.array(fell[:trials]), np.array(length[:trials]),
-            rp_sum / max(rp_n, 1), np.array(min_dist[:trials]))
+            rp_sum / max(rp_n, 1), np.array(min_dist[:trials]), np.array(final[:trials]))
 
 
 def _distance(subtask: str, task, sim) -> np.ndarray:
-    if subtask == "sit":
+    if subtask in SEATED:
         return np.linalg.norm(sim.qpos[:, :3] - task.seat_center, axis=1)
     if subtask == "walk" and task.stage == 2:
         return np.linalg.norm(sim.qpos[:, :2] - task.target, axis=1)

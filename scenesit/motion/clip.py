@@ -178,6 +178,35 @@ class MotionClip:
             raise InputError(f"{path} is not a motion clip npz: {exc}") from exc
 
 
+def concatenate(clips: list[MotionClip], name: str, blend_s: float = 0.25) -> MotionClip:
+    """One clip playing ``clips`` in turn (same rate and joints), each placed where the one before ends.
+
+    Each clip after the first is moved by the planar rigid motion that carries its first root (xy,
+    heading) onto the previous clip's last, and its first ``blend_s`` seconds take up the difference
+    in joint angles and root height smoothly (the offset fades linearly to zero), so the joins have no
+    jump. The first frame of each later clip is dropped (it repeats the previous last frame).
+
+    Raises:
+        InputError: no clips, or clips with different rates or joints.
+    """
+    if not clips or any(c.fps != clips[0].fps or c.joint_names != clips[0].joint_names for c in clips):
+        raise InputError("concatenate needs one or more clips at one frame rate with the same joints")
+    out = [clips[0].qpos]
+    n_blend = max(1, int(round(blend_s * clips[0].fps)))
+    for clip in clips[1:]:
+        last, q = out[-1][-1], clip.qpos.copy()
+        dyaw = float(heading(last[3:7]) - heading(q[0, 3:7]))
+        c, s = np.cos(dyaw), np.sin(dyaw)
+        xy = q[:, :2] - q[0, :2]
+        q[:, :2] = last[:2] + xy @ np.array([[c, s], [-s, c]])
+        q[:, 3:7] = quat_mul(yaw_quat(dyaw), q[:, 3:7])
+        fade = np.clip(1.0 - np.arange(len(q)) / n_blend, 0.0, 1.0)[:, None]
+        q[:, 2:3] += fade * (last[2] - q[0, 2])
+        q[:, ROOT_NQ:] += fade * (last[ROOT_NQ:] - q[0, ROOT_NQ:])
+        out.append(q[1:])
+    return MotionClip(name, clips[0].fps, clips[0].joint_names, np.concatenate(out))
+
+
 def _apply_cycles(clip: MotionClip, frame: np.ndarray, k: int, is_velocity: bool) -> np.ndarray:
     """Carry a qpos (or qvel) frame ``k`` whole cycles forward (k < 0: backward)."""
     if k == 0:

@@ -11,6 +11,9 @@ from scenesit.motion.clip import MotionClip
 
 CLIP_NAMES = ("walk", "left-turn", "right-turn", "sit", "stop")
 """The subtasks' clips: the paper's four in its order, then ``stop`` (walk to standing still)."""
+HOLISTIC = ("walk", "stop", "left-turn", "left-turn", "sit")
+"""The holistic clip of the paper's non-hierarchical baselines, composed of the shipped clips: one walk
+cycle (1.98 m), stop (0.62 m), a half turn (two quarter turns left), sit."""
 CLIPS_DIR = Path(__file__).parent / "clips"
 """Where the shipped ``<name>.npz`` clips live."""
 
@@ -29,13 +32,22 @@ def build_clip(name: str, kin=None) -> MotionClip:
     return builders[name](kin=kin)
 
 
+def holistic_clip() -> MotionClip:
+    """The walk -> stop -> half turn -> sit clip (``HOLISTIC``) of the non-hierarchical baselines, joined
+    by ``clip.concatenate``."""
+    from scenesit.motion.clip import concatenate
+    return concatenate([load_clip(n) for n in HOLISTIC], "holistic")
+
+
 def load_clip(name: str) -> MotionClip:
-    """The shipped clip ``name`` (one of ``CLIP_NAMES``).
+    """The shipped clip ``name`` (one of ``CLIP_NAMES``, or ``holistic``: ``holistic_clip``).
 
     Raises:
         InputError: unknown name, or the clip file is missing (rebuild with
             ``python -m scenesit.motion``).
     """
+    if name == "holistic":
+        return holistic_clip()
     if name not in CLIP_NAMES:
         raise InputError(f"unknown clip {name!r}: expected one of {', '.join(CLIP_NAMES)} or a .bvh file")
     path = CLIPS_DIR / f"{name}.npz"

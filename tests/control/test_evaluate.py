@@ -91,8 +91,17 @@ def test_evaluate_runs_given_subtask_policies() -> None:
     assert untrained.transitions[0] == shipped.transitions[0]    # the same spawns: every trial walks first
 
 
+def test_kinematic_baseline_passes_the_seat_without_touching_it() -> None:
+    """The holistic clip played from Zone-1 spawns: the path passes near the seat (the walk heads for
+    it, 2.6 m, then sits 0.2 m further on) but success is never claimed without physics."""
+    r = evaluate("easy", "kinematic", trials=20, seed=4)
+    assert r.success_rate == 0.0 and r.falls == 0 and r.zones[1]["trials"] == 20
+    assert 0.3 < r.min_dist_mean < 1.0        # the standing pelvis passes ~0.47 m above the seat centre
+
+
 def test_evaluate_refuses_bad_options() -> None:
-    for kwargs in ({"setting": "medium"}, {"controller": "magic"}, {"trials": 0}, {"chairs": "other"}):
+    for kwargs in ({"setting": "medium"}, {"controller": "magic"}, {"trials": 0}, {"chairs": "other"},
+                   {"setting": "hard", "controller": "kinematic"}):
         with pytest.raises(InputError):
             evaluate(**kwargs)
 

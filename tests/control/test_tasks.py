@@ -157,3 +157,23 @@ def test_stand_starts_are_at_rest() -> None:
     assert np.all(sim.qvel == 0.0) and np.all(env.task.offset == 0) and np.all(env.task.t == 0)
     np.testing.assert_allclose(sim.qpos[:, 7:], np.tile(standing_angles(), (4, 1)))
     env.close()
+
+
+def test_holistic_starts_at_a_zone1_spawn_facing_the_seat() -> None:
+    """Every holistic start is the clip aligned to a DESIGN.md Zone-1 spawn: 1.75-2.25 m from the seat,
+    in front of it, heading toward it within 15 degrees (a later clip time moved by the same motion)."""
+    from scenesit.control.reference import angle_diff, yaw_pitch_roll
+    from scenesit.control.tasks import Holistic
+    env = VecEnv(Holistic, 6, config=Holistic.with_overrides(rsi=0.0, extra={"chairs": 2, "chair_seed": 0}), seed=4)
+    env.reset()
+    sim = env.batch.sim
+    for i in range(6):
+        w = env.batch.world(i)
+        rel = sim.qpos[i, :2] - w.seat_center[:2]
+        assert 1.7 < np.linalg.norm(rel) < 2.3 and rel @ w.seat_forward[:2] >= -0.05
+        toward = math.atan2(-rel[1], -rel[0])
+        yaw = yaw_pitch_roll(sim.qpos[i, 3:7])[0]
+        assert abs(angle_diff(yaw, toward)) < math.radians(15.0 + 6.0)   # + the clip's gait sway at frame 0
+    obs, reward, *_ = env.step(np.zeros((6, 21)))
+    assert obs.shape == (6, 57) and np.all(np.isfinite(reward))
+    env.close()

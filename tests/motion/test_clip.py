@@ -112,3 +112,21 @@ def test_bad_clip_shapes_raise_input_error():
         MotionClip("x", 60.0, JOINT_NAMES, np.full((10, 28), np.nan))
     with pytest.raises(InputError, match="not found"):
         MotionClip.load("/nonexistent/clip.npz")
+
+
+def test_concatenate_places_each_clip_where_the_last_ends_and_blends_the_joins() -> None:
+    from scenesit.motion.clip import concatenate
+    from scenesit.motion.library import HOLISTIC, holistic_clip, load_clip
+    parts = [load_clip(n) for n in HOLISTIC]
+    whole = holistic_clip()
+    assert whole.n_frames == sum(p.n_frames for p in parts) - (len(parts) - 1)
+    assert float(np.degrees(heading(whole.qpos[-1, 3:7]))) == pytest.approx(180.0, abs=1e-6)   # turned round
+    # walk 1.98 m + stop 0.62 m ahead, then the sit steps back (now +x) 0.22 m: 2.82 m from the start
+    assert whole.qpos[-1, 0] == pytest.approx(parts[0].qpos[-1, 0] + parts[1].qpos[-1, 0] + 0.22, abs=0.02)
+    # stop -> turn and turn -> sit differ by 0.2 rad: blended, the still poses move 0.014 rad a frame
+    starts = np.cumsum([p.n_frames - 1 for p in parts])[:-1]
+    step = np.abs(np.diff(whole.joints, axis=0)).max(axis=1)
+    for k in (1, 3):
+        assert 0.005 < step[starts[k]] < 0.02 and step[starts[k] - 1] < 0.005
+    with pytest.raises(InputError):
+        concatenate([parts[0], parts[0].resample(30.0)], "mixed")

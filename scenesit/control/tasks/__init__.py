@@ -1,6 +1,7 @@
 """One task per subtask: what is observed, rewarded and terminated (``base.Task`` documents the layer)."""
 from scenesit.control.tasks.base import Task
 from scenesit.control.tasks.base import TaskConfig
+from scenesit.control.tasks.holistic import Holistic
 from scenesit.control.tasks.sit import Sit
 from scenesit.control.tasks.stop import Stop
 from scenesit.control.tasks.turn import LeftTurn
@@ -8,11 +9,12 @@ from scenesit.control.tasks.turn import RightTurn
 from scenesit.control.tasks.walk import Walk
 
 TASKS: dict[str, type[Task]] = {"walk": Walk, "left-turn": LeftTurn, "right-turn": RightTurn, "sit": Sit,
-                                 "stop": Stop}
-"""Subtask name -> task class."""
+                                 "stop": Stop, "holistic": Holistic}
+"""Subtask name -> task class (and ``holistic``, the non-hierarchical baseline's single task)."""
 
 __all__ = [
     "TASKS",
+    "Holistic",
     "LeftTurn",
     "RightTurn",
     "Sit",
