@@ -11,8 +11,8 @@ run folder (``scene.xml``, ``trajectory.npz``, ``result.json``) that ``scenesit 
 """
 from __future__ import annotations
 
+import argparse
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -69,4 +69,6 @@ def main(out_dir: str = "docs/subtasks") -> None:
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("out_dir", nargs="?", default="docs/subtasks")
+    main(parser.parse_args().out_dir)
