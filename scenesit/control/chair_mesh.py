@@ -19,6 +19,8 @@ _FLOOR_SPACING = 0.02
 """Spacing of the floor points laid under the chair, metres."""
 _FLOOR_MARGIN = 1.0
 """The floor reaches this far past the chair on every side, metres."""
+FLOOR_SIZE = 6.0
+"""Side of the floor slab ``chair_room_mesh`` stands a chair on, metres."""
 _Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 """Rotation taking a Y-up mesh to Z-up (x stays, y -> z)."""
 
@@ -48,19 +50,9 @@ def _seat_of(mesh, rng: np.random.Generator) -> Seat | None:
     return max(seats, key=lambda s: s.confidence) if seats else None
 
 
-def load_chair(path: str | Path) -> tuple[list[np.ndarray], Seat]:
-    """Read a chair mesh and return its convex hulls and its seat, standing at the origin.
-
-    Returns:
-        (hulls: list of (k, 3) float64 hull vertices, world frame, metres; the seat, world frame).
-
-    Raises:
-        InputError: unreadable or empty mesh, implausible size (not metres?), or no seat on it.
-    """
+def _stand(path: str | Path):
+    """(the mesh standing at the origin, Z-up, as a trimesh; its seat) of a chair mesh file."""
     import trimesh
-
-    from scenesit.affordance.decompose import decompose
-    from scenesit.affordance.repair import repair_mesh
 
     path = Path(path)
     if not path.is_file():
@@ -80,5 +72,39 @@ def load_chair(path: str | Path) -> tuple[list[np.ndarray], Seat]:
                                    process=False)
         seat = _seat_of(standing, rng)
         if seat is not None:
-            return decompose(repair_mesh(standing)), seat
+            return standing, seat
     raise InputError(f"no seat found on {path} (tried it Z-up and Y-up)")
+
+
+def load_chair(path: str | Path) -> tuple[list[np.ndarray], Seat]:
+    """Read a chair mesh and return its convex hulls and its seat, standing at the origin.
+
+    Returns:
+        (hulls: list of (k, 3) float64 hull vertices, world frame, metres; the seat, world frame).
+
+    Raises:
+        InputError: unreadable or empty mesh, implausible size (not metres?), or no seat on it.
+    """
+    from scenesit.affordance.decompose import decompose
+    from scenesit.affordance.repair import repair_mesh
+
+    standing, seat = _stand(path)
+    return decompose(repair_mesh(standing)), seat
+
+
+def chair_room_mesh(path: str | Path, out: str | Path, floor_size: float = FLOOR_SIZE) -> Path:
+    """Write ``out`` (.ply): a chair mesh standing at the origin (as ``load_chair`` stands it) on a
+    square floor slab ``floor_size`` metres across, top at z = 0: a room ``build-scene`` reads like a scan.
+
+    Raises:
+        InputError: as ``load_chair``.
+    """
+    import trimesh
+
+    from scenesit.atomic import atomic_path
+    standing, _ = _stand(path)
+    floor = trimesh.creation.box([floor_size, floor_size, 0.05])
+    floor.apply_translation([0.0, 0.0, -0.025])
+    with atomic_path(out) as tmp:
+        trimesh.util.concatenate([standing, floor]).export(tmp, file_type="ply")
+    return Path(out)
