@@ -4,7 +4,7 @@
 
 CHAIR_MESH is any mesh scenesit reads (.obj, .ply, .glb, ...; metres; Z- or Y-up, found by where a seat
 is); without one, a procedural armchair is written to DIR/armchair.obj first. The chair is stood at the
-origin on a 6 x 6 m floor slab (``control.chair_mesh.chair_room_mesh``: DIR/chair_on_floor.ply), the
+origin on a 6 x 6 m floor (``control.chair_mesh.chair_room_mesh``: DIR/chair_on_floor.ply), the
 scene is built from that mesh like any scan
 (``build-scene``: seats detected, the chair repaired and convex-decomposed), and ``scenesit.pipeline.sit``
 walks the person from the start (default: 2 m in front of the seat, facing it) to the seat and sits down

@@ -20,7 +20,10 @@ _FLOOR_SPACING = 0.02
 _FLOOR_MARGIN = 1.0
 """The floor reaches this far past the chair on every side, metres."""
 FLOOR_SIZE = 6.0
-"""Side of the floor slab ``chair_room_mesh`` stands a chair on, metres."""
+"""Side of the floor ``chair_room_mesh`` stands a chair on, metres."""
+CHAIR_RGB = np.array([150, 105, 70, 255], dtype=np.uint8)
+FLOOR_RGB = np.array([190, 185, 175, 255], dtype=np.uint8)
+"""Vertex colours of ``chair_room_mesh``'s chair and floor (RGBA)."""
 _Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 """Rotation taking a Y-up mesh to Z-up (x stays, y -> z)."""
 
@@ -94,7 +97,7 @@ def load_chair(path: str | Path) -> tuple[list[np.ndarray], Seat]:
 
 def chair_room_mesh(path: str | Path, out: str | Path, floor_size: float = FLOOR_SIZE) -> Path:
     """Write ``out`` (.ply): a chair mesh standing at the origin (as ``load_chair`` stands it) on a
-    square floor slab ``floor_size`` metres across, top at z = 0: a room ``build-scene`` reads like a scan.
+    square floor ``floor_size`` metres across at z = 0: a room ``build-scene`` reads like a scan.
 
     Raises:
         InputError: as ``load_chair``.
@@ -103,8 +106,11 @@ def chair_room_mesh(path: str | Path, out: str | Path, floor_size: float = FLOOR
 
     from scenesit.atomic import atomic_path
     standing, _ = _stand(path)
-    floor = trimesh.creation.box([floor_size, floor_size, 0.05])
-    floor.apply_translation([0.0, 0.0, -0.025])
+    h = floor_size / 2  # the floor's top face only, facing up, as a scanner sees a floor
+    floor = trimesh.Trimesh([[-h, -h, 0.0], [h, -h, 0.0], [h, h, 0.0], [-h, h, 0.0]], [[0, 1, 2], [0, 2, 3]])
+    # coloured like a scan (the room's visual mesh takes its colours; none would render black)
+    standing.visual.vertex_colors = np.tile(CHAIR_RGB, (len(standing.vertices), 1))
+    floor.visual.vertex_colors = np.tile(FLOOR_RGB, (4, 1))
     with atomic_path(out) as tmp:
         trimesh.util.concatenate([standing, floor]).export(tmp, file_type="ply")
     return Path(out)

@@ -45,15 +45,16 @@ ZONES = {1: (0.0, 90.0), 2: (90.0, 150.0), 3: (150.0, 180.0)}
 """Zone -> (low, high] of |phi|, degrees."""
 
 
-def spawn_pose(world: World, zone: int, rng: np.random.Generator) -> np.ndarray:
-    """(3,) x, y (world, metres), yaw (radians) of a DESIGN.md spawn in ``zone`` around the world's seat."""
+def spawn_pose(seat_center: np.ndarray, seat_forward: np.ndarray, zone: int, rng: np.random.Generator) -> np.ndarray:
+    """(3,) x, y (world, metres), yaw (radians) of a DESIGN.md spawn in ``zone`` around a seat (centre
+    (2+,) world metres, forward (2+,) unit)."""
     lo, hi = ZONES[zone]
     phi = math.radians(rng.uniform(lo, hi)) * (1 if rng.random() < 0.5 else -1)
     r = rng.uniform(1.75, 2.25)
-    fwd = math.atan2(world.seat_forward[1], world.seat_forward[0])
-    x = world.seat_center[0] + r * math.cos(fwd + phi)
-    y = world.seat_center[1] + r * math.sin(fwd + phi)
-    toward = math.atan2(world.seat_center[1] - y, world.seat_center[0] - x)
+    fwd = math.atan2(seat_forward[1], seat_forward[0])
+    x = seat_center[0] + r * math.cos(fwd + phi)
+    y = seat_center[1] + r * math.sin(fwd + phi)
+    toward = math.atan2(seat_center[1] - y, seat_center[0] - x)
     return np.array([x, y, toward + math.radians(rng.uniform(-15.0, 15.0))])
 
 
@@ -101,7 +102,8 @@ class MetaEnv:
         """Spawn the worlds ``ids`` afresh."""
         for i in np.asarray(ids, dtype=int):
             self.zone[i] = self.zones[int(self.rng.integers(len(self.zones)))]
-            x, y, yaw = spawn_pose(self.batch.world(i), int(self.zone[i]), self.rng)
+            world = self.batch.world(i)
+            x, y, yaw = spawn_pose(world.seat_center, world.seat_forward, int(self.zone[i]), self.rng)
             self.batch.set_state(i, standing_qpos(x, y, yaw), np.zeros(27))
             self.choice[i], self.previous[i], self.clock[i], self.decisions[i], self.seated[i] = -1, -1, 0, 0, 0
             self.min_dist[i] = np.linalg.norm(self.batch.sim.qpos[i, :3] - self.seat_center[i])

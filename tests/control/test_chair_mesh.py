@@ -33,16 +33,16 @@ def test_chair_mesh_mistakes(tmp_path) -> None:
         load_chair(tmp_path / "pole.ply")
 
 
-def test_chair_room_mesh_stands_the_chair_on_a_floor_slab(tmp_path) -> None:
-    """A Y-up chair anywhere becomes a Z-up room mesh: the chair on z = 0 over the origin, a floor slab
-    under it, a room the scene pipeline reads like a scan."""
+def test_chair_room_mesh_stands_the_chair_on_a_floor(tmp_path) -> None:
+    """A Y-up chair anywhere becomes a Z-up room mesh: the chair on z = 0 over the origin, on a floor: a
+    room the scene pipeline reads like a scan."""
     from scenesit.affordance import detect_seats
     chair = make_chair("armchair", np.random.default_rng(1), seat_height=0.45)
     to_y_up = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]])
     trimesh.Trimesh(chair.mesh.vertices @ to_y_up.T + [2.0, 0.3, -1.0], chair.mesh.faces).export(tmp_path / "c.obj")
     out = chair_room_mesh(tmp_path / "c.obj", tmp_path / "room.ply")
     room = trimesh.load(out, force="mesh")
-    np.testing.assert_allclose(room.bounds[0], [-FLOOR_SIZE / 2, -FLOOR_SIZE / 2, -0.05], atol=1e-6)
+    np.testing.assert_allclose(room.bounds[0], [-FLOOR_SIZE / 2, -FLOOR_SIZE / 2, 0.0], atol=1e-6)
     assert room.bounds[1][2] == pytest.approx(chair.mesh.extents[2], abs=0.01)   # upright: its height on Z
     seats = detect_seats(str(out))
     assert len(seats) >= 1 and abs(seats[0].height - 0.45) < 0.06

@@ -30,7 +30,7 @@ def test_spawn_protocol(box_world, zone: int) -> None:
     rng = np.random.default_rng(zone)
     lo, hi = ZONES[zone]
     for _ in range(200):
-        x, y, yaw = spawn_pose(box_world, zone, rng)
+        x, y, yaw = spawn_pose(box_world.seat_center, box_world.seat_forward, zone, rng)
         r = math.hypot(x, y)
         phi = math.degrees(abs(math.remainder(math.atan2(y, x) - math.pi / 2, 2 * math.pi)))  # from forward (+Y)
         toward = math.atan2(-y, -x)

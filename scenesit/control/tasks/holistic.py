@@ -33,7 +33,7 @@ class Holistic(Sit):
     def placement(self, i: int, world: World, qpos: np.ndarray, rng: np.random.Generator) -> tuple[float, float, float]:
         from scenesit.control.meta import spawn_pose
         del i, qpos  # Unused: every start is placed by the clip's first frame.
-        x, y, yaw = spawn_pose(world, 1, rng)
+        x, y, yaw = spawn_pose(world.seat_center, world.seat_forward, 1, rng)
         first = self.ref.qpos[0]
         dyaw = yaw - float(yaw_pitch_roll(first[3:7])[0])
         c, s = math.cos(dyaw), math.sin(dyaw)
