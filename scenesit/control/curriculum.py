@@ -46,9 +46,9 @@ class Stage:
     """Run whose policy it starts from."""
     bank_from: tuple[str, ...] = ()
     """Runs whose policies provide its start states (their subtasks' end states)."""
-    handover_from: str | None = None
-    """An ``evaluate`` controller whose hand-overs to this subtask provide its start states (and the
-    seat's pose), over the policies shipped when the bank is made."""
+    handover_from: tuple[str, ...] = ()
+    """``evaluate`` controllers whose hand-overs to this subtask provide its start states (and the
+    seat's pose; an equal share each), over the policies shipped when the bank is made."""
     overrides: dict = field(default_factory=dict)
     """``TaskConfig`` fields to replace."""
     args: dict = field(default_factory=dict)
@@ -64,7 +64,8 @@ _FINE = {"lr": 1e-4}
 samples (PPO steps too large for the fixed 0.05 rad standard deviation)."""
 
 _CHAIN = ({"setting": "easy", "controller": "scripted-nostop"}, {"setting": "hard", "controller": "scripted-nostop"})
-"""Stage-3 selection: the rule-timed chain's success, the candidate running its subtask."""
+_CHAIN_STOP = ({"setting": "easy", "controller": "scripted"}, {"setting": "hard", "controller": "scripted"})
+"""Stage-3 selection: the rule-timed chains' success, the candidate running its subtask."""
 
 STAGES: tuple[Stage, ...] = (
     # 0-4M at 3e-4, 4-8M at 1e-4 on 12 chairs; then 64 chairs (a failing eval chair was unlike all 12)
@@ -94,12 +95,14 @@ STAGES: tuple[Stage, ...] = (
           select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"})),
     # the chain's hand-overs: turns 36-42 % after the bank walk, sits outside stage 2's seat placements
     Stage("left-turn-stage3", "left-turn", 3_000_000, "left-turn", init_from="left-turn-stage2",
-          handover_from="scripted-nostop", args=_FINE, overrides={"bank_prob": 0.8}, select=_CHAIN),
+          handover_from=("scripted-nostop",), args=_FINE, overrides={"bank_prob": 0.8}, select=_CHAIN),
     Stage("right-turn-stage3", "right-turn", 3_000_000, "right-turn", init_from="right-turn-stage2",
-          handover_from="scripted-nostop", args=_FINE, overrides={"bank_prob": 0.8}, select=_CHAIN),
-    Stage("sit-stage3", "sit", 8_000_000, "sit", init_from="sit-stage2", handover_from="scripted-nostop",
-          args=_FINE, overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 3}},
-          select=_CHAIN),
+          handover_from=("scripted-nostop",), args=_FINE, overrides={"bank_prob": 0.8}, select=_CHAIN),
+    # sit after either chain's turn (after a walk, or after stop): both chains' hand-overs, both scored
+    Stage("sit-stage3", "sit", 8_000_000, "sit", init_from="sit-stage2",
+          handover_from=("scripted-nostop", "scripted"), args=_FINE,
+          overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 3}},
+          select=_CHAIN + _CHAIN_STOP),
 )
 """Every subtask stage, in training order."""
 
@@ -171,8 +174,9 @@ def _make_bank(root: Path, stage: Stage, threads: int) -> str:
     from scenesit.control.banks import collect_bank, collect_handover_bank, save_bank
     path = root / stage.run / "start_bank.npz"
     if not path.is_file() and stage.handover_from:
-        save_bank(path, *collect_handover_bank(_BANK_STATES, stage.task, controller=stage.handover_from, seed=13,
-                                               threads=threads))
+        parts = [collect_handover_bank(_BANK_STATES // len(stage.handover_from), stage.task, controller=c, seed=13 + k,
+                                       threads=threads) for k, c in enumerate(stage.handover_from)]
+        save_bank(path, *(np.concatenate([p[j] for p in parts]) for j in range(3)))
     elif not path.is_file():
         parts = [collect_bank(load_net(weights_of(root / r)), _task_of(r), _BANK_STATES // len(stage.bank_from),
                               seed=11 + k, threads=threads) for k, r in enumerate(stage.bank_from)]

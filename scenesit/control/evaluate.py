@@ -180,7 +180,8 @@ def run_waves(waves: list[int], *, setting: str, controller: str, trials: int, s
     worlds = _worlds(chairs, chair_mesh, seed)
     out = []
     if controller in HOLISTIC:
-        return _holistic_trials(waves, controller, trials, seed, worlds, threads, on_wave, (policies or {}).get("holistic"))
+        given = (policies or {}).get("holistic")
+        return _holistic_trials(waves, controller, trials, seed, worlds, threads, on_wave, given)
     for wave in waves:
         n = _wave_size(wave, trials)
         env = MetaEnv(n, zones=SETTINGS[setting], worlds=worlds, threads=threads, seed=seed * 1000 + wave,
@@ -232,8 +233,8 @@ def _kinematic_min_dist(n: int, worlds, seed: int) -> np.ndarray:
         world = worlds[i % len(worlds)]
         dx, dy, dyaw = task.placement(0, world, ref.qpos[0], rng)
         c, s = np.cos(dyaw), np.sin(dyaw)
-        path = np.column_stack([c * ref.qpos[:, 0] - s * ref.qpos[:, 1] + dx, s * ref.qpos[:, 0] + c * ref.qpos[:, 1] + dy,
-                                ref.qpos[:, 2]])
+        x, y = ref.qpos[:, 0], ref.qpos[:, 1]
+        path = np.column_stack([c * x - s * y + dx, s * x + c * y + dy, ref.qpos[:, 2]])
         out[i] = float(np.min(np.linalg.norm(path - world.seat_center, axis=1)))
     return out
 

@@ -13,7 +13,7 @@ def test_stages_grow_from_earlier_ones_and_ship_distinct_names() -> None:
     for stage in STAGES + META_STAGES:
         for parent in (stage.init_from, *stage.bank_from):
             assert parent is None or parent in seen, (stage.run, parent)
-        assert stage.handover_from is None or stage.handover_from in CONTROLLERS[:-1]   # rule-timed only
+        assert set(stage.handover_from) <= {c for c in CONTROLLERS if c.startswith("scripted")}   # rule-timed only
         seen.add(stage.run)
     names = [s.policy for s in STAGES + META_STAGES]
     assert len(names) == len(set(names))
