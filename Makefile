@@ -14,12 +14,12 @@ $(STAMP): pyproject.toml scripts/setup.sh
 	bash scripts/setup.sh
 	touch $(STAMP)
 
-# The trained sit policy seats one person physically on the default room's armchair (until walking is
-# trained well enough for populate-room to seat a roomful).
+# The main job on the bundled default room (one person per seat, the rule-timed hierarchy over the
+# trained subtask policies), then one person seated from a sit-ready start on its armchair.
 demo: setup
-	$(BIN)/scenesit build-scene scenes/default/scan.ply --out runs/demo/scene
-	$(BIN)/scenesit sit --scene runs/demo/scene --seat chair --out runs/demo/sit --video --force
-	@echo "demo: video at runs/demo/sit/video.mp4 (last frame runs/demo/sit/thumbnail.png), report runs/demo/sit/report.html"
+	$(BIN)/scenesit populate-room --out runs/demo/room --force
+	$(BIN)/scenesit sit --scene runs/demo/room/scene --seat chair --out runs/demo/sit --video --force
+	@echo "demo: runs/demo/room/report.html (video.mp4, plot.png, report.json, bvh/); runs/demo/sit/video.mp4"
 
 test: setup
 	$(BIN)/python -m pytest -q -m "not slow"

@@ -2,7 +2,9 @@
 
 Each row is one ``scenesit evaluate`` call (seed 2000, never used by tests or checkpoint selection):
 the Easy setting (Zone 1) and the Hard zones 2 and 3, on the procedural training chair styles, and
-Easy on held-out styles. Controllers not shipped yet (the learned meta controller) are listed as such.
+Easy on held-out styles. Controllers not shipped yet (the learned meta controller) are listed as such;
+the non-hierarchical baselines (kinematic, holistic) run Easy only, as in the paper; kinematic success
+is not defined (no physics: shown as -).
 
 Run: ``python -m benchmarks.bench_evaluate [TRIALS] [WORKERS]`` (default 200 trials per row, 2 worker
 processes; writes benchmarks/results/evaluate.md).
@@ -16,6 +18,8 @@ from scenesit.control.evaluate import evaluate
 from scenesit.control.policy import POLICIES_DIR
 
 _CONTROLLERS = (  # (controller, label, paper Easy success / min dist)
+    ("kinematic", "kinematic (holistic clip played, no physics)", "- / 1.266 m"),
+    ("holistic", "physics, one imitation policy on the holistic clip", "0.00 % / 1.332 m"),
     ("scripted-left", "walk / left turn / sit (rule-timed)", "29.38 % / 0.391 m"),
     ("scripted-right", "walk / right turn / sit (rule-timed)", "23.01 % / 0.362 m"),
     ("scripted-nostop", "walk -> either turn -> sit (rule-timed)", "-"),
@@ -29,14 +33,18 @@ def main(trials: int = 200, workers: int = 2) -> str:
     """Evaluate every controller in every setting; return the markdown section."""
     lines = []
     for controller, label, paper in _CONTROLLERS:
-        if controller == "meta" and not (POLICIES_DIR / "meta.pt").is_file():
+        if controller in ("meta", "holistic") and not (POLICIES_DIR / f"{controller}.pt").is_file():
             lines.append(f"| {label} | not shipped yet | | | | | {paper} |")
             continue
         cells, wall = [], 0.0
         for setting, chairs in _SETTINGS:
+            if controller in ("kinematic", "holistic") and setting != "easy":
+                cells.append("-")
+                continue
             r = evaluate(setting, controller, trials=trials, seed=2000, chairs=chairs, workers=workers)
             wall += r.wall_s
-            cells.append(f"{100 * r.success_rate:.1f} %" + (f" / {r.min_dist_mean:.3f} m" if setting == "easy" else ""))
+            rate = "-" if controller == "kinematic" else f"{100 * r.success_rate:.1f} %"
+            cells.append(rate + (f" / {r.min_dist_mean:.3f} m" if setting == "easy" else ""))
         lines.append(f"| {label} | " + " | ".join(cells) + f" | {wall:.0f} | {paper} |")
     return "\n".join([
         "## evaluate",

@@ -31,9 +31,10 @@ def _cli(capsys, *args: str) -> tuple[int, str]:
 
 @pytest.fixture(scope="module")
 def run(room_dir, tmp_path_factory) -> PopulateReport:
-    """Three people, 1.5 s, with the video."""
+    """Three people, 1.5 s, with the video (hold-pose: what every file holds is known)."""
     out = tmp_path_factory.mktemp("runs") / "run"
-    return scenesit.populate_room(room_dir, out, humans=3, seed=1, duration_s=1.5, size=(320, 240))
+    return scenesit.populate_room(room_dir, out, humans=3, seed=1, duration_s=1.5, size=(320, 240),
+                                  controller="hold-pose")
 
 
 def test_the_run_folder_holds_every_output(run):
@@ -45,6 +46,13 @@ def test_the_run_folder_holds_every_output(run):
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]  # no temporary left
     assert {p.name for p in (out / "bvh").iterdir()} == {"h0.bvh", "h1.bvh", "h2.bvh"}
     assert all((out / f).exists() for f in run.files.values())
+
+
+def test_default_controller_is_the_hierarchy(room_dir, tmp_path):
+    """Without --controller people are driven by the rule-timed hierarchy: they set off walking."""
+    report = scenesit.populate_room(room_dir, tmp_path / "r", humans=1, seed=1, duration_s=1.0, video=False)
+    assert report.controller == "scripted" and report.people[0].subtasks[0] == "walk"
+    assert report.people[0].walked_m > 0.2 and not report.notes
 
 
 def test_report_json_is_the_typed_report(run):
