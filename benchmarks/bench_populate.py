@@ -8,8 +8,9 @@ person-furniture contact at the end (over 2 cm counts as "inside"), falls, and t
 
     .venv/bin/python -m benchmarks.bench_populate [--rooms 20] [--realism easy|hard] [--controller NAME]
 
-With ``hold-pose`` (the scripted baseline, until the learned controller lands) nobody sits; the
-rest of the figures (planning succeeds, nobody inside anything) still hold.
+The default controller is ``scripted`` (the rule-timed hierarchy over the shipped subtask policies);
+with ``hold-pose`` nobody sits, and the rest of the figures (planning succeeds, nobody inside anything)
+still hold. Each realism is its own RESULTS.md section.
 """
 from __future__ import annotations
 
@@ -41,7 +42,7 @@ def _one(seed: int, realism: str, controller: str, tmp: Path) -> dict:
             "fell": sum(p.fell_at is not None for p in r.people), "wall_s": time.perf_counter() - start}
 
 
-def main(rooms: int = 20, realism: str = "easy", controller: str = "hold-pose", first_seed: int = 3000) -> str:
+def main(rooms: int = 20, realism: str = "easy", controller: str = "scripted", first_seed: int = 3000) -> str:
     """Measure and return the markdown section."""
     rows = ["| seed | seats | people | seated | a seat shared | deepest contact person-person / -furniture (cm) "
             "| fell | wall (s) |", "|---|---|---|---|---|---|---|---|"]
@@ -78,9 +79,9 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rooms", type=int, default=20)
     parser.add_argument("--realism", choices=("easy", "hard"), default="easy")
-    parser.add_argument("--controller", default="hold-pose")
+    parser.add_argument("--controller", default="scripted")
     parser.add_argument("--first-seed", type=int, default=3000)
     parser.add_argument("--print", action="store_true", help="print the section instead of storing it")
     a = parser.parse_args()
     text = main(a.rooms, a.realism, a.controller, a.first_seed)
-    print(text) if a.print else write_section("populate", text)
+    print(text) if a.print else write_section(f"populate-{a.realism}", text)

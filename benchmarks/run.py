@@ -2,7 +2,7 @@
 
 Each ``benchmarks/bench_<topic>.py`` has ``main() -> str`` that measures, returns a
 markdown section, and is runnable alone (``python -m benchmarks.bench_<topic>``), writing
-``benchmarks/results/<topic>.md``. ``python -m benchmarks.run [TOPIC ...]`` reruns the
+``benchmarks/results/<topic>.md`` (or sections of its own names). ``python -m benchmarks.run [TOPIC ...]`` reruns the
 named ones (default: all) and rebuilds RESULTS.md from every section on disk.
 """
 from __future__ import annotations
@@ -32,7 +32,7 @@ def _gather() -> None:
     head = ["# Benchmark results", "",
             f"Machine: {os.cpu_count()} cores ({cpu}), {platform.system()}, Python {platform.python_version()}. "
             "Every section names the command that produced it; `make bench` reruns them all.", ""]
-    body = [(_RESULTS / f"{t}.md").read_text() for t in _topics() if (_RESULTS / f"{t}.md").exists()]
+    body = [p.read_text() for p in sorted(_RESULTS.glob("*.md"))]  # a bench may write several (populate-easy, -hard)
     (_HERE / "RESULTS.md").write_text("\n".join(head) + "\n" + "\n".join(body))
 
 

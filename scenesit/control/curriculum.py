@@ -6,7 +6,7 @@
    paper) from its clip, then fine-tuned from end states of the stage-2 walk;
 3. left and right turn after walk (start states: end states of the stage-2 walk), fine-tuned;
 4. sit after a turn (start states: end states of both fine-tuned turns), fine-tuned;
-5. the turns, then sit, where the whole rule-timed chain hands over to them (start states and seat
+5. the left turn, then sit, where the whole rule-timed chain hands over to them (start states and seat
    poses: ``banks.collect_handover_bank`` over the policies shipped by then), fine-tuned again and
    selected on the chain's own Easy and Hard success (``evaluate``) rather than on a subtask trial.
 
@@ -86,17 +86,17 @@ STAGES: tuple[Stage, ...] = (
     Stage("left-turn-stage2", "left-turn", 6_000_000, "left-turn-stage2", init_from="left-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE,
           select=({"from_subtask": "walk"},)),
-    Stage("right-turn-stage2", "right-turn", 6_000_000, "right-turn-stage2", init_from="right-turn-stage1",
+    Stage("right-turn-stage2", "right-turn", 6_000_000, "right-turn", init_from="right-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE,
           select=({"from_subtask": "walk"},)),
     Stage("sit-stage2", "sit", 10_000_000, "sit-stage2", init_from="sit-stage1",
           bank_from=("left-turn-stage2", "right-turn-stage2"), args=_FINE,
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 2}},
           select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"})),
-    # the chain's hand-overs: turns 36-42 % after the bank walk, sits outside stage 2's seat placements
+    # the chain's hand-overs: turns 36-42 % after the bank walk, sits outside stage 2's seat placements.
+    # The left turn's 3M samples never beat its start on the chain (21.9 % -> 18.0 / 20.3 %), so the
+    # right turn keeps its stage-2 weights (a right-turn-stage3 would mirror this one).
     Stage("left-turn-stage3", "left-turn", 3_000_000, "left-turn", init_from="left-turn-stage2",
-          handover_from=("scripted-nostop",), args=_FINE, overrides={"bank_prob": 0.8}, select=_CHAIN),
-    Stage("right-turn-stage3", "right-turn", 3_000_000, "right-turn", init_from="right-turn-stage2",
           handover_from=("scripted-nostop",), args=_FINE, overrides={"bank_prob": 0.8}, select=_CHAIN),
     # sit after either chain's turn (after a walk, or after stop): both chains' hand-overs, both scored
     Stage("sit-stage3", "sit", 8_000_000, "sit", init_from="sit-stage2",
