@@ -11,7 +11,8 @@ target, as in ``meta.MetaEnv`` and ``scenesit evaluate``; the meta level is eith
 of ``approach`` (``ScriptedHierarchy``: the paper's fixed-order baseline walk -> turn -> sit; walk the
 waypoints by pursuit, a quarter turn at the seat's front point to face the seat's forward direction,
 sit) or the learned meta policy (``LearnedHierarchy``). Told to wait while walking, it stops (the
-stop policy, holding its final standing frame) and walks on from a standstill afterwards. The learned meta controller (issue 8) replaces these
+stop policy, holding its final standing frame; at least until that clip ends) and walks on from a
+standstill afterwards. The learned meta controller (issue 8) replaces these
 rules with a policy choosing the subtask and the walk target at 2 Hz.
 """
 from __future__ import annotations
@@ -99,6 +100,7 @@ class HierarchicalController:
         self._rules = ScriptedRules([], 0.0)
         self._steps = 0
         self._waiting = False
+        self._release = False   # told to go on while the wait's stop still plays
         self.seat: Seat | None = None
         self.history: list[str] = []
 
@@ -108,7 +110,7 @@ class HierarchicalController:
         self.seat = seat
         self._rules = ScriptedRules([], math.atan2(seat.forward[1], seat.forward[0]), stop=self._stop)
         self.set_waypoints(waypoints)
-        self._waiting = False
+        self._waiting = self._release = False
         self._subtask, self._steps = "", 0
         self.history = []
         self._decide(model, data, idx)
@@ -119,14 +121,29 @@ class HierarchicalController:
 
     def set_waiting(self, waiting: bool) -> None:
         """Wait while True (only while walking): with ``stop``, the stop policy brings the person to a
-        standstill and holds it (its clip ends standing); without, the standing pose's PD targets. When
-        the wait ends the walk starts again from its clip's first frame."""
+        standstill and holds it (its clip ends standing); without, the standing pose's PD targets. A
+        wait ends only once the stop clip has played out (released earlier, the walk would restart from
+        its first frame mid-stop: in rooms, people told to wait and go every half second fell); then
+        the walk starts again from its clip's first frame, from a standstill."""
         waiting = bool(waiting) and self._subtask == "walk"
         if waiting and not self._waiting and self._stop:
             self._driver("stop", after="walk").restart()
-        if self._waiting and not waiting:
-            self._driver("walk").restart()
-        self._waiting = waiting
+        self._release = self._waiting and not waiting
+        if waiting or not self._release:
+            self._waiting = waiting
+        elif self._standing_still():
+            self._end_wait()
+
+    def _standing_still(self) -> bool:
+        """The wait's stop has played out (or there is none)."""
+        if not self._stop:
+            return True
+        stop = self._driver("stop", after="walk")
+        return stop.t >= stop.ref.n_steps - 1
+
+    def _end_wait(self) -> None:
+        self._waiting = self._release = False
+        self._driver("walk").restart()
 
     @property
     def subtask(self) -> str:
@@ -174,6 +191,8 @@ class HierarchicalController:
 
     def act(self, model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidIndex) -> np.ndarray:
         """(21,) PD targets for this 60 Hz step."""
+        if self._waiting and self._release and self._standing_still():
+            self._end_wait()
         if self._waiting:
             return self._driver("stop", after="walk").act(model, data, idx) if self._stop else standing_angles()
         if self._steps and self._steps % DECISION_STEPS == 0:

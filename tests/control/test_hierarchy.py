@@ -102,7 +102,15 @@ def test_scripted_switches_walk_turn_sit() -> None:
     expected = SubtaskDriver(policies["stop"]).act(world.model, d, world.idx)
     np.testing.assert_allclose(ctrl.act(world.model, d, world.idx), expected)  # waiting runs the stop policy
     ctrl.set_waiting(False)
-    assert ctrl.subtask == "walk" and ctrl.drivers["walk"].t == 0   # walks on from the clip's start
+    assert ctrl.subtask == "wait"                      # told to go on mid-stop: the stop plays out first
+    stop = next(d for d in ctrl.drivers.values() if d.name == "stop")
+    while stop.t < stop.ref.n_steps - 1:
+        ctrl.act(world.model, d, world.idx)
+    ctrl.act(world.model, d, world.idx)
+    assert ctrl.subtask == "walk" and ctrl.drivers["walk"].t == 1   # walks on from the clip's start
+    ctrl.set_waiting(True)
+    ctrl.set_waiting(False)                            # a wait asked for and taken back at once
+    assert ctrl.subtask == "wait"
     env.close()
 
 
