@@ -62,6 +62,9 @@ class Stage:
 _FINE = {"lr": 1e-4}
 """Fine-tuning and continued runs: at 3e-4 a continued sit run fell from 79 % to 38 % success in 2.2M
 samples (PPO steps too large for the fixed 0.05 rad standard deviation)."""
+_FINER = {"lr": 3e-5, "target_kl": 0.01}
+"""Fine-tuning on a new start distribution: at 1e-4 sit stage 3's updates hit the 0.02 KL limit every
+iteration (22 % of ratios clipped) and its own success fell from 35 % to 15 % in 2.5M samples."""
 
 _CHAIN = ({"setting": "easy", "controller": "scripted-nostop"}, {"setting": "hard", "controller": "scripted-nostop"})
 _CHAIN_STOP = ({"setting": "easy", "controller": "scripted"}, {"setting": "hard", "controller": "scripted"})
@@ -100,7 +103,7 @@ STAGES: tuple[Stage, ...] = (
           handover_from=("scripted-nostop",), args=_FINE, overrides={"bank_prob": 0.8}, select=_CHAIN),
     # sit after either chain's turn (after a walk, or after stop): both chains' hand-overs, both scored
     Stage("sit-stage3", "sit", 8_000_000, "sit", init_from="sit-stage2",
-          handover_from=("scripted-nostop", "scripted"), args=_FINE,
+          handover_from=("scripted-nostop", "scripted"), args=_FINER,
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 3}},
           select=_CHAIN + _CHAIN_STOP),
 )

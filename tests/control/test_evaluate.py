@@ -99,6 +99,14 @@ def test_kinematic_baseline_passes_the_seat_without_touching_it() -> None:
     assert 0.3 < r.min_dist_mean < 1.0        # the standing pelvis passes ~0.47 m above the seat centre
 
 
+def test_holistic_baseline_runs_its_imitation_policy() -> None:
+    """``holistic`` runs one imitation policy from Zone-1 spawns: untrained (the clip played open loop),
+    it falls on the way, seated nowhere, with no subtasks chosen."""
+    r = evaluate("easy", "holistic", trials=3, seed=4, policies={"holistic": ActorCritic(57, 21, (8,))})
+    assert r.trials == 3 and r.success_rate == 0.0 and r.falls == 3
+    assert 1.0 < r.min_dist_mean < 2.3 and np.asarray(r.transitions)[0, -1] == 3   # start -> end, no subtask
+
+
 def test_evaluate_refuses_bad_options() -> None:
     for kwargs in ({"setting": "medium"}, {"controller": "magic"}, {"trials": 0}, {"chairs": "other"},
                    {"setting": "hard", "controller": "kinematic"}):
