@@ -7,8 +7,15 @@ extent, are removed, so a sofa standing against a wall keeps its front and seat.
 Furniture: 3-D connected components of a voxel occupancy grid of what is left (furniture
 stands on the floor and is separated from its neighbours by air); small fragments (leg
 tips, sparse edges) are attached to the nearest instance, and so are parts that do not
-reach the floor (a backrest on thin posts, cut off by occlusion). Each instance is then
-split into the touching objects it is made of (``split.py``).
+reach the floor (a backrest on thin posts, cut off by occlusion). What is left is a piece seen
+so sparsely (far from the scan path) that it fell apart on the grid: its points join an
+instance within a coarse voxel of them, or are clustered again on the coarse grid (and such an
+instance is split on it too). Each instance is then split into the touching objects it is made
+of (``split.py``).
+
+Failure cases: a piece seen by fewer than ``min_points`` points (a bar stool the scan path
+never faces) is dropped as noise; two sparsely seen pieces closer than the coarse voxel
+(8-10 cm) become one instance until the split parts them.
 
 Everything is in the world frame (metres, +Z up, floor z = 0).
 """
@@ -56,7 +63,8 @@ class SegmentParams:
     max_voxel: float = 0.05  # largest one, for sparse scans (pieces stand 10 cm apart)
     voxel_per_spacing: float = 2.0  # voxel = this x the median point spacing, within limits
     attach_voxels: int = 3  # fragments within this many voxels join the nearest instance
-    min_points: int = 80  # smaller instances (after attaching) are dropped as noise
+    min_points: int = 80  # smaller instances (after attaching) are dropped as noise ...
+    sparse_voxel_factor: float = 2.0  # ... unless they make one on a grid this much coarser (sparsely seen pieces)
     floating_z: float = 0.15  # an instance whose lowest point is higher than this floats ...
     floating_top: float = 1.35  # ... (unless it reaches above this, as wall remnants do) ...
     float_gap: float = 0.07  # ... and joins an instance with points this close ...
@@ -121,9 +129,9 @@ def segment_and_analyze(world, params: SegmentParams = SegmentParams()) -> _Segm
     wall[~floor] = _structure_mask(points[~floor], params) | _wall_patches(points[~floor], normals[~floor], params)
     wall |= ~floor & (points[:, 2] > params.structure_z)
     rest = np.flatnonzero(~floor & ~wall)
-    labels, occupancy = _cluster(points[rest], params)
+    labels, occupancy, sparse = _cluster(points[rest], params)
     labels = _merge_floating(points[rest], labels, params)
-    labels = _split_touching(points[rest], normals[rest], labels, occupancy.voxel, params)
+    labels = _split_touching(points[rest], normals[rest], labels, occupancy.voxel, sparse, params)
     segments, analyses = [], []
     order = _instance_order(points[rest], labels)
     for new_id, lab in enumerate(order):
@@ -284,13 +292,18 @@ def _near_plane(points: np.ndarray, inliers: np.ndarray, normal: np.ndarray, off
 
 
 def _split_touching(points: np.ndarray, normals: np.ndarray, labels: np.ndarray, voxel: float,
-                    p: SegmentParams) -> np.ndarray:
-    """Split each instance made of touching objects (``split.split_instance``); new labels (n,)."""
+                    sparse: set[int], p: SegmentParams) -> np.ndarray:
+    """Split each instance made of touching objects (``split.split_instance``); new labels (n,).
+
+    An instance found on the coarse clustering grid (``sparse``: seen sparsely) is split on a
+    grid as coarse, so that its seat, seen as scattered points, still makes one seed.
+    """
     out = labels.copy()
     next_label = int(labels.max()) + 1 if len(labels) else 0
-    params = SplitParams(voxel=max(voxel, SplitParams().voxel))
+    fine = max(voxel, SplitParams().voxel)
     for lab in [int(v) for v in np.unique(labels) if v >= 0]:
         idx = np.flatnonzero(labels == lab)
+        params = SplitParams(voxel=p.sparse_voxel_factor * fine if lab in sparse else fine)
         sub = split_instance(points[idx], normals[idx], params)
         for k in range(1, int(sub.max()) + 1 if len(sub) else 0):
             out[idx[sub == k]] = next_label
@@ -400,14 +413,52 @@ def _ceiling_mask(points: np.ndarray, p: SegmentParams) -> np.ndarray:
     return np.zeros(len(points), dtype=bool)
 
 
-def _cluster(points: np.ndarray, p: SegmentParams) -> tuple[np.ndarray, Occupancy]:
-    """Instance label per point ((n,) int64, -1 for noise) and the occupancy grid."""
+def _cluster(points: np.ndarray, p: SegmentParams) -> tuple[np.ndarray, Occupancy, set[int]]:
+    """Instance label per point ((n,) int64, -1 for noise), the occupancy grid, and the labels
+    of the instances found on the coarse grid (below).
+
+    Components of the occupancy grid (26-connected) of at least ``min_points`` points are
+    instances. A piece far from the scan path is seen so sparsely that its points fall into
+    many small components, each dropped as noise. Left-over points within the coarse voxel
+    (``sparse_voxel_factor`` times the grid's) of an instance join it (the sparsely seen parts
+    of a piece seen densely elsewhere); the rest are clustered again on that coarse grid, and
+    its components of at least ``min_points`` points are instances too (pieces seen densely
+    are already taken, so the coarse grid does not merge them).
+    """
     if len(points) == 0:
-        return np.zeros(0, dtype=np.int64), Occupancy(np.zeros(3), p.voxel, np.zeros((1, 1, 1), bool))
+        return np.zeros(0, dtype=np.int64), Occupancy(np.zeros(3), p.voxel, np.zeros((1, 1, 1), bool)), set()
     lo, hi = np.percentile(points, [0.01, 99.99], axis=0)
     voxel = _cluster_voxel(points, p)
     while np.prod(np.ceil((hi - lo) / voxel) + 1) > _MAX_GRID_VOXELS:
         voxel *= 1.5
+    labels, grid, origin = _components(points, lo, hi, voxel, p)
+    rest = np.flatnonzero(labels < 0)
+    sparse: set[int] = set()
+    coarse_voxel = p.sparse_voxel_factor * voxel
+    taken = np.flatnonzero(labels >= 0)
+    if len(rest) and len(taken):
+        # Left-over points beside an instance (its sparsely seen parts) are more of it.
+        from scipy.spatial import cKDTree
+
+        dist, near = cKDTree(points[taken]).query(points[rest], k=1, distance_upper_bound=coarse_voxel)
+        close = np.isfinite(dist)
+        labels[rest[close]] = labels[taken[near[close]]]
+        rest = rest[~close]
+    if len(rest) >= p.min_points:
+        coarse, _, _ = _components(points[rest], lo, hi, coarse_voxel, p)
+        found = coarse >= 0
+        labels[rest[found]] = coarse[found] + labels.max() + 1
+        sparse = {int(v) for v in np.unique(labels[rest[found]])}
+    return labels, Occupancy(origin=origin, voxel=voxel, grid=grid), sparse
+
+
+def _components(points: np.ndarray, lo: np.ndarray, hi: np.ndarray, voxel: float, p: SegmentParams
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(labels (n,) int64, -1 for noise; occupancy grid; its origin (3,)) of one voxel size.
+
+    Components with fewer than ``min_points`` points join the nearest big one within
+    ``attach_voxels``, else are noise; points outside ``lo``..``hi`` are noise.
+    """
     origin = lo - voxel
     ijk = np.floor((points - origin) / voxel).astype(np.int64)
     shape = np.ceil((hi - origin) / voxel).astype(np.int64) + 2
@@ -426,8 +477,7 @@ def _cluster(points: np.ndarray, p: SegmentParams) -> tuple[np.ndarray, Occupanc
     counts = np.bincount(point_comp, minlength=n + 1)
     keep = counts >= p.min_points
     keep[0] = False
-    labels = np.where(keep[point_comp], point_comp, -1)
-    return labels, Occupancy(origin=origin, voxel=voxel, grid=grid)
+    return np.where(keep[point_comp], point_comp, -1), grid, origin
 
 
 def _cluster_voxel(points: np.ndarray, p: SegmentParams) -> float:

@@ -11,7 +11,9 @@ along one side make a backrest (the seat faces away from it: along a long side o
 elongated seat, square to a straight back's line on a ragged one), raised points along both
 lateral sides make armrests (the place lies between them). A region that, past its seen
 surface, reaches over another part of the same patch is cut back at it; a region beside
-another and higher (an arm's top, a side table against an arm) is dropped.
+another and higher (an arm's top, a side table against an arm) is dropped, and so is a region
+with a board of its object over its middle or boxed in by its object's panels rising higher
+than any armrest behind it and at both sides (a shelf's lowest board, its upper boards unseen).
 
 Failure cases: which straight part an L's corner square belongs to is a convention (the
 cut that holds whole places, by ``_MODULE_MARGIN``; else the larger part first), and a part
@@ -100,6 +102,9 @@ class SurfaceParams:
     board_above_core: float = 0.6  # fraction of each side of the seat searched for a board above (central part)
     board_above_cells: int = 4  # the central part is split into this many cells per side ...
     board_above_fraction: float = 0.5  # ... and a board covers at least this fraction of them
+    side_max_rise: float = 0.5  # an armrest never rises this high above the seat: panels this high behind and at both sides ...
+    side_reach: float = 0.15  # ... (within this beyond the seat's edges; the sides beside its front half) ...
+    side_min_points: int = 5  # ... seen by this many points each, box in a shelf's board
     shelf_boards: int = 3  # ... at this many heights, each at least ...
     shelf_board_area: float = 0.08  # ... this large (square metres) ...
     shelf_board_gap: float = 0.15  # ... and this far above the next lower one (a back's top and its frame are one level)
@@ -224,7 +229,7 @@ def analyze_object(points: np.ndarray, normals: np.ndarray, occupancy: Occupancy
     regions = _clip_to_neighbours(regions)
     # A board of the object itself over a "seat" makes it a shelf's lower board: nothing one
     # sits on has its own parts above the middle of its seat (backrest and armrests stand at its edges).
-    boarded = [r for r in regions if _board_above(r, points, params)]
+    boarded = [r for r in regions if _board_above(r, points, params) or _boxed_in(r, points, params)]
     regions = [r for r in regions if not any(r is b for b in boarded)]
     kind = _object_kind(points, surfaces, regions, params)
     if boarded and not regions and len(points) and points[:, 2].max() > params.shelf_height:
@@ -789,6 +794,27 @@ def _board_above(r: SeatRegion, points: np.ndarray, p: SurfaceParams) -> bool:
     n = p.board_above_cells
     cells = np.unique(np.floor(a[sel] * n).astype(np.int64) * n + np.floor(b[sel] * n).astype(np.int64))
     return len(cells) >= p.board_above_fraction * n * n
+
+
+def _boxed_in(r: SeatRegion, points: np.ndarray, p: SurfaceParams) -> bool:
+    """Whether a seat region with a backrest is boxed in by the object's own panels: points
+    rising ``side_max_rise`` above it behind its middle and at both lateral sides beside its
+    front half.
+    That is a shelf's or cabinet's lowest board between its side panels, its back panel read as
+    a backrest, its upper boards unseen. Armrests stay lower, a wingback's wings stand beside
+    the rear half only, and a board between high panels with nothing behind it (a bench
+    between two cabinets) is left alone.
+    """
+    if r.backrest_dir is None:
+        return False
+    depth_axis = np.array([-r.width_axis[1], r.width_axis[0]])
+    rel = points[:, :2] - r.center[:2]
+    w, d = rel @ r.width_axis, rel @ depth_axis  # d: + toward the backrest
+    high = points[:, 2] - r.center[2] > p.side_max_rise
+    beyond = np.abs(w) - 0.5 * r.width
+    side = high & (d >= -0.5 * r.depth) & (d <= 0.0) & (beyond >= -0.05) & (beyond <= p.side_reach)
+    back = high & (d >= 0.5 * r.depth - 0.05) & (d <= 0.5 * r.depth + p.side_reach) & (np.abs(w) <= 0.3 * r.width)
+    return all(np.count_nonzero(m) >= p.side_min_points for m in (side & (w < 0), side & (w > 0), back))
 
 
 def _clip_to_neighbours(regions: list[SeatRegion], level: float = 0.05) -> list[SeatRegion]:

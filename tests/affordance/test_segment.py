@@ -104,3 +104,21 @@ def test_first_point_per_voxel_matches_unique_rows():
     pts = np.random.default_rng(0).uniform(-3.0, 3.0, (20_000, 3))
     _, reference = np.unique(np.floor(pts / 0.05).astype(np.int64), axis=0, return_index=True)
     assert np.array_equal(_first_per_voxel(pts, 0.05), reference)
+
+
+def test_sparsely_seen_piece_is_an_instance_of_its_own(make_world, rng):
+    """A chair seen by 180 points (8 cm apart, far from the scan path) beside a densely seen
+    room: its points fall apart on the fine grid, the coarse grid keeps them one instance."""
+    import trimesh
+
+    from scenesit.synth import make_chair
+
+    chair = make_chair("plain", np.random.default_rng(7))
+    sparse, _ = trimesh.sample.sample_surface(chair.mesh, 180, seed=2)
+    dense = np.column_stack([rng.uniform(1.0, 1.6, 20_000), rng.uniform(-0.3, 0.3, 20_000),
+                             rng.uniform(0.0, 0.7, 20_000)])  # a densely seen cabinet, 1 m away
+    floor = np.column_stack([rng.uniform(-2, 2, (60_000, 2)), np.zeros(60_000)])
+    pts = np.vstack([sparse, dense, floor]) + rng.normal(0.0, 0.002, (len(sparse) + 80_000, 3))
+    segments, _, _ = segment_objects(make_world(pts))
+    held = max(np.count_nonzero(s.point_indices < len(sparse)) for s in segments)
+    assert held > 0.8 * np.count_nonzero(sparse[:, 2] > 0.05)

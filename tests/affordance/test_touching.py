@@ -312,3 +312,27 @@ def test_long_shallow_board_before_a_back_panel_is_no_sofa(make_world, make_floo
         side.apply_translation((0.0, y, 0.21))
     world, _ = _scan([board, panel, *sides], make_world, make_floor)
     assert [s for s in detect(world).seats if s.kind == "sofa"] == []
+
+
+def test_lowest_board_between_a_shelfs_tall_side_panels_is_no_seat(make_world, make_floor):
+    """A shelf whose upper boards and panel tops went unseen: a board at seat height with a back
+    panel and side panels rising 0.75 m above it is no chair (no armrest rises that high)."""
+    board = trimesh.creation.box(extents=(0.4, 0.8, 0.02))
+    board.apply_translation((0.0, 0.0, 0.46))
+    panel = trimesh.creation.box(extents=(0.02, 0.84, 1.25))
+    panel.apply_translation((-0.21, 0.0, 0.625))
+
+    def sides(height):
+        out = [trimesh.creation.box(extents=(0.42, 0.02, height)) for _ in range(2)]
+        for side, y in zip(out, (-0.41, 0.41)):
+            side.apply_translation((0.0, y, height / 2))
+        return out
+
+    def unseen_tops(p):
+        return p[:, 2] < 1.22
+
+    world, _ = _scan([board, panel, *sides(1.25)], make_world, make_floor, keep=unseen_tops)
+    assert detect(world).seats == []
+    # The same board between armrests (0.2 m above it) is a seat.
+    world, _ = _scan([board, panel, *sides(0.66)], make_world, make_floor, keep=unseen_tops)
+    assert len(detect(world).seats) == 1
