@@ -4,8 +4,9 @@ Per object: a height histogram of the points whose normals point up finds horizo
 surfaces (a board seen from both sides gives its top); each surface is a connected patch of
 a 2-D occupancy grid at that height, with an oriented rectangle (minimum-area rectangle of
 its points). An L-shaped patch (a sectional's seat) is cut into straight parts, either
-way round the corner (``_straight_parts``); a hidden-seat strip as long as two seats is two
-strips. A seat region is a patch at seat height, large enough, with support below and clear
+way round the corner (``_straight_parts``), and each part with a backrest faces into the L:
+its front is the side bordering the L's empty inside, whatever its ends show (``_with_fronts``).
+A hidden-seat strip as long as two seats is two strips. A seat region is a patch at seat height, large enough, with support below and clear
 space above (a backless top with anything standing on it is a side table); raised points
 along one side make a backrest (the seat faces away from it: along a long side of an
 elongated seat, square to a straight back's line on a ragged one), raised points along both
@@ -146,6 +147,8 @@ class Surface:
         fill: fraction of the rectangle covered by the patch's cells.
         rectangularity: convex hull area / rectangle area (1 for a rectangle, pi/4 for a disk).
         xy: (k, 2) float64, the patch's points.
+        front: (2,) float64 unit xy, for a straight part of an L- or U-shaped patch: across
+            its length, toward the other parts (the side a sectional's part faces); else None.
     """
 
     height: float
@@ -155,6 +158,7 @@ class Surface:
     fill: float
     rectangularity: float
     xy: np.ndarray
+    front: np.ndarray | None = None
 
     @property
     def area(self) -> float:
@@ -311,7 +315,10 @@ def _patches(slab: np.ndarray, cell: float, p: SurfaceParams) -> list[Surface]:
         fill = min(1.0, cells * cell ** 2 / max(4 * half[0] * half[1], 1e-9))
         parts = [pts]
         if fill < p.straight_max_fill and 2 * half.max() >= p.straight_min_length:
-            parts = _straight_parts(pts, center, axes, cell, p) or [pts]
+            straight = [_surface(part, cell) for part in _straight_parts(pts, center, axes, cell, p)]
+            if len(straight) >= 2:
+                out.extend(_with_fronts(straight, axes))
+                continue
         elif 2 * half.min() < p.min_side and p.partial_width[1] < 2 * half.max() <= 2 * p.partial_width[1]:
             # A strip too long for one hidden seat: the fronts of two chairs tucked side by side.
             along = (pts[:, :2] - center) @ axes[int(np.argmax(half))]
@@ -320,6 +327,35 @@ def _patches(slab: np.ndarray, cell: float, p: SurfaceParams) -> list[Surface]:
         for part in parts:
             out.append(_surface(part, cell, cells if len(parts) == 1 else None))
     return out
+
+
+def _with_fronts(parts: list[Surface], axes: np.ndarray, step: float = 0.02) -> list[Surface]:
+    """The straight parts of one L- or U-shaped patch, each with its ``front``.
+
+    A sectional's parts face into the L (or U): each part's front is the side that borders
+    the empty inside of the L, that is, the part of the patch's bounding rectangle that no
+    part covers. Per part and per side (along the patch's rectangle ``axes`` (2, 2)), a line
+    just outside the side is sampled every ``step`` metres; the side with the longest stretch
+    inside the bounding rectangle and outside every part is the front (a part's end or its
+    back borders another part or lies outside). No front where no side borders the inside.
+    """
+    boxes = [np.percentile(part.xy @ axes.T, [1, 99], axis=0) for part in parts]  # (2, 2) lo / hi per part
+    lo, hi = np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+    out = []
+    for box in boxes:
+        best, best_len = None, 0.2  # metres: a shorter stretch is a ragged edge, no inside
+        for k in (0, 1):
+            span = np.arange(box[0, 1 - k], box[1, 1 - k], step)
+            for sign, edge in ((-1.0, box[0, k] - 0.1), (1.0, box[1, k] + 0.1)):
+                probe = np.zeros((len(span), 2))
+                probe[:, k], probe[:, 1 - k] = edge, span
+                inside = np.all((probe >= lo) & (probe <= hi), axis=1)
+                for o in boxes:
+                    inside &= ~np.all((probe >= o[0]) & (probe <= o[1]), axis=1)
+                if np.count_nonzero(inside) * step > best_len:
+                    best, best_len = sign * axes[k], np.count_nonzero(inside) * step
+        out.append(best)
+    return [dataclasses.replace(part, front=front) for part, front in zip(parts, out)]
 
 
 def _surface(pts: np.ndarray, cell: float, cells: int | None = None) -> Surface:
@@ -518,6 +554,8 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
     rel, dz = near[:, :2] - s.center, near[:, 2] - s.height
     slab = s.xy - s.center
     back_dir = _backrest_direction(s, slab, rel, dz, p)
+    if back_dir is not None and s.front is not None:
+        back_dir = -s.front  # a sectional's part: its back runs along the L's outside, whatever its ends show
     if shallow and back_dir is None:
         return None  # a strip without a backrest is no evidence of a seat
     if back_dir is None:  # no backrest: the width runs along the long side

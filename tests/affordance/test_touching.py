@@ -336,3 +336,18 @@ def test_lowest_board_between_a_shelfs_tall_side_panels_is_no_seat(make_world, m
     # The same board between armrests (0.2 m above it) is a seat.
     world, _ = _scan([board, panel, *sides(0.66)], make_world, make_floor, keep=unseen_tops)
     assert len(detect(world).seats) == 1
+
+
+@pytest.mark.parametrize("seed", [5, 8])
+def test_sectional_against_walls_faces_into_its_l(seed, make_world, make_floor):
+    """Backs against two walls (their outer faces unseen): every part faces into the L, also
+    a one-place part whose arm at its end rises beside it."""
+    from scenesit.synth import household
+
+    sofa = household.make_sectional(np.random.default_rng(seed))
+    lo = sofa.mesh.bounds[0]
+    world, _ = _scan([sofa.mesh], make_world, make_floor, n=120_000,
+                     keep=lambda p: (p[:, 0] > lo[0] + 0.01) & (p[:, 1] > lo[1] + 0.01))
+    detection = detect(world)
+    result = match_seats(detection.seats, sofa.seats, {o.id: sofa.id for o in detection.objects})
+    assert result.n_matched == len(sofa.seats), [(s.center.round(2), s.forward.round(2)) for s in detection.seats]
