@@ -1,10 +1,12 @@
 """Seats guessed from a chair's back alone: chairs pushed under a table, their seats unseen.
 
 A chair pushed in under a table shows, from most of a scan path, only the top of its back
-above the table's edge: its seat, and often its legs, stay hidden under the top. Such an
+above the table's edge: its seat, and often its legs, stay hidden under the top (or, the
+chair standing just outside the table, behind the table's edge). Such an
 object has no horizontal surface to sit on (``surfaces.py`` finds no seat region, not even
 a strip) and is left as ``other``. Its points form a thin vertical plate, as wide as a
-chair's back, reaching 0.7-1.15 m, standing at the edge of a table top and rising above it.
+chair's back, reaching 0.7-1.15 m, standing within 0.35 m of a table top, facing it, and
+rising above it.
 The guessed seat lies in front of the plate (toward the table), a usual seat depth from it,
 a usual seat height under the table's top, facing the table, with a low confidence.
 
@@ -33,7 +35,8 @@ class HiddenSeatParams:
     top: tuple[float, float] = (0.7, 1.15)  # ... and its top this high
     above_table: float = 0.05  # it rises at least this far above the table's top ...
     table_z: tuple[float, float] = (0.6, 0.85)  # ... a top this high (a table, a desk) ...
-    reach: float = 0.15  # ... whose edge lies at most this far beyond the plate
+    reach: float = 0.35  # ... whose rectangle lies at most this far from the plate ...
+    approach: float = 0.15  # ... and at least this much nearer (or reached) a seat's offset in front of it
     seat_offset: float = 0.22  # the seat's centre this far in front of the plate ...
     seat_below_table: float = 0.29  # ... and this far under the table's top
     confidence: float = 0.3  # the guessed seat's confidence (below a partly seen seat's)
@@ -62,11 +65,10 @@ def seat_behind_back(points: np.ndarray, tops: list[Surface],
     for t in tops:
         if not p.table_z[0] <= t.height <= p.table_z[1] or top < t.height + p.above_table:
             continue
+        near = _outside(t, center)
         for sign in (1.0, -1.0):
-            probe = center + sign * normal * p.seat_offset
-            beyond = np.abs(t.local(probe[None])[0]) - t.half  # > 0: outside the top's rectangle
-            near = np.abs(t.local(center[None])[0]) - t.half
-            if np.all(beyond <= 0.0) and np.all(near <= p.reach):
+            probe = _outside(t, center + sign * normal * p.seat_offset)
+            if near <= p.reach and probe <= max(0.0, near - p.approach):
                 if best is None or t.height > best[1]:
                     best = (sign * normal, t.height)
     if best is None:
@@ -74,3 +76,9 @@ def seat_behind_back(points: np.ndarray, tops: list[Surface],
     forward, table_z = best
     xy = center + forward * p.seat_offset
     return np.array([xy[0], xy[1], table_z - p.seat_below_table]), np.array([forward[0], forward[1], 0.0])
+
+
+def _outside(t: Surface, xy: np.ndarray) -> float:
+    """Distance (metres) from a world xy point (2,) to a top's rectangle (0 inside it)."""
+    beyond = np.abs(t.local(xy[None])[0]) - t.half
+    return float(np.linalg.norm(np.clip(beyond, 0.0, None)))

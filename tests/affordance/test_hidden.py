@@ -45,3 +45,18 @@ def test_plate_far_from_any_table_is_no_seat():
                    fill=1.0, rectangularity=1.0, xy=np.zeros((0, 2)))
     center, forward = seat_behind_back(pts, [near])
     assert forward @ np.array([-1.0, 0.0, 0.0]) > 0.99 and abs(center[0] + 0.22) < 0.02
+
+
+def test_back_just_outside_a_table_whose_edge_hides_the_seat_is_guessed():
+    """A chair standing a little out from the table (its back 0.25 m from the edge), its seat
+    hidden behind the table's edge: still guessed, toward the table; a plate 0.5 m out is not."""
+    rng = np.random.default_rng(0)
+    pts = np.column_stack([rng.uniform(-0.02, 0.02, 400), rng.uniform(-0.22, 0.22, 400), rng.uniform(0.62, 0.95, 400)])
+
+    def table(edge_x: float) -> Surface:  # a top 0.8 m deep along X whose near edge is at edge_x
+        return Surface(height=0.75, center=np.array([edge_x - 0.4, 0.0]), axes=np.eye(2), half=np.array([0.4, 0.7]),
+                       fill=1.0, rectangularity=1.0, xy=np.zeros((0, 2)))
+
+    center, forward = seat_behind_back(pts, [table(-0.25)])
+    assert forward @ np.array([-1.0, 0.0, 0.0]) > 0.99 and abs(center[0] + 0.22) < 0.02
+    assert seat_behind_back(pts, [table(-0.5)]) is None
