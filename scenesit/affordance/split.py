@@ -14,7 +14,9 @@ voxel grid (``voxel`` metres) and the pieces are grown and merged again:
    shelf hide each other, so the lower ones show as strips; a board over it is at most twice
    as long as the stack, so a counter's overhang over a bar stool's seat and footrest is no
    more of the stool's boards); and narrow tops (at most
-   ``narrow_top`` thick: a back's or an armrest's top, straight or curved) that stand beside
+   ``narrow_top`` thick: a back's or an armrest's top, straight or curved; or up to
+   ``long_top[0]`` thick and ``long_top[1]`` times as long: a long back with a cushion lying
+   on it) that stand beside
    and above a seat-height seed, within ``beside_gap``, and not on another surface above it
    (a sill or a shelf behind a sofa's back).
 3. *Grow*: parts hang beneath the surface they belong to. Each merged seed first grows
@@ -73,6 +75,7 @@ class SplitParams:
     stack_below_cover: float = 0.8  # ... with this share of its (that board's) cells covered joins the stack
     stack_over_length: float = 0.5  # a board over a stack is at most 1 / this as long as the stack (a counter over a stool is not)
     narrow_top: float = 0.3  # a seed at most this wide (short side) is a back's or an arm's top ...
+    long_top: tuple[float, float] = (0.45, 3.0)  # ... or one this wide at most and this many times as long (a cushion leaning on a long back) ...
     beside_gap: float = 0.3  # ... when it stands this close beside a seat-height seed ...
     top_rise: tuple[float, float] = (0.08, 0.7)  # ... and this much higher (with all seeds stacked on it)
     arm_rise: float = 0.3  # a smaller seat-height seed this much higher than one ...
@@ -191,8 +194,10 @@ def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.n
             if p.top_rise[0] <= rise <= p.arm_rise and _gap(xy_of[arm], xy_of[seat]) * p.voxel <= p.arm_gap:
                 parent[find(arm)] = find(seat)
                 break
+    length = {s: _sides(xy_of[s])[1] * p.voxel for s in seeds}
     for top in seeds:
-        if width[top] > p.narrow_top or find(top) != top or stacked_top.get(top, -np.inf) > z_of[top] + p.same_level:
+        narrow = width[top] <= p.narrow_top or (width[top] <= p.long_top[0] and length[top] >= p.long_top[1] * width[top])
+        if not narrow or find(top) != top or stacked_top.get(top, -np.inf) > z_of[top] + p.same_level:
             continue
         best, best_rise = None, -np.inf
         for seat in seeds:

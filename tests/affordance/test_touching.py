@@ -351,3 +351,27 @@ def test_sectional_against_walls_faces_into_its_l(seed, make_world, make_floor):
     detection = detect(world)
     result = match_seats(detection.seats, sofa.seats, {o.id: sofa.id for o in detection.objects})
     assert result.n_matched == len(sofa.seats), [(s.center.round(2), s.forward.round(2)) for s in detection.seats]
+
+
+def test_back_top_widened_by_a_cushion_stays_with_its_seat():
+    """A sofa's seat (0.6 m deep) and, behind it, its back whose top a cushion lying on it
+    widens to 0.38 m (long and narrow still), with a side table against the seat's end: the
+    split gives two objects, the sofa (seat and back) and the table, not a third for the back."""
+    from scenesit.affordance.split import split_instance
+
+    rng = np.random.default_rng(0)
+
+    def slab(lo, hi, n, normal):
+        return rng.uniform(lo, hi, (n, 3)), np.tile(normal, (n, 1))
+
+    up, front = [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]
+    parts = [slab([0.0, 0.0, 0.44], [0.6, 2.0, 0.45], 6000, up),  # the seat
+             slab([-0.38, 0.0, 0.84], [0.0, 2.0, 0.85], 4000, up),  # the back's top with the cushion on it
+             slab([0.0, 0.0, 0.45], [0.01, 2.0, 0.84], 4000, front),  # the back's front face
+             slab([0.0, 2.0, 0.54], [0.5, 2.5, 0.55], 2500, up),  # the side table's top ...
+             slab([0.0, 2.0, 0.05], [0.5, 2.01, 0.54], 1500, [0.0, 1.0, 0.0])]  # ... and its face against the seat
+    pts = np.vstack([p for p, _ in parts])
+    labels = split_instance(pts, np.vstack([n for _, n in parts]))
+    seat, back_top, table_top = labels[:6000], labels[6000:10_000], labels[14_000:16_500]
+    assert len(np.unique(labels)) == 2
+    assert np.all(seat == seat[0]) and np.all(back_top == seat[0]) and np.all(table_top != seat[0])
