@@ -8,7 +8,8 @@ way round the corner (``_straight_parts``), and each part with a backrest faces 
 its front is the side bordering the L's empty inside, whatever its ends show (``_with_fronts``).
 A hidden-seat strip as long as two seats is two strips. A seat region is a patch at seat height, large enough, with support below and clear
 space above (a backless top with anything standing on it is a side table); raised points
-along one side make a backrest (the seat faces away from it: along a long side of an
+along one side, spanning at least half the seat's width, make a backrest (a lamp at a side
+table's edge does not) (the seat faces away from it: along a long side of an
 elongated seat, square to a straight back's line on a ragged one), raised points along both
 lateral sides make armrests (the place lies between them). A region that, past its seen
 surface, reaches over another part of the same patch is cut back at it; a region beside
@@ -20,8 +21,8 @@ Failure cases: which straight part an L's corner square belongs to is a conventi
 cut that holds whole places, by ``_MODULE_MARGIN``; else the larger part first), and a part
 seen short of its end (cushions, occlusion) may take the other cut; a side table with
 nothing on it, or only a book, is a stool (as a backless top it is one); a side table or
-nightstand whose neighbour's arm or headboard fell into its object gets that as a backrest
-and reads as a chair; a partly seen seat is guessed 0.40 m deep in front of its back, so a
+nightstand whose neighbour's arm or headboard fell into its object along its whole side
+gets that as a backrest and reads as a chair; a partly seen seat is guessed 0.40 m deep in front of its back, so a
 chair pushed far under a table may lie more than 10 cm off.
 
 Everything is in the world frame (metres, +Z up, floor z = 0).
@@ -87,7 +88,9 @@ class SurfaceParams:
     back_over_arm: float = 0.08  # a backrest rises at least this much higher than armrests
     backrest_z: tuple[float, float] = (0.10, 0.55)  # backrest band above the seat
     backrest_min_fraction: float = 0.15  # raised points behind the seat, per point of the seat itself
-    backrest_min_rise: float = 0.18  # a backrest rises at least this high above the seat
+    backrest_min_rise: float = 0.18  # a backrest rises at least this high above the seat ...
+    back_span_bins: int = 10  # ... and spans its width: of this many bins across the seat ...
+    back_min_span: float = 0.5  # ... at least this share hold its raised points
     armrest_z: tuple[float, float] = (0.08, 0.35)  # armrest band above the seat
     armrest_min_fraction: float = 0.08  # raised points at one lateral side, per point of the seat
     arm_search: float = 0.9  # armrests are looked for this far beyond the seen seat's side
@@ -556,6 +559,8 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
     back_dir = _backrest_direction(s, slab, rel, dz, p)
     if back_dir is not None and s.front is not None:
         back_dir = -s.front  # a sectional's part: its back runs along the L's outside, whatever its ends show
+    if back_dir is not None and not _back_spans(back_dir, slab, rel, dz, p):
+        back_dir = None  # a lamp on a nightstand, a headboard's end beside it: no backrest
     if shallow and back_dir is None:
         return None  # a strip without a backrest is no evidence of a seat
     if back_dir is None:  # no backrest: the width runs along the long side
@@ -689,6 +694,21 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
     if close.max() > np.cos(np.radians(snap)):
         return axes[int(np.argmax(close))].copy()
     return direction
+
+
+def _back_spans(direction: np.ndarray, slab: np.ndarray, rel: np.ndarray, dz: np.ndarray,
+                 p: SurfaceParams) -> bool:
+    """Whether the raised points of a backrest toward ``direction`` (those of ``_edge_band`` in
+    the ``backrest_z`` band) span the seat's width: the seat's lateral extent is cut into
+    ``back_span_bins`` bins, and at least ``back_min_span`` of them hold such a point. A back
+    spans the seat it stands behind; a lamp on a side table, or the end of a bed's headboard
+    beside a nightstand, does not."""
+    band = _edge_band(direction[None, :], slab, rel, p)[:, 0] & (dz > p.backrest_z[0]) & (dz < p.backrest_z[1])
+    perp = np.array([-direction[1], direction[0]])
+    lo, hi = np.percentile(slab @ perp, [0.5, 99.5])
+    bins = np.floor((rel[band] @ perp - lo) / max(hi - lo, 1e-9) * p.back_span_bins).astype(np.int64)
+    held = np.unique(bins[(bins >= 0) & (bins < p.back_span_bins)])
+    return len(held) >= p.back_min_span * p.back_span_bins
 
 
 def _straight_back(back: np.ndarray, direction: np.ndarray, p: SurfaceParams) -> np.ndarray | None:

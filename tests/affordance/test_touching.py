@@ -375,3 +375,17 @@ def test_back_top_widened_by_a_cushion_stays_with_its_seat():
     seat, back_top, table_top = labels[:6000], labels[6000:10_000], labels[14_000:16_500]
     assert len(np.unique(labels)) == 2
     assert np.all(seat == seat[0]) and np.all(back_top == seat[0]) and np.all(table_top != seat[0])
+
+
+def test_side_table_with_a_lamp_at_its_edge_is_no_chair(make_world, make_floor):
+    """A lamp (0.14 m wide) at the back edge of a 0.5 m side table rises like a backrest but
+    spans a quarter of the top's width: no backrest, and the lamp stands on the top: no seat."""
+    top = trimesh.creation.box(extents=(0.5, 0.5, 0.03))
+    top.apply_translation((0.0, 0.0, 0.535))
+    legs = [trimesh.creation.box(extents=(0.04, 0.04, 0.52)) for _ in range(4)]
+    for leg, (sx, sy) in zip(legs, [(-1, -1), (-1, 1), (1, -1), (1, 1)]):
+        leg.apply_translation((0.22 * sx, 0.22 * sy, 0.26))
+    lamp = trimesh.creation.cylinder(radius=0.07, height=0.45)
+    lamp.apply_translation((-0.2, 0.0, 0.55 + 0.225))
+    world, _ = _scan([top, *legs, lamp], make_world, make_floor)
+    assert detect(world).seats == []
