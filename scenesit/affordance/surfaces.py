@@ -596,7 +596,6 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
                                              core=p.backless_core, max_blocked=p.backless_max_blocked,
                                              band=p.backless_band, inset=2 * occ.voxel):
         return None  # something stands on a backless top: a side table's lamp or cup
-        return None
     return SeatRegion(surface=s, width_axis=frame[0].copy(), width=float(width), depth=float(depth),
                       center=np.array([xy[0], xy[1], s.height]), backrest_dir=back_dir,
                       armrests=armrests,
