@@ -10,7 +10,7 @@ rising above it.
 The guessed seat lies in front of the plate (toward the table), a usual seat depth from it,
 a usual seat height under the table's top, facing the table, with a low confidence.
 
-Failure cases: a plate of another kind at a table's edge (a board leaning on it, the back
+Failure cases: a plate of another kind near a table's edge (a board leaning on it, the back
 of a bench against a desk) gives a false chair; a back seen with its seat's front half is
 left to ``surfaces.py``; a chair whose back reaches no higher than the top is not guessed.
 

@@ -45,7 +45,8 @@ each seen in a different part (no two of similar area over each other) is not re
 a stack and may be cut between its boards, its lowest board then read as a seat; a bar stool
 whose seat touches a counter's overhang along a wide edge can stay with the counter; an
 object seen sparsely (far from the scan path) has its seat in scattered flat voxels, no
-seed of the minimum area, and may be cut into pieces (a sofa read as chairs).
+seed of the minimum area, and may be cut into pieces (a sofa read as chairs); a long narrow
+top behind a seat and higher (a console table behind a sofa) joins the seat as its back's top.
 
 Everything is in the world frame (metres, +Z up, floor z = 0).
 """

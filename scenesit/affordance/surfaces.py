@@ -6,24 +6,27 @@ a 2-D occupancy grid at that height, with an oriented rectangle (minimum-area re
 its points). An L-shaped patch (a sectional's seat) is cut into straight parts, either
 way round the corner (``_straight_parts``), and each part with a backrest faces into the L:
 its front is the side bordering the L's empty inside, whatever its ends show (``_with_fronts``).
-A hidden-seat strip as long as two seats is two strips. A seat region is a patch at seat height, large enough, with support below and clear
-space above (a backless top with anything standing on it is a side table); raised points
-along one side, spanning at least half the seat's width, make a backrest (a lamp at a side
-table's edge does not) (the seat faces away from it: along a long side of an
-elongated seat, square to a straight back's line on a ragged one), raised points along both
-lateral sides make armrests (the place lies between them). A region that, past its seen
-surface, reaches over another part of the same patch is cut back at it; a region beside
-another and higher (an arm's top, a side table against an arm) is dropped, and so is a region
-with a board of its object over its middle or boxed in by its object's panels rising higher
-than any armrest behind it and at both sides (a shelf's lowest board, its upper boards unseen).
+A hidden-seat strip as long as two seats is two strips. A seat region is a patch at seat
+height, large enough, with support below and clear space above (a backless top with anything
+standing on it is a side table). Raised points along one side, spanning at least half the
+seat's width, make a backrest (a lamp at a side table's edge does not); the seat faces away
+from it (along a long side of an elongated seat, square to a straight back's line on a ragged
+one). Raised points along both lateral sides make armrests (the place lies between them). A
+region that, past its seen surface, reaches over another part of the same patch is cut back
+at it; a region beside another and higher (an arm's top, a side table against an arm) is
+dropped, and so is a region with a board of its object over its middle, or boxed in by its
+object's panels rising higher than any armrest behind it and at both sides (a shelf's lowest
+board, its upper boards unseen).
 
 Failure cases: which straight part an L's corner square belongs to is a convention (the
 cut that holds whole places, by ``_MODULE_MARGIN``; else the larger part first), and a part
 seen short of its end (cushions, occlusion) may take the other cut; a side table with
 nothing on it, or only a book, is a stool (as a backless top it is one); a side table or
-nightstand whose neighbour's arm or headboard fell into its object along its whole side
-gets that as a backrest and reads as a chair; a partly seen seat is guessed 0.40 m deep in front of its back, so a
-chair pushed far under a table may lie more than 10 cm off.
+nightstand whose neighbour's arm or headboard fell into its object along its whole side gets
+that as a backrest and reads as a chair; a partly seen seat is guessed 0.40 m deep in front
+of its back, so a chair pushed far under a table may lie more than 10 cm off; a bar stool
+whose seat shows only as a strip (the rest under a counter's overhang) is not found; a seat
+seen by fewer than ``min_peak_points`` up-facing points (far from the scan path) is not found.
 
 Everything is in the world frame (metres, +Z up, floor z = 0).
 """
@@ -150,8 +153,9 @@ class Surface:
         fill: fraction of the rectangle covered by the patch's cells.
         rectangularity: convex hull area / rectangle area (1 for a rectangle, pi/4 for a disk).
         xy: (k, 2) float64, the patch's points.
-        front: (2,) float64 unit xy, for a straight part of an L- or U-shaped patch: across
-            its length, toward the other parts (the side a sectional's part faces); else None.
+        front: (2,) float64 unit xy, for a straight part of an L- or U-shaped patch: toward
+            its side that borders the patch's empty inside (the side a sectional's part
+            faces); else None.
     """
 
     height: float
