@@ -4,22 +4,29 @@ Per object: a height histogram of the points whose normals point up finds horizo
 surfaces (a board seen from both sides gives its top); each surface is a connected patch of
 a 2-D occupancy grid at that height, with an oriented rectangle (minimum-area rectangle of
 its points). An L-shaped patch (a sectional's seat) is cut into straight parts, either
-way round the corner (``_straight_parts``); a hidden-seat strip as long as two seats is two
-strips. A seat region is a patch at seat height, large enough, with support below and clear
-space above (a backless top with anything standing on it is a side table); raised points
-along one side make a backrest (the seat faces away from it: along a long side of an
-elongated seat, square to a straight back's line on a ragged one), raised points along both
-lateral sides make armrests (the place lies between them). A region that, past its seen
-surface, reaches over another part of the same patch is cut back at it; a region beside
-another and higher (an arm's top, a side table against an arm) is dropped.
+way round the corner (``_straight_parts``), and each part with a backrest faces into the L:
+its front is the side bordering the L's empty inside, whatever its ends show (``_with_fronts``).
+A hidden-seat strip as long as two seats is two strips. A seat region is a patch at seat
+height, large enough, with support below and clear space above (a backless top with anything
+standing on it is a side table). Raised points along one side, spanning at least half the
+seat's width, make a backrest (a lamp at a side table's edge does not); the seat faces away
+from it (along a long side of an elongated seat, square to a straight back's line on a ragged
+one). Raised points along both lateral sides make armrests (the place lies between them). A
+region that, past its seen surface, reaches over another part of the same patch is cut back
+at it; a region beside another and higher (an arm's top, a side table against an arm) is
+dropped, and so is a region with a board of its object over its middle, or boxed in by its
+object's panels rising higher than any armrest behind it and at both sides (a shelf's lowest
+board, its upper boards unseen).
 
 Failure cases: which straight part an L's corner square belongs to is a convention (the
 cut that holds whole places, by ``_MODULE_MARGIN``; else the larger part first), and a part
 seen short of its end (cushions, occlusion) may take the other cut; a side table with
 nothing on it, or only a book, is a stool (as a backless top it is one); a side table or
-nightstand whose neighbour's arm or headboard fell into its object gets that as a backrest
-and reads as a chair; a partly seen seat is guessed 0.40 m deep in front of its back, so a
-chair pushed far under a table may lie more than 10 cm off.
+nightstand whose neighbour's arm or headboard fell into its object along its whole side gets
+that as a backrest and reads as a chair; a partly seen seat is guessed 0.40 m deep in front
+of its back, so a chair pushed far under a table may lie more than 10 cm off; a bar stool
+whose seat shows only as a strip (the rest under a counter's overhang) is not found; a seat
+seen by fewer than ``min_peak_points`` up-facing points (far from the scan path) is not found.
 
 Everything is in the world frame (metres, +Z up, floor z = 0).
 """
@@ -84,7 +91,9 @@ class SurfaceParams:
     back_over_arm: float = 0.08  # a backrest rises at least this much higher than armrests
     backrest_z: tuple[float, float] = (0.10, 0.55)  # backrest band above the seat
     backrest_min_fraction: float = 0.15  # raised points behind the seat, per point of the seat itself
-    backrest_min_rise: float = 0.18  # a backrest rises at least this high above the seat
+    backrest_min_rise: float = 0.18  # a backrest rises at least this high above the seat ...
+    back_span_bins: int = 10  # ... and spans its width: of this many bins across the seat ...
+    back_min_span: float = 0.5  # ... at least this share hold its raised points
     armrest_z: tuple[float, float] = (0.08, 0.35)  # armrest band above the seat
     armrest_min_fraction: float = 0.08  # raised points at one lateral side, per point of the seat
     arm_search: float = 0.9  # armrests are looked for this far beyond the seen seat's side
@@ -100,6 +109,9 @@ class SurfaceParams:
     board_above_core: float = 0.6  # fraction of each side of the seat searched for a board above (central part)
     board_above_cells: int = 4  # the central part is split into this many cells per side ...
     board_above_fraction: float = 0.5  # ... and a board covers at least this fraction of them
+    side_max_rise: float = 0.5  # an armrest never rises this high above the seat: panels this high behind and at both sides ...
+    side_reach: float = 0.15  # ... (within this beyond the seat's edges; the sides beside its front half) ...
+    side_min_points: int = 5  # ... seen by this many points each, box in a shelf's board
     shelf_boards: int = 3  # ... at this many heights, each at least ...
     shelf_board_area: float = 0.08  # ... this large (square metres) ...
     shelf_board_gap: float = 0.15  # ... and this far above the next lower one (a back's top and its frame are one level)
@@ -141,6 +153,9 @@ class Surface:
         fill: fraction of the rectangle covered by the patch's cells.
         rectangularity: convex hull area / rectangle area (1 for a rectangle, pi/4 for a disk).
         xy: (k, 2) float64, the patch's points.
+        front: (2,) float64 unit xy, for a straight part of an L- or U-shaped patch: toward
+            its side that borders the patch's empty inside (the side a sectional's part
+            faces); else None.
     """
 
     height: float
@@ -150,6 +165,7 @@ class Surface:
     fill: float
     rectangularity: float
     xy: np.ndarray
+    front: np.ndarray | None = None
 
     @property
     def area(self) -> float:
@@ -224,7 +240,7 @@ def analyze_object(points: np.ndarray, normals: np.ndarray, occupancy: Occupancy
     regions = _clip_to_neighbours(regions)
     # A board of the object itself over a "seat" makes it a shelf's lower board: nothing one
     # sits on has its own parts above the middle of its seat (backrest and armrests stand at its edges).
-    boarded = [r for r in regions if _board_above(r, points, params)]
+    boarded = [r for r in regions if _board_above(r, points, params) or _boxed_in(r, points, params)]
     regions = [r for r in regions if not any(r is b for b in boarded)]
     kind = _object_kind(points, surfaces, regions, params)
     if boarded and not regions and len(points) and points[:, 2].max() > params.shelf_height:
@@ -306,7 +322,10 @@ def _patches(slab: np.ndarray, cell: float, p: SurfaceParams) -> list[Surface]:
         fill = min(1.0, cells * cell ** 2 / max(4 * half[0] * half[1], 1e-9))
         parts = [pts]
         if fill < p.straight_max_fill and 2 * half.max() >= p.straight_min_length:
-            parts = _straight_parts(pts, center, axes, cell, p) or [pts]
+            straight = [_surface(part, cell) for part in _straight_parts(pts, center, axes, cell, p)]
+            if len(straight) >= 2:
+                out.extend(_with_fronts(straight, axes))
+                continue
         elif 2 * half.min() < p.min_side and p.partial_width[1] < 2 * half.max() <= 2 * p.partial_width[1]:
             # A strip too long for one hidden seat: the fronts of two chairs tucked side by side.
             along = (pts[:, :2] - center) @ axes[int(np.argmax(half))]
@@ -315,6 +334,35 @@ def _patches(slab: np.ndarray, cell: float, p: SurfaceParams) -> list[Surface]:
         for part in parts:
             out.append(_surface(part, cell, cells if len(parts) == 1 else None))
     return out
+
+
+def _with_fronts(parts: list[Surface], axes: np.ndarray, step: float = 0.02) -> list[Surface]:
+    """The straight parts of one L- or U-shaped patch, each with its ``front``.
+
+    A sectional's parts face into the L (or U): each part's front is the side that borders
+    the empty inside of the L, that is, the part of the patch's bounding rectangle that no
+    part covers. Per part and per side (along the patch's rectangle ``axes`` (2, 2)), a line
+    just outside the side is sampled every ``step`` metres; the side with the longest stretch
+    inside the bounding rectangle and outside every part is the front (a part's end or its
+    back borders another part or lies outside). No front where no side borders the inside.
+    """
+    boxes = [np.percentile(part.xy @ axes.T, [1, 99], axis=0) for part in parts]  # (2, 2) lo / hi per part
+    lo, hi = np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0)
+    out = []
+    for box in boxes:
+        best, best_len = None, 0.2  # metres: a shorter stretch is a ragged edge, no inside
+        for k in (0, 1):
+            span = np.arange(box[0, 1 - k], box[1, 1 - k], step)
+            for sign, edge in ((-1.0, box[0, k] - 0.1), (1.0, box[1, k] + 0.1)):
+                probe = np.zeros((len(span), 2))
+                probe[:, k], probe[:, 1 - k] = edge, span
+                inside = np.all((probe >= lo) & (probe <= hi), axis=1)
+                for o in boxes:
+                    inside &= ~np.all((probe >= o[0]) & (probe <= o[1]), axis=1)
+                if np.count_nonzero(inside) * step > best_len:
+                    best, best_len = sign * axes[k], np.count_nonzero(inside) * step
+        out.append(best)
+    return [dataclasses.replace(part, front=front) for part, front in zip(parts, out)]
 
 
 def _surface(pts: np.ndarray, cell: float, cells: int | None = None) -> Surface:
@@ -513,6 +561,10 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
     rel, dz = near[:, :2] - s.center, near[:, 2] - s.height
     slab = s.xy - s.center
     back_dir = _backrest_direction(s, slab, rel, dz, p)
+    if back_dir is not None and s.front is not None:
+        back_dir = -s.front  # a sectional's part: its back runs along the L's outside, whatever its ends show
+    if back_dir is not None and not _back_spans(back_dir, slab, rel, dz, p):
+        back_dir = None  # a lamp on a nightstand, a headboard's end beside it: no backrest
     if shallow and back_dir is None:
         return None  # a strip without a backrest is no evidence of a seat
     if back_dir is None:  # no backrest: the width runs along the long side
@@ -548,7 +600,6 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
                                              core=p.backless_core, max_blocked=p.backless_max_blocked,
                                              band=p.backless_band, inset=2 * occ.voxel):
         return None  # something stands on a backless top: a side table's lamp or cup
-        return None
     return SeatRegion(surface=s, width_axis=frame[0].copy(), width=float(width), depth=float(depth),
                       center=np.array([xy[0], xy[1], s.height]), backrest_dir=back_dir,
                       armrests=armrests,
@@ -646,6 +697,21 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
     if close.max() > np.cos(np.radians(snap)):
         return axes[int(np.argmax(close))].copy()
     return direction
+
+
+def _back_spans(direction: np.ndarray, slab: np.ndarray, rel: np.ndarray, dz: np.ndarray,
+                 p: SurfaceParams) -> bool:
+    """Whether the raised points of a backrest toward ``direction`` (those of ``_edge_band`` in
+    the ``backrest_z`` band) span the seat's width: the seat's lateral extent is cut into
+    ``back_span_bins`` bins, and at least ``back_min_span`` of them hold such a point. A back
+    spans the seat it stands behind; a lamp on a side table, or the end of a bed's headboard
+    beside a nightstand, does not."""
+    band = _edge_band(direction[None, :], slab, rel, p)[:, 0] & (dz > p.backrest_z[0]) & (dz < p.backrest_z[1])
+    perp = np.array([-direction[1], direction[0]])
+    lo, hi = np.percentile(slab @ perp, [0.5, 99.5])
+    bins = np.floor((rel[band] @ perp - lo) / max(hi - lo, 1e-9) * p.back_span_bins).astype(np.int64)
+    held = np.unique(bins[(bins >= 0) & (bins < p.back_span_bins)])
+    return len(held) >= p.back_min_span * p.back_span_bins
 
 
 def _straight_back(back: np.ndarray, direction: np.ndarray, p: SurfaceParams) -> np.ndarray | None:
@@ -789,6 +855,27 @@ def _board_above(r: SeatRegion, points: np.ndarray, p: SurfaceParams) -> bool:
     n = p.board_above_cells
     cells = np.unique(np.floor(a[sel] * n).astype(np.int64) * n + np.floor(b[sel] * n).astype(np.int64))
     return len(cells) >= p.board_above_fraction * n * n
+
+
+def _boxed_in(r: SeatRegion, points: np.ndarray, p: SurfaceParams) -> bool:
+    """Whether a seat region with a backrest is boxed in by the object's own panels: points
+    rising ``side_max_rise`` above it behind its middle and at both lateral sides beside its
+    front half.
+    That is a shelf's or cabinet's lowest board between its side panels, its back panel read as
+    a backrest, its upper boards unseen. Armrests stay lower, a wingback's wings stand beside
+    the rear half only, and a board between high panels with nothing behind it (a bench
+    between two cabinets) is left alone.
+    """
+    if r.backrest_dir is None:
+        return False
+    depth_axis = np.array([-r.width_axis[1], r.width_axis[0]])
+    rel = points[:, :2] - r.center[:2]
+    w, d = rel @ r.width_axis, rel @ depth_axis  # d: + toward the backrest
+    high = points[:, 2] - r.center[2] > p.side_max_rise
+    beyond = np.abs(w) - 0.5 * r.width
+    side = high & (d >= -0.5 * r.depth) & (d <= 0.0) & (beyond >= -0.05) & (beyond <= p.side_reach)
+    back = high & (d >= 0.5 * r.depth - 0.05) & (d <= 0.5 * r.depth + p.side_reach) & (np.abs(w) <= 0.3 * r.width)
+    return all(np.count_nonzero(m) >= p.side_min_points for m in (side & (w < 0), side & (w > 0), back))
 
 
 def _clip_to_neighbours(regions: list[SeatRegion], level: float = 0.05) -> list[SeatRegion]:

@@ -312,3 +312,80 @@ def test_long_shallow_board_before_a_back_panel_is_no_sofa(make_world, make_floo
         side.apply_translation((0.0, y, 0.21))
     world, _ = _scan([board, panel, *sides], make_world, make_floor)
     assert [s for s in detect(world).seats if s.kind == "sofa"] == []
+
+
+def test_lowest_board_between_a_shelfs_tall_side_panels_is_no_seat(make_world, make_floor):
+    """A shelf whose upper boards and panel tops went unseen: a board at seat height with a back
+    panel and side panels rising 0.75 m above it is no chair (no armrest rises that high)."""
+    board = trimesh.creation.box(extents=(0.4, 0.8, 0.02))
+    board.apply_translation((0.0, 0.0, 0.46))
+    panel = trimesh.creation.box(extents=(0.02, 0.84, 1.25))
+    panel.apply_translation((-0.21, 0.0, 0.625))
+
+    def sides(height):
+        out = [trimesh.creation.box(extents=(0.42, 0.02, height)) for _ in range(2)]
+        for side, y in zip(out, (-0.41, 0.41)):
+            side.apply_translation((0.0, y, height / 2))
+        return out
+
+    def unseen_tops(p):
+        return p[:, 2] < 1.22
+
+    world, _ = _scan([board, panel, *sides(1.25)], make_world, make_floor, keep=unseen_tops)
+    assert detect(world).seats == []
+    # The same board between armrests (0.2 m above it) is a seat.
+    world, _ = _scan([board, panel, *sides(0.66)], make_world, make_floor, keep=unseen_tops)
+    assert len(detect(world).seats) == 1
+
+
+@pytest.mark.parametrize("seed", [5, 8])
+def test_sectional_against_walls_faces_into_its_l(seed, make_world, make_floor):
+    """Backs against two walls (their outer faces unseen): every part faces into the L, also
+    a one-place part whose arm at its end rises beside it."""
+    from scenesit.synth import household
+
+    sofa = household.make_sectional(np.random.default_rng(seed))
+    lo = sofa.mesh.bounds[0]
+    world, _ = _scan([sofa.mesh], make_world, make_floor, n=120_000,
+                     keep=lambda p: (p[:, 0] > lo[0] + 0.01) & (p[:, 1] > lo[1] + 0.01))
+    detection = detect(world)
+    result = match_seats(detection.seats, sofa.seats, {o.id: sofa.id for o in detection.objects})
+    assert result.n_matched == len(sofa.seats), [(s.center.round(2), s.forward.round(2)) for s in detection.seats]
+
+
+def test_back_top_widened_by_a_cushion_stays_with_its_seat():
+    """A sofa's seat (0.6 m deep) and, behind it, its back whose top a cushion lying on it
+    widens to 0.38 m (long and narrow still), with a side table against the seat's end: the
+    split gives two objects, the sofa (seat and back) and the table, not a third for the back."""
+    from scenesit.affordance.split import split_instance
+
+    rng = np.random.default_rng(0)
+
+    def slab(lo, hi, n, normal):
+        return rng.uniform(lo, hi, (n, 3)), np.tile(normal, (n, 1))
+
+    up, front = [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]
+    parts = [slab([0.0, 0.0, 0.44], [0.6, 2.0, 0.45], 6000, up),  # the seat
+             slab([-0.38, 0.0, 0.84], [0.0, 2.0, 0.85], 4000, up),  # the back's top with the cushion on it
+             slab([0.0, 0.0, 0.45], [0.01, 2.0, 0.84], 4000, front),  # the back's front face
+             slab([0.0, 2.0, 0.54], [0.5, 2.5, 0.55], 2500, up),  # the side table's top ...
+             slab([0.0, 2.0, 0.05], [0.5, 2.01, 0.54], 1500, [0.0, 1.0, 0.0])]  # ... and its face against the seat
+    pts = np.vstack([p for p, _ in parts])
+    labels = split_instance(pts, np.vstack([n for _, n in parts]))
+    seat, back_top, table_top = labels[:6000], labels[6000:10_000], labels[14_000:16_500]
+    assert len(np.unique(labels)) == 2
+    assert np.all(seat == seat[0]) and np.all(back_top == seat[0]) and np.all(table_top != seat[0])
+
+
+def test_side_table_with_a_lamp_at_its_edge_is_no_chair(make_world, make_floor):
+    """A lamp (0.14 m wide) at the back edge of a 0.5 m side table rises like a backrest but
+    spans a quarter of the top's width: no backrest, and the lamp stands on the top: no seat."""
+    top = trimesh.creation.box(extents=(0.5, 0.5, 0.03))
+    top.apply_translation((0.0, 0.0, 0.535))
+    legs = [trimesh.creation.box(extents=(0.04, 0.04, 0.52)) for _ in range(4)]
+    for leg, (sx, sy) in zip(legs, [(-1, -1), (-1, 1), (1, -1), (1, 1)]):
+        leg.apply_translation((0.22 * sx, 0.22 * sy, 0.26))
+    lamp = trimesh.creation.cylinder(radius=0.07, height=0.45)
+    lamp.apply_translation((-0.2, 0.0, 0.55 + 0.225))
+    world, _ = _scan([top, *legs, lamp], make_world, make_floor)
+    assert detect(world).seats == []
