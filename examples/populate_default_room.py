@@ -26,8 +26,7 @@ def main() -> None:
     report = scenesit.populate_room(None, args.out, controller="scripted", video=not args.no_video, force=True,
                                     progress=True)
     for p in report.people:
-        print(f"{p.label}: seat {p.seat} ({p.seat_kind}) {'seated' if p.success else 'not seated'}, "
-              f"min dist {p.min_dist:.2f} m, subtasks {' -> '.join(p.subtasks)}")
+        print(p.summary())
     print(f"{report.seated} of {len(report.people)} seated; open {Path(args.out) / 'report.html'}")
 
 

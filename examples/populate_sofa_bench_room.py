@@ -35,8 +35,7 @@ def main() -> None:
     report = scenesit.populate_room(scan, out / "populated", controller="scripted", video=not args.no_video,
                                     force=True, progress=True)
     for p in report.people:
-        print(f"{p.label}: {p.seat_kind} seat {p.seat} {'seated' if p.success else 'not seated'} "
-              f"(min dist {p.min_dist:.2f} m)")
+        print(p.summary())
     print(f"{report.seated} of {len(report.people)} seated; open {out / 'populated' / 'report.html'}")
 
 

@@ -56,6 +56,13 @@ class PersonReport:
     fell_at: float | None
     waypoints: list[list[float]]
 
+    def summary(self) -> str:
+        """One line for a person reading the outcome."""
+        outcome = "seated" if self.success else (f"fell at {self.fell_at:.1f} s" if self.fell_at is not None
+                                                 else "not seated")
+        return (f"{self.label}: {self.seat_kind} seat {self.seat} {outcome} (min dist {self.min_dist:.2f} m; "
+                f"{' -> '.join(self.subtasks)})")
+
     def to_json(self) -> dict:
         """The person as a JSON-ready dict (the ``people`` entries of report.json and result.json)."""
         return {"id": self.id, "label": self.label, "seat": self.seat, "seat_kind": self.seat_kind,

@@ -145,3 +145,8 @@ def test_an_interrupted_run_leaves_nothing_half_written(room_dir, tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "interrupted" in err
     assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_person_summary_line(run):
+    lines = [p.summary() for p in run.people]
+    assert len(lines) == 3 and all(line.startswith(f"h{k}: ") and "not seated" in line for k, line in enumerate(lines))
