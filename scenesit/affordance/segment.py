@@ -13,8 +13,12 @@ instance within a coarse voxel of them, or are clustered again on the coarse gri
 instance is split on it too). Each instance is then split into the touching objects it is made
 of (``split.py``).
 
+Such a coarse-grid instance must reach the floor and be at least ``sparse_min_depth`` deep: a
+wall's remnant (a thin slab along a wall that the structure removal missed) is not furniture.
+
 Failure cases: a piece seen by fewer than ``min_points`` points (a bar stool the scan path
-never faces) is dropped as noise; two sparsely seen pieces closer than the coarse voxel
+never faces) is dropped as noise; a sparsely seen piece that does not reach the floor (a wall
+shelf) or is thinner than ``sparse_min_depth`` is dropped too; two sparsely seen pieces closer than the coarse voxel
 (8-10 cm) become one instance until the split parts them.
 
 Everything is in the world frame (metres, +Z up, floor z = 0).
@@ -65,6 +69,7 @@ class SegmentParams:
     attach_voxels: int = 3  # fragments within this many voxels join the nearest instance
     min_points: int = 80  # smaller instances (after attaching) are dropped as noise ...
     sparse_voxel_factor: float = 2.0  # ... unless they make one on a grid this much coarser (sparsely seen pieces)
+    sparse_min_depth: float = 0.1  # ... that reaches the floor and is this deep (not a wall's remnant)
     floating_z: float = 0.15  # an instance whose lowest point is higher than this floats ...
     floating_top: float = 1.35  # ... (unless it reaches above this, as wall remnants do) ...
     float_gap: float = 0.07  # ... and joins an instance with points this close ...
@@ -446,10 +451,26 @@ def _cluster(points: np.ndarray, p: SegmentParams) -> tuple[np.ndarray, Occupanc
         rest = rest[~close]
     if len(rest) >= p.min_points:
         coarse, _, _ = _components(points[rest], lo, hi, coarse_voxel, p)
+        for k in np.unique(coarse[coarse >= 0]):
+            if not _like_furniture(points[rest[coarse == k]], p):
+                coarse[coarse == k] = -1
         found = coarse >= 0
         labels[rest[found]] = coarse[found] + labels.max() + 1
         sparse = {int(v) for v in np.unique(labels[rest[found]])}
     return labels, Occupancy(origin=origin, voxel=voxel, grid=grid), sparse
+
+
+def _like_furniture(points: np.ndarray, p: SegmentParams) -> bool:
+    """Whether a sparsely seen cluster (k, 3) can be a piece of furniture: it reaches down to the
+    floor and is at least ``sparse_min_depth`` deep across its narrower horizontal axis. A wall's
+    remnant left by the structure removal (a 4 cm slab along a wall, starting 15 cm up) is neither;
+    kept, it walled off a corridor in populate-room's free-space grid."""
+    if points[:, 2].min() >= p.floating_z:
+        return False
+    xy = points[:, :2] - points[:, :2].mean(axis=0)
+    minor = np.linalg.eigh(xy.T @ xy)[1][:, 0]
+    along = xy @ minor
+    return float(np.percentile(along, 95) - np.percentile(along, 5)) >= p.sparse_min_depth
 
 
 def _components(points: np.ndarray, lo: np.ndarray, hi: np.ndarray, voxel: float, p: SegmentParams

@@ -122,3 +122,17 @@ def test_sparsely_seen_piece_is_an_instance_of_its_own(make_world, rng):
     segments, _, _ = segment_objects(make_world(pts))
     held = max(np.count_nonzero(s.point_indices < len(sparse)) for s in segments)
     assert held > 0.8 * np.count_nonzero(sparse[:, 2] > 0.05)
+
+
+def test_sparse_wall_remnant_is_not_furniture(rng):
+    """A coarse-grid cluster must reach the floor and have depth: a 4 cm slab along a wall starting
+    15 cm up (what the structure removal left in a generated room, seed 3000, walling off a corridor)
+    is not furniture, nor is a shelf board on a wall; a sparse box standing on the floor is."""
+    from scenesit.affordance.segment import SegmentParams, _like_furniture
+    p = SegmentParams()
+    slab = np.column_stack([rng.uniform(2.74, 2.78, 400), rng.uniform(-2.5, 1.3, 400), rng.uniform(0.15, 1.75, 400)])
+    low_slab = slab - [0.0, 0.0, 0.15]                      # reaching the floor, but 4 cm deep
+    board = np.column_stack([rng.uniform(0.0, 0.8, 200), rng.uniform(0.0, 0.3, 200), rng.uniform(1.2, 1.25, 200)])
+    box = np.column_stack([rng.uniform(-1.5, -1.0, 300), rng.uniform(-0.3, 0.3, 300), rng.uniform(0.0, 0.5, 300)])
+    assert not _like_furniture(slab, p) and not _like_furniture(low_slab, p) and not _like_furniture(board, p)
+    assert _like_furniture(box, p)
