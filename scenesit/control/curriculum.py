@@ -140,8 +140,6 @@ def _evaluator(stage: Stage, threads: int):
     """The checkpoint score of a stage (None when it ships its last weights)."""
     if not stage.select:
         return None
-    from functools import partial
-
     from scenesit.control.evaluate import evaluate
     from scenesit.control.evaluate_subtask import evaluate_subtask
 
@@ -176,14 +174,14 @@ def _commit() -> str:
 def _make_bank(root: Path, stage: Stage, threads: int) -> str:
     from scenesit.control.banks import collect_bank, collect_handover_bank, save_bank
     path = root / stage.run / "start_bank.npz"
-    if not path.is_file() and stage.handover_from:
-        parts = [collect_handover_bank(_BANK_STATES // len(stage.handover_from), stage.task, controller=c, seed=13 + k,
-                                       threads=threads) for k, c in enumerate(stage.handover_from)]
-        save_bank(path, *(np.concatenate([p[j] for p in parts]) for j in range(3)))
-    elif not path.is_file():
-        parts = [collect_bank(load_net(weights_of(root / r)), _task_of(r), _BANK_STATES // len(stage.bank_from),
-                              seed=11 + k, threads=threads) for k, r in enumerate(stage.bank_from)]
-        save_bank(path, np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
+    if not path.is_file():
+        if stage.handover_from:
+            parts = [collect_handover_bank(_BANK_STATES // len(stage.handover_from), stage.task, controller=c,
+                                           seed=13 + k, threads=threads) for k, c in enumerate(stage.handover_from)]
+        else:
+            parts = [collect_bank(load_net(weights_of(root / r)), _task_of(r), _BANK_STATES // len(stage.bank_from),
+                                  seed=11 + k, threads=threads) for k, r in enumerate(stage.bank_from)]
+        save_bank(path, *(np.concatenate([p[j] for p in parts]) for j in range(len(parts[0]))))
     return str(path)
 
 

@@ -178,10 +178,10 @@ def run_waves(waves: list[int], *, setting: str, controller: str, trials: int, s
     """Run the given waves (``_wave_size`` trials each) and return one dict per trial (``net``: the meta
     network; ``policies``: subtask networks replacing the shipped ones, ``meta.MetaEnv``)."""
     worlds = _worlds(chairs, chair_mesh, seed)
-    out = []
     if controller in HOLISTIC:
         given = (policies or {}).get("holistic")
         return _holistic_trials(waves, controller, trials, seed, worlds, threads, on_wave, given)
+    out = []
     for wave in waves:
         n = _wave_size(wave, trials)
         env = MetaEnv(n, zones=SETTINGS[setting], worlds=worlds, threads=threads, seed=seed * 1000 + wave,
@@ -224,10 +224,9 @@ def _holistic_trials(waves: list[int], controller: str, trials: int, seed: int, 
 def _kinematic_min_dist(n: int, worlds, seed: int) -> np.ndarray:
     """(n,) the kinematic baseline's min pelvis-seat-centre distance, metres: the holistic clip's root
     path from ``n`` seeded Zone-1 spawns, the worlds taken in turn."""
-    from scenesit.control.reference import Reference
     from scenesit.control.tasks import Holistic
-    ref, rng = Reference.load("holistic"), np.random.default_rng(seed)
-    task = Holistic(1)
+    task, rng = Holistic(1), np.random.default_rng(seed)
+    ref = task.ref
     out = np.zeros(n)
     for i in range(n):
         world = worlds[i % len(worlds)]
@@ -315,7 +314,7 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
     return EvaluationReport(
         setting=setting, controller=controller, trials=trials, seed=seed, chairs="mesh" if chair_mesh else chairs,
         success_rate=float(np.mean(success)),
-        success_within_20cm=float(np.mean([r["final_dist"] <= WITHIN for r in results])),  # NaN: False
+        success_within_20cm=float(np.mean([r["final_dist"] <= WITHIN for r in results])),  # kinematic: NaN, not within
         min_dist_mean=float(np.mean(min_dist)), min_dist_std=float(np.std(min_dist)),
         falls=int(sum(r["fell"] for r in results)), mean_time_to_sit_s=float(np.mean(sit_t)) if sit_t else None,
         wall_s=round(time.perf_counter() - t0, 2), zones=zones,
@@ -328,8 +327,8 @@ def _run(job: partial, waves: list[int], workers: int, progress: bool, trials: i
         from rich.progress import Progress
         bar = Progress(transient=True)
         bar.start()
-        job = bar.add_task("evaluate", total=trials)
-    tick = (lambda n: bar.update(job, advance=n)) if bar is not None else None
+        task = bar.add_task("evaluate", total=trials)
+    tick = (lambda n: bar.update(task, advance=n)) if bar is not None else None
     try:
         if workers == 1 or len(waves) == 1:
             return job(waves, on_wave=tick)
