@@ -8,7 +8,8 @@
 4. sit after a turn (start states: end states of both fine-tuned turns), fine-tuned;
 5. the left turn, then sit, where the whole rule-timed chain hands over to them (start states and seat
    poses: ``banks.collect_handover_bank`` over the policies shipped by then), fine-tuned again and
-   selected on the chain's own Easy and Hard success (``evaluate``) rather than on a subtask trial.
+   selected on the chain's own Easy and Hard success (``evaluate``) rather than on a subtask trial;
+   sit once more (stage 4) with a reward for being on the seat (``tasks.sit``) and a learned spread.
 
 Each stage is a run folder ``training/<stage>/`` (``ppo`` writes checkpoint, log and curve there);
 a stage whose checkpoint already holds its samples is skipped, an unfinished one resumes. When a
@@ -66,6 +67,11 @@ _FINER = {"lr": 3e-5, "target_kl": 0.01}
 """Fine-tuning on a new start distribution: at 1e-4 sit stage 3's updates hit the 0.02 KL limit every
 iteration (22 % of ratios clipped) and its own success fell from 35 % to 15 % in 2.5M samples."""
 
+_SEATED = {"lr": 5e-5, "target_kl": 0.01, "learn_std": True, "action_std": 0.08, "critic_warmup": 50}
+"""Sit stage 4: with a fixed 0.05 rad spread sit stage 3 never found the step back that far starts
+need; here the spread starts at 0.08 and is learned, and 50 iterations (200k samples) first fit the
+critic to the new reward term before the policy moves."""
+
 _CHAIN = ({"setting": "easy", "controller": "scripted-nostop"}, {"setting": "hard", "controller": "scripted-nostop"})
 _CHAIN_STOP = ({"setting": "easy", "controller": "scripted"}, {"setting": "hard", "controller": "scripted"})
 """Stage-3 selection: the rule-timed chains' success, the candidate running its subtask."""
@@ -102,9 +108,15 @@ STAGES: tuple[Stage, ...] = (
     Stage("left-turn-stage3", "left-turn", 3_000_000, "left-turn", init_from="left-turn-stage2",
           handover_from=("scripted-nostop",), args=_FINE, overrides={"bank_prob": 0.8}, select=_CHAIN),
     # sit after either chain's turn (after a walk, or after stop): both chains' hand-overs, both scored
-    Stage("sit-stage3", "sit", 8_000_000, "sit", init_from="sit-stage2",
+    # stopped at 3.9M: its chain score fell 21.9 -> 16.4 % and its own success stayed 25-35 %
+    Stage("sit-stage3", "sit", 3_900_000, "sit-stage3", init_from="sit-stage2",
           handover_from=("scripted-nostop", "scripted"), args=_FINER,
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 3}},
+          select=_CHAIN + _CHAIN_STOP),
+    # the same hand-overs with a reward for being on the seat, a learned spread and a critic warm-up
+    Stage("sit-stage4", "sit", 16_000_000, "sit", init_from="sit-stage2",
+          handover_from=("scripted-nostop", "scripted"), args=_SEATED,
+          overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 4, "seated_reward": 0.5}},
           select=_CHAIN + _CHAIN_STOP),
 )
 """Every subtask stage, in training order."""

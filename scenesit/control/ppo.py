@@ -64,6 +64,10 @@ class Args:
     """Standard deviation of the Gaussian (initial, if learned), radians of PD-target residual."""
     learn_std: bool = False
     """Learn a state-independent log standard deviation (the paper keeps it fixed)."""
+    critic_warmup: int = 0
+    """Iterations at the run's start (counted over resumes) that fit the value function only (the policy held): a fine-tuning
+    run on new starts or a new reward term begins with a critic that misjudges them, and its first
+    advantages would push the policy off what it already does well."""
     threads: int = 1
     """Physics stepping threads."""
     torch_threads: int = 1
@@ -142,6 +146,9 @@ def train(args: Args, *, progress: bool = True, evaluate: Callable[[ActorCritic]
     env, net = _make_env_and_net(args)
     if args.init_from:
         net.load_state_dict(load_net(args.init_from).state_dict())
+        if args.learn_std:  # a fine-tuning run that learns its spread starts from its own action_std
+            with torch.no_grad():
+                net.log_std.fill_(float(np.log(args.action_std)))
     opt = torch.optim.Adam(net.parameters(), lr=args.lr, eps=1e-5)
     samples, iteration, wall_before, best_score = 0, 0, 0.0, -np.inf
     if args.resume and ckpt_path.is_file():
@@ -219,6 +226,7 @@ def train(args: Args, *, progress: bool = True, evaluate: Callable[[ActorCritic]
             b_logp, b_adv, b_ret = logp_buf.reshape(-1), adv.reshape(-1), ret.reshape(-1)
             batch, mb = n * T, (n * T) // args.minibatches
             clipfracs, kls = [], []
+            warm = iteration > args.critic_warmup
             for _ in range(args.epochs):
                 perm = torch.randperm(batch)
                 for s in range(0, batch, mb):
@@ -230,7 +238,7 @@ def train(args: Args, *, progress: bool = True, evaluate: Callable[[ActorCritic]
                     a = (a - a.mean()) / (a.std() + 1e-8)
                     pg_loss = torch.max(-a * ratio, -a * ratio.clamp(1 - args.clip, 1 + args.clip)).mean()
                     v_loss = 0.5 * ((net.value(b_obs[idx]) - b_ret[idx]) ** 2).mean()
-                    loss = pg_loss + args.vf_coef * v_loss
+                    loss = args.vf_coef * v_loss + (pg_loss if warm else 0.0)
                     opt.zero_grad()
                     loss.backward()
                     torch.nn.utils.clip_grad_norm_(net.parameters(), args.max_grad_norm)

@@ -115,3 +115,21 @@ def test_checkpoint_selection_keeps_the_best_scoring_weights(tmp_path) -> None:
     np.testing.assert_array_equal(torch.cat([p.flatten() for p in best_net.actor.parameters()]).detach(), seen[1])
     assert not torch.equal(seen[1], seen[-1])  # the last weights differ from the selected ones
     assert torch.load(out / "checkpoint.pt", weights_only=False)["best_score"] == 0.7
+
+
+def test_critic_warmup_holds_the_actor_and_learned_std_starts_at_action_std(tmp_path) -> None:
+    """During ``critic_warmup`` iterations only the critic moves; a fine-tuning run that learns its spread
+    starts from its own ``action_std``, not the loaded one."""
+    first = tmp_path / "first"
+    train(Args(task="walk", out=str(first), samples=16 * 8, n_envs=16, n_steps=8, hidden=(32, 32),
+               checkpoint_minutes=1e9), progress=False)
+    start = load_net(first / "policy.pt")
+    out = tmp_path / "warm"
+    train(Args(task="walk", out=str(out), samples=16 * 8 * 3, n_envs=16, n_steps=8, hidden=(32, 32),
+               init_from=str(first / "policy.pt"), critic_warmup=3, learn_std=True, action_std=0.08,
+               checkpoint_minutes=1e9), progress=False)
+    net = load_net(out / "policy.pt")
+    for a, b in zip(start.actor.parameters(), net.actor.parameters()):
+        torch.testing.assert_close(a, b)
+    assert any(not torch.equal(a, b) for a, b in zip(start.critic.parameters(), net.critic.parameters()))
+    np.testing.assert_allclose(net.log_std.exp().numpy(), 0.08, rtol=1e-6)

@@ -177,3 +177,23 @@ def test_holistic_starts_at_a_zone1_spawn_facing_the_seat() -> None:
     obs, reward, *_ = env.step(np.zeros((6, 21)))
     assert obs.shape == (6, 57) and np.all(np.isfinite(reward))
     env.close()
+
+
+def test_sit_seated_term_pays_only_on_the_seat() -> None:
+    """``seated_reward`` pays its weight on the steps the pelvis is on the seat, and is absent by default."""
+    from scenesit.sim.humanoid import sitting_qpos
+    cls = TASKS["sit"]
+    plain = VecEnv(cls, 2, config=cls.with_overrides(rsi=0.0), seed=3)
+    plain.reset()
+    assert "reward/seated" not in plain.step(np.zeros((2, 21)))[4]
+    plain.close()
+    env = VecEnv(cls, 2, config=cls.with_overrides(rsi=0.0, extra={"seated_reward": 0.5}), seed=3)
+    env.reset()
+    world = env.batch.world(0)
+    yaw = math.atan2(world.seat_forward[1], world.seat_forward[0])
+    env.batch.set_state(0, sitting_qpos(world.seat_center, yaw), np.zeros(27))
+    info = env.step(np.zeros((2, 21)))[4]  # one step: the clip's standing targets soon lift it off
+    on_seat = env.batch.sim.on_seat
+    assert on_seat[0] and not on_seat[1]  # row 1 still stands at the clip's start
+    np.testing.assert_allclose(info["reward/seated"], 0.5 * on_seat)
+    env.close()

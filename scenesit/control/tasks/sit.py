@@ -14,6 +14,12 @@ used + 0.2), +- 0.2 m sideways (first 2M: 0.1), heading +- 0.3 rad off the seat'
 starts (``banks.collect_handover_bank``: where the scripted chain hands over) put it where the chain
 found it, +- ``HANDOVER_JITTER``.
 Success: the pelvis on the seat (DESIGN.md contact) for 3.0 s without a break.
+
+Beyond the paper: ``extra["seated_reward"]`` (default 0, the paper's eq. 7 alone) adds a named term
+paid every control step the pelvis is on the seat. Eq. 7 pays about 0.25 over a whole sit (half the
+distance closed), against about 0.4 per step of pose similarity, so from a start the clip does not fit
+(the seat further back, the body turned) a fall costs little more than a sit; the term makes landing
+on the seat and staying there what the return is about.
 """
 from __future__ import annotations
 
@@ -48,7 +54,8 @@ def start_distance(seat_depth: float) -> float:
 
 class Sit(Task):
     """The sit subtask; ``config.extra``: ``chairs`` (number of procedural chairs), ``chair_seed``,
-    ``styles`` (a tuple of ``worlds.TRAIN_STYLES`` / ``HELDOUT_STYLES`` names)."""
+    ``styles`` (a tuple of ``worlds.TRAIN_STYLES`` / ``HELDOUT_STYLES`` names), ``seated_reward`` (per
+    control step on the seat; 0: the paper's reward)."""
 
     name = "sit"
     clip = "sit"
@@ -116,7 +123,11 @@ class Sit(Task):
         dist = np.linalg.norm(sim.qpos[:, :3] - self.seat_center, axis=1)
         rate = (dist - self.dist) / CTRL_DT
         self.dist = dist
-        return {"seat_approach": 0.5 * -rate}
+        terms = {"seat_approach": 0.5 * -rate}
+        seated = float(self.config.extra.get("seated_reward", 0.0))
+        if seated:
+            terms["seated"] = seated * sim.on_seat.astype(np.float64)
+        return terms
 
     def after_reward(self, sim: SimBatch, rng: np.random.Generator) -> None:
         """Count continuous seat contact."""
