@@ -334,7 +334,8 @@ def _add_evaluate(sub) -> None:
                    help="spawn zones: easy = zone 1 (front), hard = zones 2 and 3 (sides and back)")
     p.add_argument("--controller", default="scripted",
                    help="meta: the learned meta controller; scripted, scripted-nostop, scripted-left, scripted-right: "
-                        "rule-timed baselines; kinematic, holistic: the paper's non-hierarchical baselines (Easy only)")
+                        "rule-timed baselines; scripted-back: scripted-nostop with a step back where the seat is "
+                        "too far behind; kinematic, holistic: the paper's non-hierarchical baselines (Easy only)")
     p.add_argument("--chairs", choices=("train", "heldout"), default="train", help="procedural chair styles")
     p.add_argument("--chair", help="a chair mesh (.obj/.ply/.glb, metres) instead of procedural chairs")
     p.add_argument("--trials", type=int, default=100)

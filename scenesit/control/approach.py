@@ -19,6 +19,8 @@ wherever it is measured.
 - After the turn clip, sit when facing within ``FACING_TOL`` of the seat's forward direction, else
   turn the shorter way, unless that is the turn just done (chosen again, a subtask goes on from its
   clip's end rather than restart, as the meta controller's choices do): then sit.
+- Given the seat's centre, before sitting it steps back once (``step-back``, a recovery subtask beyond
+  the paper) when the seat lies more than ``BACK_TRIGGER`` further behind than the sit clip's start.
 """
 from __future__ import annotations
 
@@ -51,6 +53,10 @@ LOOKAHEAD = 1.2
 """Pursuit distance along the legs, metres."""
 FACING_TOL = math.radians(40.0)
 """Sit when the heading is within this of the seat's forward direction, radians."""
+BACK_TRIGGER = 0.3
+"""With ``step_back``: before sitting, step back once when the seat lies more than this further behind
+than the sit clip's start puts it, metres (``banks.seat_relative``; sit succeeded from 71 % of the
+chain's hand-overs within 0-0.3 m, 42 % at 0.3-0.45 m, 9 % beyond)."""
 TURNS = ("left-turn", "right-turn")
 
 
@@ -166,8 +172,12 @@ class ScriptedRules:
     turns: tuple[str, ...] = TURNS
     stop: bool = False
     """Come to a standstill (the stop subtask) between the walk and the turn."""
+    seat_center: np.ndarray | None = None
+    """(2+,) world xy of the seat centre: with it, the rules may step back before sitting."""
+    sit_distance: float = 0.0
+    """How far in front of the seat centre the sit clip starts, metres (``tasks.sit.start_distance``)."""
     phase: str = field(default="walk")
-    """walk, stop, turn or sit."""
+    """walk, stop, turn, step-back or sit."""
     _from: np.ndarray | None = field(default=None, repr=False)
     """Where the current leg started (the last waypoint passed; the first position seen)."""
 
@@ -229,5 +239,17 @@ class ScriptedRules:
             want = want if want in self.turns else self.turns[0]
             if abs(diff) > FACING_TOL and want != running:  # a subtask chosen again would not restart its clip
                 return want, None
-            self.phase = "sit"
+            self.phase = "step-back" if self._too_far(pos, yaw) else "sit"
+        if self.phase == "step-back":
+            if running != "step-back" or clock < clip_steps - 1:
+                return "step-back", None
+            self.phase = "sit"   # once: chosen again, step-back would not restart its clip
         return "sit", None
+
+    def _too_far(self, pos: np.ndarray, yaw: float) -> bool:
+        """Whether the seat lies more than ``BACK_TRIGGER`` further behind than the sit clip's start."""
+        if self.seat_center is None:
+            return False
+        rel = np.asarray(self.seat_center, dtype=np.float64)[:2] - np.asarray(pos, dtype=np.float64)
+        behind = -(math.cos(yaw) * rel[0] + math.sin(yaw) * rel[1]) - self.sit_distance
+        return behind > BACK_TRIGGER

@@ -67,10 +67,14 @@ _FINER = {"lr": 3e-5, "target_kl": 0.01}
 """Fine-tuning on a new start distribution: at 1e-4 sit stage 3's updates hit the 0.02 KL limit every
 iteration (22 % of ratios clipped) and its own success fell from 35 % to 15 % in 2.5M samples."""
 
-_SEATED = {"lr": 5e-5, "target_kl": 0.01, "learn_std": True, "action_std": 0.08, "critic_warmup": 50}
+_SEATED = {"lr": 5e-5, "target_kl": 0.01, "learn_std": True, "action_std": 0.08, "critic_warmup": 50,
+           "gamma": 0.99}
 """Sit stage 4: with a fixed 0.05 rad spread sit stage 3 never found the step back that far starts
 need; here the spread starts at 0.08 and is learned, and 50 iterations (200k samples) first fit the
-critic to the new reward term before the policy moves."""
+critic to the new reward term before the policy moves. At gamma 0.97 (a 0.5 s horizon) where the feet
+go in the first second is worth 0.97^110 = 3 % of landing on the seat two seconds later: 3.7M samples
+of that left its training success flat (20-26 %) and its selection score at 19.5 % (from 21.9 %);
+0.99 weighs it at 33 %."""
 
 _CHAIN = ({"setting": "easy", "controller": "scripted-nostop"}, {"setting": "hard", "controller": "scripted-nostop"})
 _CHAIN_STOP = ({"setting": "easy", "controller": "scripted"}, {"setting": "hard", "controller": "scripted"})
@@ -101,6 +105,11 @@ STAGES: tuple[Stage, ...] = (
     Stage("sit-stage2", "sit", 10_000_000, "sit-stage2", init_from="sit-stage1",
           bank_from=("left-turn-stage2", "right-turn-stage2"), args=_FINE,
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 2}},
+          select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"})),
+    # step back (beyond the paper): from its clip, then from the fine-tuned turns' end states
+    Stage("step-back-stage1", "step-back", 3_000_000, "step-back-stage1", select=({},)),
+    Stage("step-back-stage2", "step-back", 3_000_000, "step-back", init_from="step-back-stage1",
+          bank_from=("left-turn-stage2", "right-turn-stage2"), overrides={"bank_prob": 0.8}, args=_FINE,
           select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"})),
     # the chain's hand-overs: turns 36-42 % after the bank walk, sits outside stage 2's seat placements.
     # The left turn's 3M samples never beat its start on the chain (21.9 % -> 18.0 / 20.3 %), so the

@@ -16,6 +16,8 @@ Controllers (``CONTROLLERS``):
 - ``scripted-nostop``: the same without stop (the paper's subtasks only; the turn follows the walk).
 - ``scripted-left`` / ``scripted-right``: one turn direction only and no stop (the paper's walk / left
   turn / sit baselines), approaching from the side that needs it.
+- ``scripted-back``: ``scripted-nostop`` with the step back before sitting when the seat lies too far
+  behind (``approach.BACK_TRIGGER``; ``step-back``, a recovery subtask beyond the paper).
 - ``meta``: the learned meta controller (``load_policy("meta")``), when shipped.
 - ``kinematic`` and ``holistic``: the paper's non-hierarchical baselines, Easy only. Kinematic plays
   the holistic clip (walk, stop, half turn, sit; ``motion.library.holistic_clip``) from the spawn, its
@@ -35,12 +37,14 @@ from scenesit.control import approach
 from scenesit.control.approach import TURNS, ScriptedRules
 from scenesit.control.meta import DECISION_STEPS, SUBTASKS, MetaEnv
 from scenesit.control.reference import to_heading, yaw_pitch_roll
+from scenesit.control.tasks.sit import start_distance
 from scenesit.conventions import CONTROL_HZ
 from scenesit.errors import InputError
 
 SETTINGS = {"easy": (1,), "hard": (2, 3), "zone1": (1,), "zone2": (2,), "zone3": (3,)}
 """Setting -> spawn zones (drawn uniformly per trial)."""
-CONTROLLERS = ("scripted", "scripted-nostop", "scripted-left", "scripted-right", "meta", "kinematic", "holistic")
+CONTROLLERS = ("scripted", "scripted-nostop", "scripted-left", "scripted-right", "scripted-back", "meta", "kinematic",
+               "holistic")
 HOLISTIC = ("kinematic", "holistic")
 """The non-hierarchical baselines (Easy only, no subtasks)."""
 WITHIN = 0.20
@@ -56,10 +60,12 @@ class ScriptedMeta:
         env: the environment it drives (reads its worlds' seats and the humanoids' states).
         turns: the turn subtasks it may use; one only forces the side it approaches from.
         stop: stop walking before the turn.
+        step_back: step back before sitting when the seat is too far behind (``approach.BACK_TRIGGER``).
     """
 
-    def __init__(self, env: MetaEnv, turns: tuple[str, ...] = TURNS, stop: bool = False) -> None:
-        self.env, self.turns, self.stop = env, turns, stop
+    def __init__(self, env: MetaEnv, turns: tuple[str, ...] = TURNS, stop: bool = False,
+                 step_back: bool = False) -> None:
+        self.env, self.turns, self.stop, self.step_back = env, turns, stop, step_back
         self.fwd = np.column_stack([np.cos(env.seat_yaw), np.sin(env.seat_yaw)])
         self.half_width, self.back = _footprint(env)
         self.rules: list[ScriptedRules] = [ScriptedRules([], 0.0, turns) for _ in range(env.n)]
@@ -75,7 +81,9 @@ class ScriptedMeta:
                 side = next(s for s in (1.0, -1.0) if approach.turn_for_side(s) == self.turns[0])
             depth = env.batch.world(i).seat_size[1]
             legs = approach.legs_round(pos, center, self.fwd[i], depth, self.half_width[i], self.back[i], side)
-            self.rules[i] = ScriptedRules(legs, float(env.seat_yaw[i]), self.turns, self.stop)
+            self.rules[i] = ScriptedRules(legs, float(env.seat_yaw[i]), self.turns, self.stop,
+                                          seat_center=center.copy() if self.step_back else None,
+                                          sit_distance=start_distance(depth))
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """(n, 3) meta actions ``[subtask index, target x, target y]`` (target in the heading frame)."""
@@ -158,7 +166,7 @@ def _controller(name: str, env: MetaEnv, net=None):
     if name == "meta":
         return LearnedMeta(env, net)
     turns = {"scripted-left": ("left-turn",), "scripted-right": ("right-turn",)}.get(name, TURNS)
-    return ScriptedMeta(env, turns, stop=name == "scripted")
+    return ScriptedMeta(env, turns, stop=name == "scripted", step_back=name == "scripted-back")
 
 
 def _worlds(chairs: str, chair_mesh: str | None, seed: int):

@@ -1,4 +1,4 @@
-"""Gymnasium environments of the four subtasks, registered on ``import scenesit.control``.
+"""Gymnasium environments of the subtasks, registered on ``import scenesit.control``.
 
 ============================  =========  ================================================
 id                            obs        task
@@ -7,6 +7,8 @@ id                            obs        task
 ``scenesit/LeftTurn-v0``      (50,)      90-degree left turn in place
 ``scenesit/RightTurn-v0``     (50,)      90-degree right turn in place
 ``scenesit/Sit-v0``           (57,)      sit down on a procedural chair behind
+``scenesit/Stop-v0``          (50,)      walk to a standstill (beyond the paper)
+``scenesit/StepBack-v0``      (50,)      step 0.3 m back from standing (beyond the paper)
 ============================  =========  ================================================
 
 Action: (21,) float64 in [-1, 1], PD-target residuals around the reference pose, radians
@@ -29,7 +31,8 @@ from scenesit.control.tasks import TASKS
 from scenesit.control.vec_env import VecEnv
 
 ENV_IDS = {"scenesit/Walk-v0": "walk", "scenesit/LeftTurn-v0": "left-turn",
-           "scenesit/RightTurn-v0": "right-turn", "scenesit/Sit-v0": "sit"}
+           "scenesit/RightTurn-v0": "right-turn", "scenesit/Sit-v0": "sit", "scenesit/Stop-v0": "stop",
+           "scenesit/StepBack-v0": "step-back"}
 """Gymnasium id -> subtask name."""
 
 

@@ -29,10 +29,10 @@ from scenesit.control.meta import SUBTASKS as META_SUBTASKS
 from scenesit.control.policy import Policy, load_policy
 from scenesit.control.reference import Reference, to_heading
 from scenesit.control.sequencing import policy_name, shipped_policy
+from scenesit.control.tasks.sit import start_distance
 from scenesit.motion.rotations import heading
 from scenesit.schema import Seat
 from scenesit.sim.humanoid import HumanoidIndex, standing_angles
-
 
 
 class SubtaskDriver:
@@ -84,15 +84,17 @@ class HierarchicalController:
     Args:
         meta: "scripted", "meta" (the shipped meta policy) or a meta ``Policy``.
         stop: the scripted rules stop walking before the turn (``approach``).
+        step_back: the scripted rules step back before sitting when the seat lies too far behind
+            (``approach.BACK_TRIGGER``).
         policies: subtask name -> policy; a subtask not given loads its shipped policy when first needed
             (``sequencing.shipped_policy``), so a person who only sits needs only a sit policy.
     """
 
     def __init__(self, meta: str | Policy = "scripted", policies: dict[str, Policy] | None = None,
-                 stop: bool = True) -> None:
+                 stop: bool = True, step_back: bool = False) -> None:
         self.name = meta if isinstance(meta, str) else "meta"
         self._meta = None if meta == "scripted" else (load_policy("meta") if meta == "meta" else meta)
-        self._stop = stop
+        self._stop, self._step_back = stop, step_back
         self._given = dict(policies or {})
         self._drivers: dict[str, SubtaskDriver] = {}
         self._subtask = ""
@@ -108,7 +110,9 @@ class HierarchicalController:
               waypoints: np.ndarray) -> None:
         """Start walking the path toward ``seat`` (the last waypoint: its front point)."""
         self.seat = seat
-        self._rules = ScriptedRules([], math.atan2(seat.forward[1], seat.forward[0]), stop=self._stop)
+        self._rules = ScriptedRules([], math.atan2(seat.forward[1], seat.forward[0]), stop=self._stop,
+                                    seat_center=np.asarray(seat.center)[:2].copy() if self._step_back else None,
+                                    sit_distance=start_distance(float(seat.size[1])))
         self.set_waypoints(waypoints)
         self._waiting = self._release = False
         self._subtask, self._steps = "", 0
@@ -147,7 +151,7 @@ class HierarchicalController:
 
     @property
     def subtask(self) -> str:
-        """The current subtask ("walk", "left-turn", "right-turn", "sit" or "wait")."""
+        """The current subtask ("walk", "left-turn", "right-turn", "step-back", "sit", "stop" or "wait")."""
         return "wait" if self._waiting else self._subtask
 
     @property
@@ -210,8 +214,8 @@ class ScriptedHierarchy(HierarchicalController):
     """The fixed order walk -> stop -> turn(s) -> sit with rule-timed transitions (``approach``);
     ``stop=False``: the paper's walk -> turn(s) -> sit baseline."""
 
-    def __init__(self, policies: dict[str, Policy] | None = None, stop: bool = True) -> None:
-        super().__init__("scripted", policies, stop)
+    def __init__(self, policies: dict[str, Policy] | None = None, stop: bool = True, step_back: bool = False) -> None:
+        super().__init__("scripted", policies, stop, step_back)
 
 
 class LearnedHierarchy(HierarchicalController):

@@ -1,7 +1,7 @@
 """The meta controller's environment: a decision every 0.5 s over the frozen subtask policies.
 
 State (57-d): proprioception + chair feature, as sit's. Action (hybrid, ``distributions.Hybrid``):
-``[k, x, y]``, k the subtask (``SUBTASKS`` order: walk, left turn, right turn, sit, stop) and (x, y)
+``[k, x, y]``, k the subtask (``SUBTASKS`` order: walk, left turn, right turn, sit, stop, step back) and (x, y)
 the walk target in the heading frame at the decision, metres (used when k is walk). One meta step
 runs the chosen subtask policy for ``DECISION_STEPS`` = 30 control steps (60 Hz; 2 Hz decisions); a
 subtask chosen again continues its reference clock, a new one starts it at 0 with the policy that
@@ -32,9 +32,11 @@ from scenesit.control.reference import Reference, to_heading, yaw_pitch_roll
 from scenesit.conventions import CONTROL_HZ
 from scenesit.sim.humanoid import standing_qpos
 
-SUBTASKS = ("walk", "left-turn", "right-turn", "sit", "stop")
-"""The meta controller's choices, in action-index order: the paper's four, then ``stop`` (beyond the
-paper: walk to a standstill, after which a turn runs its stage-1 policy, ``sequencing``)."""
+SUBTASKS = ("walk", "left-turn", "right-turn", "sit", "stop", "step-back")
+"""The meta controller's choices, in action-index order: the paper's four, then two beyond the paper:
+``stop`` (walk to a standstill, after which a turn runs its stage-1 policy, ``sequencing``) and
+``step-back`` (0.3 m back from standing, ``tasks.step_back``). A network with fewer choices (trained
+before a later one was added) still drives the environment; it never picks the later ones."""
 DECISION_STEPS = CONTROL_HZ // 2
 """Control steps per meta decision (30: 2 Hz)."""
 SEATED_STEPS = 3 * CONTROL_HZ

@@ -12,7 +12,8 @@ from scenesit.control.policy import Policy, load_policy
 from scenesit.errors import InputError
 
 FOLLOWS: dict[str, tuple[str, ...]] = {"left-turn": ("walk",), "right-turn": ("walk",),
-                                       "sit": ("left-turn", "right-turn"), "stop": ("walk",)}
+                                       "sit": ("left-turn", "right-turn"), "stop": ("walk",),
+                                       "step-back": ("left-turn", "right-turn")}
 """Subtask -> the subtasks whose end states its fine-tuned policy trained from."""
 
 

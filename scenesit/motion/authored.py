@@ -10,7 +10,7 @@ Clip frames (before placement): the humanoid starts at the origin facing +X. ``s
 the pelvis capsule resting on a seat of height ``SitParams.seat_height`` centred at
 ``sit_seat_center()``; ``left-turn`` turns counter-clockwise (+90 deg) in place;
 ``right-turn`` is its mirror; ``stop`` (a recovery subtask beyond the paper's four) starts at the
-walk's first frame and ends standing at rest.
+walk's first frame and ends standing at rest; ``step-back`` (another) steps back 0.3 m.
 """
 from __future__ import annotations
 
@@ -64,6 +64,7 @@ class TurnParams:
     lift: float = 0.06            # m
     pelvis_z: float = 0.93        # m
     shift: float = 0.07           # m, weight shift toward the stance foot
+    back: float = 0.0             # m, how far behind its start each foot ends (the step back)
 
 
 @dataclass(frozen=True)
@@ -318,9 +319,16 @@ def stop_clip(params: StopParams = StopParams(), walk: WalkParams = WalkParams()
 
 
 # ---------------------------------------------------------------------------------------- turn
+STEP_BACK = TurnParams(angle=0.0, back=0.3)
+"""The step back (a recovery subtask beyond the paper): the turn's four steps without turning, each
+foot ending 0.3 m behind where it stood; the sit clip's seat centre lies 0.22 m behind its start, and
+the chain hands over to sit with the seat up to 0.7 m behind (``control.banks.seat_relative``)."""
+
+
 def left_turn_clip(params: TurnParams = TurnParams(), *, fps: float = CONTROL_HZ,
-                   kin: HumanoidKinematics | None = None) -> MotionClip:
-    """A counter-clockwise turn in place by ``params.angle``: left, right, left, right steps."""
+                   kin: HumanoidKinematics | None = None, name: str = "left-turn") -> MotionClip:
+    """A counter-clockwise turn by ``params.angle`` (in place, or travelling ``params.back`` backwards):
+    left, right, left, right steps."""
     kin = kin or HumanoidKinematics()
     p = params
     step_t = [p.start + i * (p.swing + p.double) for i in range(4)]
@@ -335,7 +343,7 @@ def left_turn_clip(params: TurnParams = TurnParams(), *, fps: float = CONTROL_HZ
         bounds = [0.0, steps[0], steps[0] + p.swing, steps[1], steps[1] + p.swing, total + 1.0]
         out = []
         for k, y in enumerate(yaws):
-            out.append(_Plant(bounds[2 * k], bounds[2 * k + 1], -side * p.foot_y * np.sin(y),
+            out.append(_Plant(bounds[2 * k], bounds[2 * k + 1], -side * p.foot_y * np.sin(y) - p.back * k / 2,
                               side * p.foot_y * np.cos(y), y))
         return out
 
@@ -347,12 +355,14 @@ def left_turn_clip(params: TurnParams = TurnParams(), *, fps: float = CONTROL_HZ
 
     def root(t: float) -> np.ndarray:
         # Shift the pelvis toward the stance foot while the other swings (window a bit wider than the swing).
+        # Travelling back, the pelvis stays over the feet's mean x.
+        mid_x = float(np.mean([_foot_at(feet_plants[f], t, 0.0).pos[0] for f in (0, 1)])) if p.back else 0.0
         offset = np.zeros(2)
         for i, t0 in enumerate(step_t):
             w = float(_bump((t - t0 + 0.15) / (p.swing + 0.3)) ** 0.5)
-            stance = _foot_at(feet_plants[1 - i % 2], t, 0.0).pos[:2]
+            stance = _foot_at(feet_plants[1 - i % 2], t, 0.0).pos[:2] - [mid_x, 0.0]
             offset += w * p.shift * stance / max(np.linalg.norm(stance), 1e-9)
-        return _root(offset[0], offset[1], p.pelvis_z, yaw(t))
+        return _root(mid_x + offset[0], offset[1], p.pelvis_z, yaw(t))
 
     def posture(t: float) -> np.ndarray:
         twist = 0.15 * float(_bump((t - t_turn0) / (t_turn1 - t_turn0)))
@@ -360,7 +370,13 @@ def left_turn_clip(params: TurnParams = TurnParams(), *, fps: float = CONTROL_HZ
 
     qpos = _solve_frames(times, root, posture,
                          lambda t: {f: _foot_at(feet_plants[f], t, p.lift) for f in (0, 1)}, kin)
-    return MotionClip("left-turn", fps, hc.JOINT_NAMES, qpos, loop=False)
+    return MotionClip(name, fps, hc.JOINT_NAMES, qpos, loop=False)
+
+
+def step_back_clip(params: TurnParams = STEP_BACK, *, fps: float = CONTROL_HZ,
+                   kin: HumanoidKinematics | None = None) -> MotionClip:
+    """Step back ``params.back`` metres without turning (four small steps, as the turn's), ending standing."""
+    return left_turn_clip(params, fps=fps, kin=kin, name="step-back")
 
 
 def right_turn_clip(params: TurnParams = TurnParams(), *, fps: float = CONTROL_HZ,

@@ -9,8 +9,9 @@ from pathlib import Path
 from scenesit.errors import InputError
 from scenesit.motion.clip import MotionClip
 
-CLIP_NAMES = ("walk", "left-turn", "right-turn", "sit", "stop")
-"""The subtasks' clips: the paper's four in its order, then ``stop`` (walk to standing still)."""
+CLIP_NAMES = ("walk", "left-turn", "right-turn", "sit", "stop", "step-back")
+"""The subtasks' clips: the paper's four in its order, then ``stop`` (walk to standing still) and
+``step-back`` (0.3 m back, standing to standing)."""
 HOLISTIC = ("walk", "stop", "left-turn", "left-turn", "sit")
 """The holistic clip of the paper's non-hierarchical baselines, composed of the shipped clips: one walk
 cycle (1.98 m), stop (0.62 m), a half turn (two quarter turns left), sit."""
@@ -26,7 +27,8 @@ def build_clip(name: str, kin=None) -> MotionClip:
     """
     from scenesit.motion import authored
     builders = {"walk": authored.walk_clip, "left-turn": authored.left_turn_clip,
-                "right-turn": authored.right_turn_clip, "sit": authored.sit_clip, "stop": authored.stop_clip}
+                "right-turn": authored.right_turn_clip, "sit": authored.sit_clip, "stop": authored.stop_clip,
+                "step-back": authored.step_back_clip}
     if name not in builders:
         raise InputError(f"unknown clip {name!r}: expected one of {', '.join(CLIP_NAMES)}")
     return builders[name](kin=kin)

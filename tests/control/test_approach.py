@@ -44,3 +44,26 @@ def test_rules_do_not_repeat_the_turn_just_done() -> None:
     assert rules.decide(np.zeros(2), -1.2, "left-turn", 192, 193)[0] == "sit"     # left again would not restart
     rules = approach.ScriptedRules([np.zeros(2)], seat_yaw=0.0, phase="turn")
     assert rules.decide(np.zeros(2), 1.2, "left-turn", 192, 193)[0] == "right-turn"
+
+
+def test_rules_step_back_once_when_the_seat_is_too_far_behind() -> None:
+    """Given the seat centre, a finished turn that leaves the seat more than ``BACK_TRIGGER`` beyond the sit
+    clip's start leads to one step back, then sit; a seat in reach leads straight to sit."""
+    seat, sit_at = np.zeros(2), start_distance(0.4)
+
+    def after_turn(x: float) -> approach.ScriptedRules:
+        rules = approach.ScriptedRules([np.array([x, 0.0])], seat_yaw=0.0, seat_center=seat, sit_distance=sit_at)
+        rules.phase = "turn"
+        return rules
+
+    far = after_turn(sit_at + approach.BACK_TRIGGER + 0.1)
+    pos = np.array([sit_at + approach.BACK_TRIGGER + 0.1, 0.0])
+    assert far.decide(pos, 0.0, "left-turn", 192, 193)[0] == "step-back"
+    assert far.decide(pos - [0.1, 0.0], 0.0, "step-back", 60, 193)[0] == "step-back"   # the clip goes on
+    assert far.decide(pos - [0.3, 0.0], 0.0, "step-back", 192, 193)[0] == "sit"        # once, then sit
+    near = after_turn(sit_at + approach.BACK_TRIGGER - 0.1)
+    assert near.decide(np.array([sit_at + approach.BACK_TRIGGER - 0.1, 0.0]), 0.0, "left-turn", 192, 193)[0] == "sit"
+    assert far.decide(pos, 0.0, "left-turn", 192, 193)[0] == "sit"  # already stepped back: never twice
+    blind = approach.ScriptedRules([pos], seat_yaw=0.0)  # no seat centre: the paper's rules, no step back
+    blind.phase = "turn"
+    assert blind.decide(pos, 0.0, "left-turn", 192, 193)[0] == "sit"

@@ -21,7 +21,7 @@ def box_world():
 
 
 def _nets() -> dict:
-    sizes = {"walk": 52, "left-turn": 50, "right-turn": 50, "sit": 57, "stop": 50}
+    sizes = {"walk": 52, "left-turn": 50, "right-turn": 50, "sit": 57, "stop": 50, "step-back": 50}
     return {s: ActorCritic(sizes[s], 21, (16, 16)) for s in SUBTASKS}
 
 

@@ -66,7 +66,8 @@ def test_short_training_run_learns_and_resumes(tmp_path) -> None:
     assert int(rows[-1]["samples"]) == args.samples
 
 
-@pytest.mark.parametrize("env_id", ["scenesit/Walk-v0", "scenesit/LeftTurn-v0", "scenesit/RightTurn-v0"])
+@pytest.mark.parametrize("env_id", ["scenesit/Walk-v0", "scenesit/LeftTurn-v0", "scenesit/RightTurn-v0",
+                                    "scenesit/Stop-v0", "scenesit/StepBack-v0"])
 def test_gymnasium_checker(env_id: str) -> None:
     import gymnasium
     from gymnasium.utils.env_checker import check_env

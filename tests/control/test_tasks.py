@@ -15,7 +15,7 @@ from scenesit.control.vec_env import VecEnv
 from scenesit.control.worlds import floor_world
 
 
-@pytest.mark.parametrize("name, obs_size", [("walk", 52), ("left-turn", 50), ("right-turn", 50)])
+@pytest.mark.parametrize("name, obs_size", [("walk", 52), ("left-turn", 50), ("right-turn", 50), ("step-back", 50)])
 def test_reset_step_shapes(name: str, obs_size: int) -> None:
     env = VecEnv(TASKS[name], 3, seed=0)
     obs = env.reset()
@@ -196,4 +196,22 @@ def test_sit_seated_term_pays_only_on_the_seat() -> None:
     on_seat = env.batch.sim.on_seat
     assert on_seat[0] and not on_seat[1]  # row 1 still stands at the clip's start
     np.testing.assert_allclose(info["reward/seated"], 0.5 * on_seat)
+    env.close()
+
+
+def test_step_back_succeeds_only_standing_still_behind_its_start() -> None:
+    """``tasks.step_back``: success needs the root at least half the clip's travel behind its start,
+    along the start heading, slower than 0.2 m/s, and no fall."""
+    from scenesit.sim.humanoid import standing_qpos
+    cls = TASKS["step-back"]
+    env = VecEnv(cls, 1, config=cls.with_overrides(rsi=0.0), seed=5)
+    env.reset()
+    task, x0, y0, yaw = env.task, *env.task.start_xy[0], env.task.start_yaw[0]
+    back = np.array([-np.cos(yaw), -np.sin(yaw)])
+    for dist, speed, ok in ((0.2, 0.0, True), (0.1, 0.0, False), (0.2, 0.5, False), (-0.2, 0.0, False)):
+        qvel = np.zeros(27)
+        qvel[0] = speed
+        env.batch.set_state(0, standing_qpos(x0 + dist * back[0], y0 + dist * back[1], yaw), qvel)
+        np.testing.assert_allclose(task.travelled_back(env.batch.sim), [dist], atol=1e-9)
+        assert bool(task.success(env.batch.sim)[0]) is ok, (dist, speed)
     env.close()

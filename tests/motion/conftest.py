@@ -16,7 +16,7 @@ from scipy.spatial.transform import Rotation
 from scenesit.motion.bvh import Bvh, BvhJoint, format_bvh
 from scenesit.motion.clip import MotionClip
 from scenesit.motion.kinematics import HumanoidKinematics
-from scenesit.motion.library import load_clip
+from scenesit.motion.library import CLIP_NAMES, load_clip
 from scenesit.sim import humanoid_constants as hc
 
 _P = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])  # ours -> file (Y up, Z forward, X left)
@@ -115,7 +115,7 @@ def kin() -> HumanoidKinematics:
 @pytest.fixture(scope="session")
 def clips() -> dict[str, MotionClip]:
     """The shipped clips by name."""
-    return {name: load_clip(name) for name in ("walk", "left-turn", "right-turn", "sit", "stop")}
+    return {name: load_clip(name) for name in CLIP_NAMES}
 
 
 @pytest.fixture(scope="session")

@@ -55,6 +55,15 @@ def test_stop_starts_as_the_walk_and_ends_standing_still(clips):
     assert abs(stop.qpos[:, 1]).max() < 0.05 and 0.4 < stop.qpos[-1, 0] < 0.8
 
 
+def test_step_back_steps_back_without_turning_and_ends_still(clips):
+    clip = clips["step-back"]
+    assert clip.qpos[-1, 0] - clip.qpos[0, 0] == pytest.approx(-authored.STEP_BACK.back, abs=1e-6)
+    assert np.all(np.diff(clip.qpos[:, 0]) <= 1e-6)                       # never forward
+    assert np.abs(np.unwrap(heading(clip.qpos[:, 3:7]))).max() < np.radians(2)
+    assert abs(clip.qpos[-1, 1]) < 0.01 and np.abs(clip.qvel[-int(0.3 * clip.fps):]).max() < 1e-6
+    np.testing.assert_allclose(clip.qpos[0], clips["left-turn"].qpos[0], atol=1e-9)  # starts as the turns do
+
+
 def test_right_turn_is_the_mirrored_left_turn(clips):
     assert np.allclose(clips["right-turn"].qpos, clips["left-turn"].mirror().qpos)
 
