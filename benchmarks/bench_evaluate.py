@@ -24,6 +24,7 @@ _CONTROLLERS = (  # (controller, label, paper Easy success / min dist)
     ("scripted-right", "walk / right turn / sit (rule-timed)", "23.01 % / 0.362 m"),
     ("scripted-nostop", "walk -> either turn -> sit (rule-timed)", "-"),
     ("scripted", "walk -> stop -> either turn -> sit (rule-timed; stop is beyond the paper)", "-"),
+    ("scripted-back", "walk -> either turn -> step back if far -> sit (rule-timed; step back is beyond the paper)", "-"),
     ("meta", "full model (learned meta controller)", "31.61 % / 0.330 m"),
 )
 _SETTINGS = (("easy", "train"), ("zone2", "train"), ("zone3", "train"), ("easy", "heldout"))

@@ -29,6 +29,9 @@ _ROWS = (  # (label, subtask, policy file, from_subtask, chairs, walk mode, pape
     ("sit after a right turn (fine-tuned)", "sit", "sit", "right-turn", "train", "", "87.41 %"),
     ("stop, clip's first frame (beyond the paper)", "stop", "stop-stage1", None, "train", "", "-"),
     ("stop after walk (fine-tuned; beyond the paper)", "stop", "stop", "walk", "train", "", "-"),
+    ("step back, clip's first frame (beyond the paper)", "step-back", "step-back-stage1", None, "train", "", "-"),
+    ("step back after a left turn (beyond the paper)", "step-back", "step-back", "left-turn", "train", "", "-"),
+    ("step back after a right turn (beyond the paper)", "step-back", "step-back", "right-turn", "train", "", "-"),
 )
 
 

@@ -122,6 +122,23 @@ class HybridActorCritic(ActorCritic):
         out = self.actor(self.norm(obs))
         return Hybrid(out[:, :self.n_choices], out[:, self.n_choices:], self.log_std)
 
+    def load_fewer_choices(self, other: "HybridActorCritic", new_logit: float = -5.0) -> None:
+        """Take ``other``'s weights, trained with the first ``other.n_choices`` of this network's choices
+        (a subtask added since): the old choices and the target keep their outputs exactly, a new choice's
+        logit starts at ``new_logit`` (about 1 % of the time at first among five even choices)."""
+        k = other.n_choices
+        if k > self.n_choices or other.param_size != self.param_size:
+            raise ValueError(f"cannot load {k} choices into {self.n_choices}")
+        state = {n: v for n, v in other.state_dict().items() if not n.startswith(f"actor.{len(self.actor) - 1}.")}
+        self.load_state_dict(state, strict=False)
+        last, src = self.actor[-1], other.actor[-1]
+        rows = list(range(k)) + list(range(self.n_choices, self.n_choices + self.param_size))
+        with torch.no_grad():
+            last.weight[rows] = src.weight
+            last.bias[rows] = src.bias
+            last.weight[k:self.n_choices] = 0.0
+            last.bias[k:self.n_choices] = new_logit
+
 
 @dataclass
 class Policy:

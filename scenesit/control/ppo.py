@@ -145,7 +145,11 @@ def train(args: Args, *, progress: bool = True, evaluate: Callable[[ActorCritic]
     ckpt_path, log_path = out / "checkpoint.pt", out / "log.csv"
     env, net = _make_env_and_net(args)
     if args.init_from:
-        net.load_state_dict(load_net(args.init_from).state_dict())
+        start = load_net(args.init_from)
+        if getattr(start, "n_choices", 0) and start.n_choices < net.n_choices:  # a meta net from before a new subtask
+            net.load_fewer_choices(start)
+        else:
+            net.load_state_dict(start.state_dict())
         if args.learn_std:  # a fine-tuning run that learns its spread starts from its own action_std
             with torch.no_grad():
                 net.log_std.fill_(float(np.log(args.action_std)))

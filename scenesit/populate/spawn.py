@@ -29,7 +29,10 @@ class SpawnParams:
     """Spawn settings (metres)."""
 
     separation: float = 0.9  # between two people's start points
-    keep_off_seats: float = 0.8  # from every seat's front point
+    keep_off_seats: float = 1.5
+    """From every seat's front point: the rule-timed chain hands the walk over 0.7-0.9 m before that
+    point, so a person spawned 0.86 m from it (0.8 m allowed) turned on the spot and sat 0.57 m from
+    the seat of a real room (scene0451_01)."""
 
 
 def main_region(space: FreeSpace) -> np.ndarray:

@@ -81,3 +81,22 @@ def test_meta_curriculum_trains_selects_and_ships(tmp_path) -> None:
     assert meta["stages"] == ["m1", "m2"] and meta["samples"] == 48
     config = json.loads((tmp_path / "runs" / "m2" / "config.json").read_text())
     assert config["init_from"].endswith("m1/policy.pt") and config["task_overrides"]["zones"] == [1, 2]
+
+
+def test_a_meta_net_with_fewer_choices_loads_unchanged_and_rarely_picks_the_new_one() -> None:
+    import torch
+
+    from scenesit.control.policy import HybridActorCritic
+    torch.manual_seed(0)
+    old, new = HybridActorCritic(57, 5, (16, 16)), HybridActorCritic(57, 6, (16, 16))
+    old.norm.update(np.random.default_rng(0).normal(size=(64, 57)))
+    new.load_fewer_choices(old)
+    obs = torch.randn(32, 57)
+    a, b = old.distribution(obs), new.distribution(obs)
+    torch.testing.assert_close(a.gauss.mean, b.gauss.mean)
+    # the old choices keep their odds against each other; the new one starts unlikely
+    torch.testing.assert_close(a.log_p - a.log_p[:, :1], b.log_p[:, :5] - b.log_p[:, :1])
+    assert float(b.log_p[:, 5].exp().max()) < 0.05
+    torch.testing.assert_close(old.value(obs), new.value(obs))
+    with pytest.raises(ValueError):
+        old.load_fewer_choices(new)
