@@ -243,7 +243,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 def _add_train(sub) -> None:
     p = sub.add_parser("train", help="train a subtask controller with PPO (resumable), or every stage in order")
-    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit", "stop", "subtasks", "meta",
+    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit", "stop", "step-back", "subtasks", "meta",
                                        "baselines"),
                    help="the subtask, 'subtasks' for the whole staged curriculum (training/<stage>/), 'meta' "
                         "for the meta controller's zone curriculum over the shipped subtask policies, or "
@@ -293,7 +293,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def _add_evaluate_subtask(sub) -> None:
     p = sub.add_parser("evaluate-subtask", help="success rate of a shipped subtask policy (paper Table 2)")
-    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit", "stop"))
+    p.add_argument("subtask", choices=("walk", "left-turn", "right-turn", "sit", "stop", "step-back"))
     p.add_argument("--from-subtask", help="start from end states of this preceding subtask")
     p.add_argument("--chair", help="sit: a chair mesh (.obj/.ply/.glb, metres) instead of procedural chairs")
     p.add_argument("--chairs", choices=("train", "heldout"), default="train", help="sit: procedural chair styles")
@@ -375,7 +375,7 @@ def _add_populate_room(sub) -> None:
     p.add_argument("--force", action="store_true", help="replace an existing output folder")
     p.add_argument("--cap-humans", action="store_true", help="more people than seats: cap to the seats")
     p.add_argument("--controller", default="scripted",
-                   help="person controller: scripted (default: rule-timed walk, stop, turn, sit over the trained "
+                   help="person controller: scripted (default: rule-timed walk, turn, sit over the trained "
                         "subtask policies), meta (the learned meta controller), hold-pose (stands still)")
     p.add_argument("--duration", type=float, default=20.0, help="simulated seconds at most (default 20)")
     _add_frame_args(p)

@@ -32,7 +32,7 @@ from scenesit.control.sequencing import policy_name, shipped_policy
 from scenesit.control.tasks.sit import start_distance
 from scenesit.motion.rotations import heading
 from scenesit.schema import Seat
-from scenesit.sim.humanoid import HumanoidIndex, standing_angles
+from scenesit.sim.humanoid import HumanoidIndex
 
 
 class SubtaskDriver:
@@ -83,7 +83,8 @@ class HierarchicalController:
 
     Args:
         meta: "scripted", "meta" (the shipped meta policy) or a meta ``Policy``.
-        stop: the scripted rules stop walking before the turn (``approach``).
+        stop: the scripted rules stop walking before the turn (``approach``; off: with sit stage 4 the
+            chain seated 41.0 % of Easy trials without it, 27.3 % with it). A wait always stops.
         step_back: the scripted rules step back before sitting when the seat lies too far behind
             (``approach.BACK_TRIGGER``).
         policies: subtask name -> policy; a subtask not given loads its shipped policy when first needed
@@ -91,7 +92,7 @@ class HierarchicalController:
     """
 
     def __init__(self, meta: str | Policy = "scripted", policies: dict[str, Policy] | None = None,
-                 stop: bool = True, step_back: bool = False) -> None:
+                 stop: bool = False, step_back: bool = False) -> None:
         self.name = meta if isinstance(meta, str) else "meta"
         self._meta = None if meta == "scripted" else (load_policy("meta") if meta == "meta" else meta)
         self._stop, self._step_back = stop, step_back
@@ -124,13 +125,12 @@ class HierarchicalController:
         self._rules.set_legs(list(np.asarray(waypoints, dtype=np.float64).reshape(-1, 2)))
 
     def set_waiting(self, waiting: bool) -> None:
-        """Wait while True (only while walking): with ``stop``, the stop policy brings the person to a
-        standstill and holds it (its clip ends standing); without, the standing pose's PD targets. A
-        wait ends only once the stop clip has played out (released earlier, the walk would restart from
+        """Wait while True (only while walking): the stop policy brings the person to a standstill and
+        holds it (its clip ends standing). A wait ends only once the stop clip has played out (released earlier, the walk would restart from
         its first frame mid-stop: in rooms, people told to wait and go every half second fell); then
         the walk starts again from its clip's first frame, from a standstill."""
         waiting = bool(waiting) and self._subtask == "walk"
-        if waiting and not self._waiting and self._stop:
+        if waiting and not self._waiting:
             self._driver("stop", after="walk").restart()
         self._release = self._waiting and not waiting
         if waiting or not self._release:
@@ -139,9 +139,7 @@ class HierarchicalController:
             self._end_wait()
 
     def _standing_still(self) -> bool:
-        """The wait's stop has played out (or there is none)."""
-        if not self._stop:
-            return True
+        """The wait's stop has played out."""
         stop = self._driver("stop", after="walk")
         return stop.t >= stop.ref.n_steps - 1
 
@@ -198,7 +196,7 @@ class HierarchicalController:
         if self._waiting and self._release and self._standing_still():
             self._end_wait()
         if self._waiting:
-            return self._driver("stop", after="walk").act(model, data, idx) if self._stop else standing_angles()
+            return self._driver("stop", after="walk").act(model, data, idx)
         if self._steps and self._steps % DECISION_STEPS == 0:
             self._decide(model, data, idx)
         self._steps += 1
@@ -211,10 +209,10 @@ class HierarchicalController:
 
 
 class ScriptedHierarchy(HierarchicalController):
-    """The fixed order walk -> stop -> turn(s) -> sit with rule-timed transitions (``approach``);
-    ``stop=False``: the paper's walk -> turn(s) -> sit baseline."""
+    """The fixed order walk -> turn(s) -> sit with rule-timed transitions (``approach``), the paper's
+    baseline; ``stop=True``: walk -> stop -> turn(s) -> sit."""
 
-    def __init__(self, policies: dict[str, Policy] | None = None, stop: bool = True, step_back: bool = False) -> None:
+    def __init__(self, policies: dict[str, Policy] | None = None, stop: bool = False, step_back: bool = False) -> None:
         super().__init__("scripted", policies, stop, step_back)
 
 

@@ -72,7 +72,7 @@ def test_scripted_switches_walk_turn_sit() -> None:
     env.batch.set_state(0, standing_qpos(front[0], front[1], math.pi / 2), np.zeros(27))  # facing +Y; seat faces +X
     ctrl.reset(world.model, d, world.idx, seat, front[None])
     assert ctrl.subtask == "right-turn"            # +Y -> +X is a quarter turn clockwise
-    with_stop = ScriptedHierarchy({n: _policy(n) for n in _SIZES})
+    with_stop = ScriptedHierarchy({n: _policy(n) for n in _SIZES}, stop=True)
     with_stop.reset(world.model, d, world.idx, seat, front[None])
     assert with_stop.subtask == "right-turn"       # standing at the front already: no stop
     env.batch.set_state(0, standing_qpos(front[0], front[1] - 3.0, math.pi / 2), np.zeros(27))
