@@ -5,7 +5,7 @@ Candidates are the grid cells of the *main region*: the largest connected area o
 and everybody starts on the same open floor), at least ``keep_off_seats`` from every seat's front
 point (people start away from the seats, not on the way into one). They are drawn in a seeded random order and kept when at
 least ``separation`` from every start already kept (people do not overlap). A room too crowded
-for that tries again with both distances scaled by 0.85, then 0.7.
+for that tries again with both distances scaled down (``_RELAX``).
 """
 from __future__ import annotations
 
@@ -19,9 +19,10 @@ from scenesit.errors import ScenesitError
 from scenesit.populate.freespace import FreeSpace
 from scenesit.populate.planner import CostField
 
-_RELAX = (1.0, 0.85, 0.7)
-"""Scales of ``separation`` and ``keep_off_seats`` tried in turn when a room is crowded (0.7 x 0.9 m
-still keeps two 0.25 m bodies apart)."""
+_RELAX = ((1.0, 1.0), (0.85, 0.7), (0.7, 0.55), (0.7, 0.373))
+"""Scales of (``separation``, ``keep_off_seats``) tried in turn when a room is crowded: 0.7 x 0.9 m
+still keeps two 0.25 m bodies apart, and the last keeps 0.56 m off the seat fronts (a generated room
+with 6 seats had room for only 4 people 1.05 m off them)."""
 
 
 @dataclass(frozen=True)
@@ -72,11 +73,11 @@ def spawn_points(space: FreeSpace, fields: Sequence[CostField | None], n: int, r
     region = space.to_world(np.argwhere(main_region(space)))
     order = rng.permutation(len(region))
     most = 0
-    for scale in _RELAX:  # a crowded room: closer together, closer to the seats, never overlapping
+    for apart, off in _RELAX:  # a crowded room: closer together, closer to the seats, never overlapping
         xy = region[order]
         if len(goals):
-            xy = xy[np.min(np.linalg.norm(xy[:, None] - goals[None], axis=2), axis=1) >= scale * params.keep_off_seats]
-        kept = _greedy(xy, n, scale * params.separation)
+            xy = xy[np.min(np.linalg.norm(xy[:, None] - goals[None], axis=2), axis=1) >= off * params.keep_off_seats]
+        kept = _greedy(xy, n, apart * params.separation)
         if len(kept) == n:
             return kept
         most = max(most, len(kept))
