@@ -141,6 +141,15 @@ def pursuit_point(pos: np.ndarray, legs: list[np.ndarray], lookahead: float = LO
     return pts[-1]
 
 
+def seat_offset(pos: np.ndarray, yaw: float, seat_center: np.ndarray, sit_distance: float) -> tuple[float, float]:
+    """(how much further behind the heading than ``sit_distance`` the seat centre lies, how far to the
+    left), metres, for a person at ``pos`` (2+,) world xy heading ``yaw`` (radians)."""
+    rel = np.asarray(seat_center, dtype=np.float64)[:2] - np.asarray(pos, dtype=np.float64)[:2]
+    ahead = math.cos(yaw) * rel[0] + math.sin(yaw) * rel[1]
+    left = -math.sin(yaw) * rel[0] + math.cos(yaw) * rel[1]
+    return -ahead - sit_distance, left
+
+
 STEER_GAIN = 2.0
 """The walk target's azimuth is this many times the heading error to the pursuit point (clipped)."""
 STEER_MAX = math.radians(150.0)
@@ -250,6 +259,4 @@ class ScriptedRules:
         """Whether the seat lies more than ``BACK_TRIGGER`` further behind than the sit clip's start."""
         if self.seat_center is None:
             return False
-        rel = np.asarray(self.seat_center, dtype=np.float64)[:2] - np.asarray(pos, dtype=np.float64)
-        behind = -(math.cos(yaw) * rel[0] + math.sin(yaw) * rel[1]) - self.sit_distance
-        return behind > BACK_TRIGGER
+        return seat_offset(pos, yaw, self.seat_center, self.sit_distance)[0] > BACK_TRIGGER

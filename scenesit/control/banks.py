@@ -13,7 +13,6 @@ aside and 0.5-0.9 rad off where stage 2's placements put it (35 of 40 sits outsi
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -87,13 +86,12 @@ def seat_relative(qpos: np.ndarray, seat_center: np.ndarray, seat_yaw: float, se
     """(3,) a seat's pose relative to a humanoid ``qpos`` (28,): (how much further behind the heading
     than the sit clip's start puts it, ``tasks.sit.start_distance``; to the left; seat yaw minus
     heading), metres, metres, radians. What ``tasks.sit.Sit`` places the seat by for a bank row."""
+    from scenesit.control.approach import seat_offset
     from scenesit.control.reference import angle_diff
     from scenesit.control.tasks.sit import start_distance
     h = float(yaw_pitch_roll(qpos[3:7])[0])
-    rel = np.asarray(seat_center, dtype=np.float64)[:2] - qpos[:2]
-    ahead = math.cos(h) * rel[0] + math.sin(h) * rel[1]
-    left = -math.sin(h) * rel[0] + math.cos(h) * rel[1]
-    return np.array([-ahead - start_distance(seat_depth), left, float(angle_diff(seat_yaw, h))])
+    behind, left = seat_offset(qpos[:2], h, seat_center, start_distance(seat_depth))
+    return np.array([behind, left, float(angle_diff(seat_yaw, h))])
 
 
 def collect_handover_bank(n_states: int, subtask: str = "sit", *, controller: str = "scripted-nostop",

@@ -126,9 +126,10 @@ class HierarchicalController:
 
     def set_waiting(self, waiting: bool) -> None:
         """Wait while True (only while walking): the stop policy brings the person to a standstill and
-        holds it (its clip ends standing). A wait ends only once the stop clip has played out (released earlier, the walk would restart from
-        its first frame mid-stop: in rooms, people told to wait and go every half second fell); then
-        the walk starts again from its clip's first frame, from a standstill."""
+        holds it (its clip ends standing). A wait ends only once the stop clip has played out
+        (released earlier, the walk would restart from its first frame mid-stop: in rooms, people told
+        to wait and go every half second fell); then the walk starts again from its clip's first
+        frame, from a standstill."""
         waiting = bool(waiting) and self._subtask == "walk"
         if waiting and not self._waiting:
             self._driver("stop", after="walk").restart()

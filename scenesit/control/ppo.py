@@ -65,9 +65,9 @@ class Args:
     learn_std: bool = False
     """Learn a state-independent log standard deviation (the paper keeps it fixed)."""
     critic_warmup: int = 0
-    """Iterations at the run's start (counted over resumes) that fit the value function only (the policy held): a fine-tuning
-    run on new starts or a new reward term begins with a critic that misjudges them, and its first
-    advantages would push the policy off what it already does well."""
+    """Iterations at the run's start (counted over resumes) that fit the value function only, the
+    policy held: a fine-tuning run on new starts or a new reward term begins with a critic that
+    misjudges them, and its first advantages would push the policy off what it already does well."""
     threads: int = 1
     """Physics stepping threads."""
     torch_threads: int = 1
