@@ -9,7 +9,9 @@ wherever it is measured.
   the seat's front edge.
 - The last leg runs across the seat's front from a corner ``CORNER`` metres to one side of the front
   point, so a quarter turn (the turn clips are 90 degrees) ends facing the seat's forward direction:
-  left when coming from the seat's left (+v), right from its right.
+  left when coming from the seat's left (+v), right from its right. The legs to the corner go round
+  the seating object's footprint (``legs_round``), and of the two sides the one with the cheaper path
+  wins (``path_cost``: its length plus the walk's right turns, which the shipped walk does badly).
 - Walk targets are pursuit points ``LOOKAHEAD`` metres along the legs (the last leg extended past its
   end): the walk policy sees only the target's direction, and its training targets were 3-5 m away,
   so a near waypoint's direction swinging round would be new to it.
@@ -36,7 +38,7 @@ LEG_CLEARANCE = 0.25
 """The last leg runs this far in front of the seat's front edge, metres: a body walking sideways past the
 seat (torso and hands about 0.15 m toward it; the arms swing along the leg) and the walk's drift off
 its line (about 0.1 m) clear the seat, and the sit that follows starts close to where its clip does."""
-CORNER = 1.2
+CORNER = 1.0
 """The last leg starts this far beyond the seating object's side, metres: long enough for the walk to
 settle on the leg's line (passing the corner within ``PASS``) before it hands over (with stop, 0.9 m
 before the front point)."""
@@ -98,34 +100,99 @@ def corner_point(center: np.ndarray, forward: np.ndarray, seat_depth: float, sid
     return front_point(center, forward, seat_depth) + side * (half_width + CORNER) * seat_axes(forward)[1]
 
 
-def side_of(pos: np.ndarray, center: np.ndarray, forward: np.ndarray) -> float:
-    """+1 when ``pos`` (2,) lies on the seat's left (+v, seen from a person sitting), else -1."""
-    rel = np.asarray(pos, dtype=np.float64)[:2] - np.asarray(center, dtype=np.float64)[:2]
-    return 1.0 if float(rel @ seat_axes(forward)[1]) >= 0 else -1.0
-
-
 def turn_for_side(side: float) -> str:
     """The quarter turn that faces the seat's forward direction after walking the last leg from ``side``."""
     return "left-turn" if side > 0 else "right-turn"
+
+
+CLEAR = 0.5
+"""The legs keep this far from the seating object's sides and back, metres (half a body's width plus the
+arms' swing and the walk's drift off its line)."""
+
+
+def _blocked(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Whether the segment a -> b (seat frame, (2,) each) passes through the open box lo < p < hi."""
+    t = np.linspace(0.0, 1.0, 65)[:, None]
+    p = a + t * (b - a)
+    return bool(np.any(np.all((p > lo + 1e-6) & (p < hi - 1e-6), axis=1)))
 
 
 def legs_round(pos: np.ndarray, center: np.ndarray, forward: np.ndarray, seat_depth: float, half_width: float,
                back: float, side: float) -> list[np.ndarray]:
     """Waypoints (2,) each from ``pos`` to the front point in open floor round a lone seating object.
 
-    Behind the front line within the object's reach, or on the other side, it first passes the back
-    corner ``(back - 0.5, side (half_width + CORNER))`` (seat frame; ``back`` the object's rearmost u,
-    metres, negative), then the front corner, then the front point.
+    The shortest path to the last leg's corner (``corner_point``) that keeps out of the object's footprint
+    grown by ``CLEAR`` at its sides and back (seat frame: u from ``back - CLEAR``, ``back`` its rearmost u,
+    metres, negative, to just short of the last leg; v within ``half_width + CLEAR``), through that box's
+    corners when the straight way is blocked; then the front point.
     """
     f, lat = seat_axes(forward)
-    rel = np.asarray(pos, dtype=np.float64)[:2] - np.asarray(center, dtype=np.float64)[:2]
-    u, v = float(rel @ f), float(rel @ lat)
-    reach = half_width + CORNER
-    legs = []
-    if (u < front_distance(seat_depth) and abs(v) < reach) or side * v < 0:
-        legs.append(np.asarray(center, dtype=np.float64)[:2] + (back - 0.5) * f + side * reach * lat)
-    legs += [corner_point(center, f, seat_depth, side, half_width), front_point(center, f, seat_depth)]
-    return legs
+    c = np.asarray(center, dtype=np.float64)[:2]
+    frame = np.stack([f, lat])                                  # world offset -> (u, v)
+    lo = np.array([back - CLEAR, -(half_width + CLEAR)])
+    hi = np.array([front_distance(seat_depth) - 0.05, half_width + CLEAR])
+    goal = frame @ (corner_point(c, f, seat_depth, side, half_width) - c)
+    nodes = [frame @ (np.asarray(pos, dtype=np.float64)[:2] - c), goal,
+             *(np.array([u, v]) for u in (lo[0], hi[0]) for v in (lo[1], hi[1]))]
+    # a start inside the grown box need only keep out of the footprint itself on its first leg
+    first = (lo + [CLEAR, CLEAR], hi - [0.0, CLEAR]) if np.all((nodes[0] > lo) & (nodes[0] < hi)) else (lo, hi)
+    # Dijkstra over the start, the goal and the box's corners (six nodes)
+    dist, prev, todo = {0: 0.0}, {}, set(range(len(nodes)))
+    while todo:
+        k = min(todo, key=lambda n: dist.get(n, np.inf))
+        todo.discard(k)
+        if k == 1 or k not in dist:
+            break
+        for m in todo:
+            if not _blocked(nodes[k], nodes[m], *(first if k == 0 else (lo, hi))):
+                d = dist[k] + float(np.linalg.norm(nodes[m] - nodes[k]))
+                if d < dist.get(m, np.inf):
+                    dist[m], prev[m] = d, k
+    path, k = [], 1
+    while k in prev:  # the goal is always reachable: the corners see each other round the box
+        path.append(nodes[k])
+        k = prev[k]
+    legs = [c + u * f + v * lat for u, v in reversed(path)]
+    return legs + [front_point(c, f, seat_depth)]
+
+
+RIGHT_TURN_COST = 2.0
+"""Metres of path one radian of walking right turn costs when choosing the side to approach from: the
+shipped walk turns toward a target 90-150 degrees to its left (about 70 degrees in 2 s) but hardly toward
+one 150 degrees to its right (0-15 degrees in 2 s), and a walk that turns right onto the last leg overruns
+the corner toward the seat."""
+
+
+def path_cost(pos: np.ndarray, yaw: float | None, legs: list[np.ndarray]) -> float:
+    """Metres: the length of the path from ``pos`` (2,) heading ``yaw`` (radians; None: toward the first
+    waypoint) through ``legs`` ((2,) each), plus ``RIGHT_TURN_COST`` per radian of right turn along it
+    (the heading changes at each waypoint)."""
+    pts = [np.asarray(pos, dtype=np.float64)[:2], *(np.asarray(p, dtype=np.float64)[:2] for p in legs)]
+    heading, cost = yaw, 0.0
+    for a, b in zip(pts[:-1], pts[1:]):
+        d = b - a
+        cost += float(np.linalg.norm(d))
+        if np.linalg.norm(d) > 1e-6:
+            new = math.atan2(d[1], d[0])
+            if heading is not None:
+                cost += RIGHT_TURN_COST * max(0.0, -float(angle_diff(new, heading)))
+            heading = new
+    return cost
+
+
+def advance(pos: np.ndarray, legs: list[np.ndarray]) -> np.ndarray | None:
+    """Drop from ``legs`` (in place) the waypoints before the last that ``pos`` (2,) has come within
+    ``PASS`` of; returns the last one dropped (None: none)."""
+    passed = None
+    while len(legs) > 1 and np.linalg.norm(np.asarray(pos)[:2] - legs[0]) < PASS:
+        passed = legs.pop(0)
+    return passed
+
+
+def path_left(pos: np.ndarray, legs: list[np.ndarray]) -> float:
+    """Metres from ``pos`` (2,) through ``legs`` to their end."""
+    pts = [np.asarray(pos, dtype=np.float64)[:2], *legs]
+    return float(sum(np.linalg.norm(b - a) for a, b in zip(pts[:-1], pts[1:])))
 
 
 def pursuit_point(pos: np.ndarray, legs: list[np.ndarray], lookahead: float = LOOKAHEAD) -> np.ndarray:
@@ -228,8 +295,9 @@ class ScriptedRules:
         if self.phase == "walk":
             if self._from is None:
                 self._from = np.asarray(pos, dtype=np.float64).copy()
-            while len(self.legs) > 1 and np.linalg.norm(pos - self.legs[0]) < PASS:
-                self._from = self.legs.pop(0)
+            passed = advance(pos, self.legs)
+            if passed is not None:
+                self._from = passed
             if not self.legs or (len(self.legs) == 1 and self._arrived(pos)):
                 self.phase = "stop" if self.stop and running == "walk" else "turn"   # standing: no stop
             elif len(self.legs) == 1 and self._overshot(pos):

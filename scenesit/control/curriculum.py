@@ -9,7 +9,8 @@
 5. the left turn, then sit, where the whole rule-timed chain hands over to them (start states and seat
    poses: ``banks.collect_handover_bank`` over the policies shipped by then), fine-tuned again and
    selected on the chain's own Easy and Hard success (``evaluate``) rather than on a subtask trial;
-   sit once more (stage 4) with a reward for being on the seat (``tasks.sit``) and a learned spread.
+   sit once more (stage 4) with a reward for being on the seat (``tasks.sit``) and a learned spread,
+   and (stage 5) again where the chain hands over after its paths changed.
 
 Each stage is a run folder ``training/<stage>/`` (``ppo`` writes checkpoint, log and curve there);
 a stage whose checkpoint already holds its samples is skipped, an unfinished one resumes. When a
@@ -54,6 +55,9 @@ class Stage:
     """``TaskConfig`` fields to replace."""
     args: dict = field(default_factory=dict)
     """``ppo.Args`` fields to replace (e.g. a lower learning rate for fine-tuning)."""
+    clone_of: str | None = None
+    """A rule-timed ``evaluate`` controller whose decisions this (meta) stage learns by behaviour cloning
+    (``clone.clone_rules``, three DAgger rounds of ``samples // 3`` decisions) instead of PPO."""
     select: tuple[dict, ...] = ()
     """``evaluate_subtask`` settings that score each checkpoint (mean success over them, ``SELECT_TRIALS``
     seeded trials each); the best-scoring weights ship. Empty: the last weights ship. A setting with a
@@ -123,10 +127,16 @@ STAGES: tuple[Stage, ...] = (
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 3}},
           select=_CHAIN + _CHAIN_STOP),
     # the same hand-overs with a reward for being on the seat, a learned spread and a critic warm-up
-    Stage("sit-stage4", "sit", 16_000_000, "sit", init_from="sit-stage2",
+    Stage("sit-stage4", "sit", 16_000_000, "sit-stage4", init_from="sit-stage2",
           handover_from=("scripted-nostop", "scripted"), args=_SEATED,
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 4, "seated_reward": 0.5}},
           select=_CHAIN + _CHAIN_STOP),
+    # sit once more where the chain hands over to it after its paths changed (the cheaper side, its walk
+    # turning left onto the last leg, ``approach.path_cost``; 41.7 -> 56.2 % Easy)
+    Stage("sit-stage5", "sit", 8_000_000, "sit", init_from="sit-stage4", handover_from=("scripted-nostop",),
+          args={**_SEATED, "checkpoint_minutes": 5.0},
+          overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 5, "seated_reward": 0.5}},
+          select=_CHAIN),
 )
 """Every subtask stage, in training order."""
 
@@ -134,16 +144,26 @@ _META = {"n_steps": 16, "action_std": 0.3, "gamma": 0.95}
 """Meta stages: a sample is a decision (30 control steps), so shorter rollouts per update; the walk
 target's Gaussian is in metres (0.3 m), not radians."""
 
+_META_TUNE = {**_META, "lr": 1e-4, "target_kl": 0.01, "critic_warmup": 30, "checkpoint_minutes": 5.0}
+"""PPO from the cloned rules: a fine-tuning rate, and the critic fitted first (the clone has none)."""
+
 META_STAGES: tuple[Stage, ...] = (
-    Stage("meta-zone1", "meta", 200_000, "meta-zone1", overrides={"zones": [1]}, args=_META,
+    Stage("meta-zone1", "meta", 200_000, "meta-zone1", overrides={"zones": [1], "plan": False}, args=_META,
           select=({"setting": "zone1"},)),
-    Stage("meta-zone2", "meta", 200_000, "meta-zone2", init_from="meta-zone1", overrides={"zones": [1, 2]},
+    Stage("meta-zone2", "meta", 200_000, "meta-zone2", init_from="meta-zone1",
+          overrides={"zones": [1, 2], "plan": False},
           args=_META, select=({"setting": "zone1"}, {"setting": "zone2"})),
-    Stage("meta-zone3", "meta", 200_000, "meta", init_from="meta-zone2", overrides={"zones": [1, 2, 3]},
+    Stage("meta-zone3", "meta", 200_000, "meta-zone3", init_from="meta-zone2",
+          overrides={"zones": [1, 2, 3], "plan": False},
           args=_META, select=({"setting": "zone1"}, {"setting": "zone2"}, {"setting": "zone3"})),
+    # beyond the paper: the rules cloned from the planned state (``clone``), then PPO over all zones
+    Stage("meta-clone", "meta", 90_000, "meta-clone", clone_of="scripted-nostop"),
+    Stage("meta-planned", "meta", 300_000, "meta", init_from="meta-clone", overrides={"zones": [1, 2, 3]},
+          args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
 )
-"""The meta controller's curriculum (paper Fig. 4): spawns in Zone 1, then Zones 1-2, then all three,
-each stage fine-tuned from the one before; the last ships as ``meta``."""
+"""The meta controller's curriculum: the paper's (Fig. 4: spawns in Zone 1, then Zones 1-2, then all three,
+each stage fine-tuned from the one before), from the paper's 57-d state; then ours: the rules cloned from
+the 69-d planned state and PPO from there, which ships as ``meta``."""
 
 BASELINE_STAGES: tuple[Stage, ...] = (
     Stage("holistic", "holistic", 4_000_000, "holistic", select=({"setting": "easy", "controller": "holistic"},)),
@@ -262,6 +282,12 @@ def run_curriculum(root: str | Path = "training", *, only: tuple[str, ...] = (),
             continue
         run_dir = root / stage.run
         if _samples_done(run_dir) >= stage.samples:
+            continue
+        if stage.clone_of:
+            from scenesit.control.clone import clone_rules
+            clone_rules(run_dir, controller=stage.clone_of, decisions=stage.samples // 3, rounds=3, threads=threads,
+                        n_envs=n_envs, **stage.args)
+            ship(root, stage, policies_dir, stages)
             continue
         overrides = dict(stage.overrides)
         if stage.bank_from or stage.handover_from:

@@ -33,7 +33,6 @@ from functools import partial
 
 import numpy as np
 
-from scenesit.control import approach
 from scenesit.control.approach import TURNS, ScriptedRules
 from scenesit.control.meta import DECISION_STEPS, SUBTASKS, MetaEnv
 from scenesit.control.reference import to_heading, yaw_pitch_roll
@@ -66,24 +65,16 @@ class ScriptedMeta:
     def __init__(self, env: MetaEnv, turns: tuple[str, ...] = TURNS, stop: bool = False,
                  step_back: bool = False) -> None:
         self.env, self.turns, self.stop, self.step_back = env, turns, stop, step_back
-        self.fwd = np.column_stack([np.cos(env.seat_yaw), np.sin(env.seat_yaw)])
-        self.half_width, self.back = _footprint(env)
         self.rules: list[ScriptedRules] = [ScriptedRules([], 0.0, turns) for _ in range(env.n)]
 
     def start(self, ids: np.ndarray) -> None:
-        """Plan the legs of freshly spawned worlds ``ids``."""
-        env, sim = self.env, self.env.batch.sim
+        """Plan the legs of freshly spawned worlds ``ids`` (``MetaEnv.plan``, the sides its turns allow)."""
+        env = self.env
         for i in np.asarray(ids, dtype=int):
-            pos, center = sim.qpos[i, :2], env.seat_center[i]
-            if len(self.turns) > 1:
-                side = approach.side_of(pos, center, self.fwd[i])
-            else:  # one turn only: come from the side it faces the seat's forward direction from
-                side = next(s for s in (1.0, -1.0) if approach.turn_for_side(s) == self.turns[0])
-            depth = env.batch.world(i).seat_size[1]
-            legs = approach.legs_round(pos, center, self.fwd[i], depth, self.half_width[i], self.back[i], side)
-            self.rules[i] = ScriptedRules(legs, float(env.seat_yaw[i]), self.turns, self.stop,
+            center = env.seat_center[i]
+            self.rules[i] = ScriptedRules(env.plan(i, self.turns), float(env.seat_yaw[i]), self.turns, self.stop,
                                           seat_center=center.copy() if self.step_back else None,
-                                          sit_distance=start_distance(depth))
+                                          sit_distance=start_distance(env.batch.world(i).seat_size[1]))
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """(n, 3) meta actions ``[subtask index, target x, target y]`` (target in the heading frame)."""
@@ -103,23 +94,6 @@ class ScriptedMeta:
         return out
 
 
-def _footprint(env: MetaEnv) -> tuple[np.ndarray, np.ndarray]:
-    """Per world, the seating object's half width across the seat and its back's u (seat frame), metres,
-    from its geoms' bounding spheres (a safe over-estimate); measured once per scene variant."""
-    import mujoco
-    half, back = np.zeros(len(env.batch.worlds)), np.zeros(len(env.batch.worlds))
-    for k, world in enumerate(env.batch.worlds):
-        data = mujoco.MjData(world.model)
-        mujoco.mj_kinematics(world.model, data)
-        g = world.seat_geoms
-        rel = data.geom_xpos[g, :2] - world.seat_center[:2]
-        f, lat = approach.seat_axes(world.seat_forward)
-        r = world.model.geom_rbound[g]
-        half[k] = min(float(np.max(np.abs(rel @ lat) + r)), 1.5)
-        back[k] = float(np.min(rel @ f - r))
-    return half[env.batch.world_of], back[env.batch.world_of]
-
-
 class LearnedMeta:
     """A meta policy, the shipped one by default (deterministic: the likeliest subtask, the mean target)."""
 
@@ -131,8 +105,8 @@ class LearnedMeta:
         """Nothing to plan: the policy reads the state."""
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """(n, 3) meta actions."""
-        return self.net.act(obs)
+        """(n, 3) meta actions (a network trained on the paper's 57-d state reads the first 57)."""
+        return self.net.act(obs[:, :self.net.obs_size])
 
 
 @dataclass

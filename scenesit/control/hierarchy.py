@@ -22,9 +22,9 @@ import math
 import mujoco
 import numpy as np
 
-from scenesit.control.approach import ScriptedRules
+from scenesit.control.approach import ScriptedRules, advance
 from scenesit.control.features import chair_feature, proprioception, walk_goal_feature
-from scenesit.control.meta import DECISION_STEPS
+from scenesit.control.meta import DECISION_STEPS, plan_feature
 from scenesit.control.meta import SUBTASKS as META_SUBTASKS
 from scenesit.control.policy import Policy, load_policy
 from scenesit.control.reference import Reference, to_heading
@@ -78,8 +78,9 @@ class HierarchicalController:
     Every ``meta.DECISION_STEPS`` control steps (2 Hz) the meta level picks a subtask and, for walk, a
     target; between decisions the chosen subtask's policy runs on its own clock (restarted when the
     choice changes, as in ``meta.MetaEnv``). The meta level is the scripted rules (``approach``) or a
-    learned meta policy, which sees the sit subtask's 57-d state (proprioception + chair feature) and
-    returns ``[subtask index, target x, target y]`` (target in the heading frame, metres).
+    learned meta policy, which sees the meta state (``meta.MetaEnv``: proprioception, chair feature and
+    the plan over the waypoints given, ``meta.plan_feature``; a network trained on the paper's 57-d state
+    the first 57) and returns ``[subtask index, target x, target y]`` (target in the heading frame, metres).
 
     Args:
         meta: "scripted", "meta" (the shipped meta policy) or a meta ``Policy``.
@@ -176,15 +177,19 @@ class HierarchicalController:
     def _decide(self, model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidIndex) -> None:
         root = data.qpos[idx.root_qpos:idx.root_qpos + 7]
         yaw = float(heading(root[3:7]))
+        running = self._driver(self._subtask) if self._subtask else None
+        clock, steps = (running.t, running.ref.n_steps) if running else (0, 0)
         if self._meta is None:
-            running = self._driver(self._subtask) if self._subtask else None
-            clock, steps = (running.t, running.ref.n_steps) if running else (0, 0)
             name, self._target = self._rules.decide(root[:2].copy(), yaw, self._subtask, clock, steps)
         else:
             seat_yaw = math.atan2(self.seat.forward[1], self.seat.forward[0])
+            legs = self._rules.legs
+            advance(root[:2], legs)
+            k = META_SUBTASKS.index(self._subtask) if self._subtask else -1
             obs = np.concatenate([proprioception(model, data, idx),
-                                  chair_feature(model, data, idx, self.seat.center, seat_yaw)])
-            k, x, y = self._meta.act(obs)[0]
+                                  chair_feature(model, data, idx, self.seat.center, seat_yaw),
+                                  plan_feature(root[:2].copy(), yaw, legs, k, clock, steps)])
+            k, x, y = self._meta.act(obs[:self._meta.net.obs_size])[0]
             name = META_SUBTASKS[int(np.clip(round(k), 0, len(META_SUBTASKS) - 1))]
             self._target = root[:2] + to_heading(np.array([[x, y, 0.0]]), np.array([-yaw]))[0, :2]  # heading -> world
         if name != self._subtask:

@@ -1,6 +1,9 @@
 """The meta controller's environment: a decision every 0.5 s over the frozen subtask policies.
 
-State (57-d): proprioception + chair feature, as sit's. Action (hybrid, ``distributions.Hybrid``):
+State (69-d): the paper's 57 (proprioception + chair feature, as sit's), then the plan (``PLAN_SIZE``,
+beyond the paper, ``plan_feature``): where the planned path (``approach.legs_round``, the side with the
+cheaper ``approach.path_cost``) leads, and which subtask runs and how far through its clip. A network
+trained on the paper's 57 (its ``obs_size``) reads the first 57. Action (hybrid, ``distributions.Hybrid``):
 ``[k, x, y]``, k the subtask (``SUBTASKS`` order: walk, left turn, right turn, sit, stop, step back) and (x, y)
 the walk target in the heading frame at the decision, metres (used when k is walk). One meta step
 runs the chosen subtask policy for ``DECISION_STEPS`` = 30 control steps (60 Hz; 2 Hz decisions); a
@@ -45,6 +48,55 @@ MAX_DECISIONS = 40
 """Decisions per episode (20 s)."""
 ZONES = {1: (0.0, 90.0), 2: (90.0, 150.0), 3: (150.0, 180.0)}
 """Zone -> (low, high] of |phi|, degrees."""
+PAPER_SIZE = 57
+"""The paper's meta state: proprioception (50) + chair feature (7)."""
+PLAN_SIZE = 12
+"""The plan's part of the state (``plan_feature``)."""
+
+
+def plan_feature(pos: np.ndarray, yaw: float, legs: list[np.ndarray], running: int, clock: int,
+                 clip_steps: int) -> np.ndarray:
+    """(``PLAN_SIZE``,) the plan as the meta controller sees it: the pursuit point ``approach.LOOKAHEAD``
+    along the path and the path's end (the seat's front point), each (x, y) in the heading frame, metres;
+    the path's length left, metres; the running subtask one-hot (``SUBTASKS`` order; zeros before the
+    first); the running clip's progress (control steps over its length, capped at 2).
+
+    Args:
+        pos: (2,) root xy, world metres; yaw: heading, radians.
+        legs: the path's waypoints left ((2,) world xy each; the last the front point; none: at it).
+        running: index of the running subtask in ``SUBTASKS`` (-1: none); clock: its control steps so far;
+        clip_steps: its clip's length, control steps.
+    """
+    from scenesit.control import approach
+    c, s = math.cos(yaw), math.sin(yaw)
+    local = lambda p: [c * (p[0] - pos[0]) + s * (p[1] - pos[1]), -s * (p[0] - pos[0]) + c * (p[1] - pos[1])]
+    legs = legs or [np.asarray(pos, dtype=np.float64)[:2]]   # no path: there already
+    out = np.zeros(PLAN_SIZE)
+    out[0:2] = local(approach.pursuit_point(pos, legs))
+    out[2:4] = local(legs[-1])
+    out[4] = approach.path_left(pos, legs)
+    if running >= 0:
+        out[5 + running] = 1.0
+        out[11] = min(clock / max(clip_steps, 1), 2.0)
+    return out
+
+
+def footprints(worlds: list[World]) -> tuple[np.ndarray, np.ndarray]:
+    """Per scene variant, the seating object's half width across the seat and its back's u (seat frame),
+    metres, from its geoms' bounding spheres (a safe over-estimate)."""
+    import mujoco
+    from scenesit.control import approach
+    half, back = np.zeros(len(worlds)), np.zeros(len(worlds))
+    for k, world in enumerate(worlds):
+        data = mujoco.MjData(world.model)
+        mujoco.mj_kinematics(world.model, data)
+        g = world.seat_geoms
+        rel = data.geom_xpos[g, :2] - world.seat_center[:2]
+        f, lat = approach.seat_axes(world.seat_forward)
+        r = world.model.geom_rbound[g]
+        half[k] = min(float(np.max(np.abs(rel @ lat) + r)), 1.5)
+        back[k] = float(np.min(rel @ f - r))
+    return half, back
 
 
 def spawn_pose(seat_center: np.ndarray, seat_forward: np.ndarray, zone: int, rng: np.random.Generator) -> np.ndarray:
@@ -70,10 +122,11 @@ class MetaEnv:
         worlds: scene variants (default: procedural training chairs).
         threads: stepping threads.
         seed: seeds spawns.
+        plan: observe the plan (69-d); False: the paper's 57-d state only.
     """
 
     def __init__(self, n: int, *, zones: tuple[int, ...] = (1,), policies: dict[str, ActorCritic] | None = None,
-                 worlds: list[World] | None = None, threads: int = 1, seed: int = 0) -> None:
+                 worlds: list[World] | None = None, threads: int = 1, seed: int = 0, plan: bool = True) -> None:
         from scenesit.control.worlds import procedural_chair_worlds
         self.rng = np.random.default_rng(seed)
         self.n, self.zones = n, tuple(zones)
@@ -81,10 +134,14 @@ class MetaEnv:
         self.nets: dict[str, ActorCritic] = {}
         self.refs = {s: Reference.load(s) for s in SUBTASKS}
         self.batch = BatchEnv(worlds if worlds is not None else procedural_chair_worlds(12), n, threads=threads)
-        self.obs_size, self.act_size = 57, 3
+        self.obs_size, self.act_size = PAPER_SIZE + (PLAN_SIZE if plan else 0), 3
         self.seat_center = np.array([self.batch.world(i).seat_center for i in range(n)])
         fwd = np.array([self.batch.world(i).seat_forward for i in range(n)])
         self.seat_yaw = np.arctan2(fwd[:, 1], fwd[:, 0])
+        self.seat_forward = fwd[:, :2]
+        half, back = footprints(self.batch.worlds)
+        self.half_width, self.back = half[self.batch.world_of], back[self.batch.world_of]
+        self.legs: list[list[np.ndarray]] = [[] for _ in range(n)]
         self.choice = np.full(n, -1)          # subtask index running in each world
         self.previous = np.full(n, -1)        # the subtask before it (-1: none)
         self.clock = np.zeros(n, dtype=np.int64)
@@ -111,17 +168,40 @@ class MetaEnv:
             self.min_dist[i] = np.linalg.norm(self.batch.sim.qpos[i, :3] - self.seat_center[i])
             self.history[i] = []
             self._return[i] = 0.0
+            self.legs[i] = self.plan(i)
+
+    def plan(self, i: int, turns: tuple[str, ...] = ("left-turn", "right-turn")) -> list[np.ndarray]:
+        """Waypoints (2,) world xy from world ``i``'s humanoid round its seating object to the seat's front
+        point (``approach.legs_round``), from the side whose quarter turn is in ``turns``, the cheaper
+        (``approach.path_cost``) when both are."""
+        from scenesit.control import approach
+        sim = self.batch.sim
+        pos, yaw = sim.qpos[i, :2], float(yaw_pitch_roll(sim.qpos[i:i + 1, 3:7])[0, 0])
+        depth = self.batch.world(i).seat_size[1]
+        plans = [approach.legs_round(pos, self.seat_center[i], self.seat_forward[i], depth, self.half_width[i],
+                                     self.back[i], side)
+                 for side in (1.0, -1.0) if approach.turn_for_side(side) in turns]
+        return min(plans, key=lambda legs: approach.path_cost(pos, yaw, legs))
 
     def reset(self) -> np.ndarray:
-        """Spawn every world; returns (n, 57)."""
+        """Spawn every world; returns (n, 69)."""
         self.reset_worlds(np.arange(self.n))
         return self.observe()
 
     def observe(self) -> np.ndarray:
-        """(n, 57) proprioception + chair feature."""
+        """(n, obs_size) proprioception + chair feature + plan (``plan_feature``; waypoints passed are dropped)."""
+        from scenesit.control import approach
         sim = self.batch.sim
+        yaw = yaw_pitch_roll(sim.qpos[:, 3:7])[:, 0]
+        plan = np.zeros((self.n, PLAN_SIZE))
+        for i in range(self.n):
+            approach.advance(sim.qpos[i, :2], self.legs[i])
+            k = int(self.choice[i])
+            plan[i] = plan_feature(sim.qpos[i, :2], float(yaw[i]), self.legs[i], k, int(self.clock[i]),
+                                   self.refs[SUBTASKS[k]].n_steps if k >= 0 else 0)
         return np.concatenate([proprioception_batch(sim.qpos, sim.qvel, sim.feet),
-                               chair_feature_batch(sim.qpos, self.seat_center, self.seat_yaw)], axis=1)
+                               chair_feature_batch(sim.qpos, self.seat_center, self.seat_yaw), plan], axis=1
+                              )[:, :self.obs_size]
 
     def net(self, subtask: str, previous: str | None) -> ActorCritic:
         """The network running ``subtask`` after ``previous`` (``sequencing.policy_name``): given at

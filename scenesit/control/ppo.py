@@ -35,7 +35,8 @@ class Args:
     """Training settings (``scenesit train`` fills them from its flags)."""
 
     task: str = "walk"
-    """Subtask: walk, left-turn, right-turn, sit; or meta (``task_overrides={"zones": [1, 2], "chairs": 12}``)."""
+    """Subtask: walk, left-turn, right-turn, sit; or meta (``task_overrides={"zones": [1, 2], "chairs": 12}``,
+    ``"plan": False`` for the paper's 57-d state)."""
     out: str = "training/walk"
     """Run folder."""
     samples: int = 2_000_000
@@ -92,7 +93,7 @@ def _make_env_and_net(args: Args):
         from scenesit.control.worlds import procedural_chair_worlds
         worlds = procedural_chair_worlds(int(args.task_overrides.get("chairs", 12)))
         env = MetaEnv(args.n_envs, zones=tuple(args.task_overrides.get("zones", (1,))), worlds=worlds,
-                      threads=args.threads, seed=args.seed)
+                      threads=args.threads, seed=args.seed, plan=bool(args.task_overrides.get("plan", True)))
         return env, HybridActorCritic(env.obs_size, len(SUBTASKS), args.hidden, args.action_std, args.learn_std)
     env = VecEnv(TASKS[args.task], args.n_envs, config=_task_config(args), threads=args.threads, seed=args.seed)
     return env, ActorCritic(env.obs_size, env.act_size, args.hidden, args.action_std, args.learn_std)

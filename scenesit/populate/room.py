@@ -195,7 +195,7 @@ def plan_person(scene_model: mujoco.MjModel, seats: Sequence[Seat], seat_id: int
         inside = bool(np.all([lo[0] <= x <= hi[0], lo[1] <= y <= hi[1]]))
         if not inside or space.clearance_at(np.array([x, y]))[0] < space.params.goal_radius:
             raise ScenesitError(f"--start {x:g},{y:g} is not free floor (inside furniture or a wall, or off the room)")
-        path = approach_route(space, np.array([x, y]), way, field=fields[k]) if fields[k] is not None else None
+        path = approach_route(space, np.array([x, y]), way, field=fields[k], yaw=yaw) if fields[k] is not None else None
         if path is None:
             raise ScenesitError(f"no way from ({x:g}, {y:g}) to seat {way.id} over the free floor")
         starts = np.array([[x, y, yaw]])

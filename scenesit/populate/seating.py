@@ -34,14 +34,14 @@ def front_point(seat: Seat) -> np.ndarray:
 
 
 def approach_route(space: FreeSpace, start_xy: np.ndarray, seat: Seat, *, field: CostField | None = None,
-                   blocked: Sequence[Disc] = ()) -> Route | None:
+                   blocked: Sequence[Disc] = (), yaw: float | None = None) -> Route | None:
     """The path to ``seat``'s front point that ends across its front (``control.approach``).
 
     The last leg runs from a corner beside the front point to it, so the walk arrives sideways and a
-    quarter turn faces the seat's forward direction. The corner on the side the plain path arrives
-    from is tried first, then the other; a corner is used when the leg from it to the front point has
-    the front point's clearance (at most ``goal_radius``) less one cell. Else (a seat between others,
-    a chair at a table) the plain path.
+    quarter turn faces the seat's forward direction. A corner is usable when the leg from it to the
+    front point has the front point's clearance (at most ``goal_radius``) less one cell; of the usable
+    corners the one with the cheaper path wins (``control.approach.path_cost``: length plus the walk's
+    right turns). With neither (a seat between others, a chair at a table), the plain path.
 
     Args:
         space: the grid.
@@ -49,6 +49,7 @@ def approach_route(space: FreeSpace, start_xy: np.ndarray, seat: Seat, *, field:
         seat: the seat (as approached).
         field: the seat's cost field from its front point (reused for the plain path).
         blocked: keep-out discs (other people).
+        yaw: the person's heading, radians (None: toward each path's first waypoint).
 
     Returns:
         The route (its last waypoint the front point), or None when the front point is not reachable.
@@ -57,11 +58,10 @@ def approach_route(space: FreeSpace, start_xy: np.ndarray, seat: Seat, *, field:
     plain = route(space, start_xy, field=field) if field is not None else route(space, start_xy, front, blocked=blocked)
     if plain is None:
         return None
-    before = plain.waypoints[-2] if len(plain.waypoints) > 1 else np.asarray(start_xy, dtype=np.float64)
-    first = approach.side_of(before, seat.center, seat.forward)
     # the leg runs along the seat's front as close as the front point itself: as much clearance, less a cell
     need = min(space.params.goal_radius, float(space.clearance_at(front)[0])) - space.cell
-    for side in (first, -first):
+    found = []
+    for side in (1.0, -1.0):
         corner = approach.corner_point(seat.center, seat.forward, float(seat.size[1]), side, float(seat.size[0]) / 2)
         cells = int(np.ceil(np.linalg.norm(front - corner) / space.cell)) + 1   # a sample per grid cell
         leg = corner + np.linspace(0.0, 1.0, cells)[:, None] * (front - corner)
@@ -69,9 +69,12 @@ def approach_route(space: FreeSpace, start_xy: np.ndarray, seat: Seat, *, field:
             continue
         to_corner = route(space, start_xy, corner, blocked=blocked)
         if to_corner is not None:
-            return Route(cells=to_corner.cells, waypoints=np.vstack([to_corner.waypoints, front]),
-                         length=to_corner.length + float(np.linalg.norm(front - corner)))
-    return plain
+            found.append(Route(cells=to_corner.cells, waypoints=np.vstack([to_corner.waypoints, front]),
+                               length=to_corner.length + float(np.linalg.norm(front - corner))))
+    if not found:
+        return plain
+    start = np.asarray(start_xy, dtype=np.float64)[:2]
+    return min(found, key=lambda r: approach.path_cost(start, yaw, list(r.waypoints)))
 
 
 @dataclass(frozen=True, eq=False)

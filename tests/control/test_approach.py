@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from scenesit.control import approach
 from scenesit.control.tasks.sit import start_distance
@@ -16,13 +17,41 @@ def test_front_point_clears_the_seat_edge_within_the_sit_starts_reach() -> None:
         assert 0.05 <= p[1] - 2.0 - start_distance(depth) <= 0.35      # beyond the clip's start, not far
 
 
-def test_legs_round_go_behind_only_from_behind() -> None:
+def _crosses_footprint(start, legs, half_width, back, front_edge) -> bool:
+    pts = [start, *legs]
+    for a, b in zip(pts[:-1], pts[1:]):
+        p = a + np.linspace(0, 1, 200)[:, None] * (b - a)
+        if np.any((p[:, 0] > back) & (p[:, 0] < front_edge) & (np.abs(p[:, 1]) < half_width)):
+            return True
+    return False
+
+
+def test_legs_round_go_behind_only_from_behind_and_never_through_the_object() -> None:
     center, fwd = np.zeros(2), np.array([1.0, 0.0])
     behind = approach.legs_round(np.array([-2.0, 0.1]), center, fwd, 0.5, 0.3, -0.3, 1.0)
     front = approach.legs_round(np.array([2.0, 0.5]), center, fwd, 0.5, 0.3, -0.3, 1.0)
+    beside = approach.legs_round(np.array([0.0, 1.5]), center, fwd, 0.5, 0.3, -0.3, 1.0)   # level with the seat
     assert len(behind) == 3 and behind[0][0] < -0.3 and behind[0][1] > 0.3
     assert len(front) == 2 and front[0][1] > 0.3 and abs(front[1][1]) < 1e-9
+    assert len(beside) == 2                                        # straight out to the corner, not round the back
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        r, a = rng.uniform(1.75, 2.25), rng.uniform(-np.pi, np.pi)
+        start = r * np.array([np.cos(a), np.sin(a)])
+        for side in (1.0, -1.0):
+            legs = approach.legs_round(start, center, fwd, 0.5, 0.3, -0.3, side)
+            assert np.sign(legs[-2][1]) == side and abs(legs[-1][1]) < 1e-9
+            assert not _crosses_footprint(start, legs, 0.3 + approach.CLEAR - 0.01, -0.3 - approach.CLEAR + 0.01, 0.25)
     assert approach.turn_for_side(1.0) == "left-turn" and approach.turn_for_side(-1.0) == "right-turn"
+
+
+def test_path_cost_is_length_plus_right_turns() -> None:
+    legs = [np.array([1.0, 0.0]), np.array([1.0, -1.0]), np.array([2.0, -1.0])]   # right, then left
+    assert approach.path_cost(np.zeros(2), 0.0, legs) == pytest.approx(3.0 + approach.RIGHT_TURN_COST * np.pi / 2)
+    assert approach.path_cost(np.zeros(2), 0.0, [np.array([1.0, 0.0]), np.array([1.0, 1.0])]) == pytest.approx(2.0)
+    # no heading given: the first leg costs no turn; a start facing away costs its right turn
+    assert approach.path_cost(np.zeros(2), None, legs[:1]) == pytest.approx(1.0)
+    assert approach.path_cost(np.zeros(2), np.pi / 2, legs[:1]) == pytest.approx(1.0 + approach.RIGHT_TURN_COST * np.pi / 2)
 
 
 def test_rules_walk_turn_and_sit_in_order() -> None:

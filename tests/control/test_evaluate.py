@@ -52,18 +52,25 @@ def test_scripted_plan_goes_round_to_the_front_and_turns_to_face_forward(box_wor
     env = MetaEnv(1, policies=nets, worlds=[box_world], seed=0)
     env.reset()
     from scenesit.sim.humanoid import standing_qpos
-    env.batch.set_state(0, standing_qpos(-2.0, 0.3, 0.0), np.zeros(27))   # behind the stool, on its left
+    env.batch.set_state(0, standing_qpos(-2.0, 0.3, 0.0), np.zeros(27))   # behind the stool, facing +X
     ctrl = ScriptedMeta(env)
     ctrl.start(np.array([0]))
     legs = np.array(ctrl.rules[0].legs)
-    assert legs[0][0] < -0.25 and legs[0][1] > 0.25        # first round the back corner on its side
+    side = np.sign(legs[-2][1])
+    # the right side: a walk round the left would turn right onto the last leg (approach.path_cost)
+    assert side == -1.0
+    assert legs[0][0] < -0.25 and side * legs[0][1] > 0.25     # first round the back corner on its side
     assert legs[-1][1] == pytest.approx(0.0) and legs[-1][0] > 0.25   # then the front
     a = ctrl.act(None)
     assert int(a[0, 0]) == SUBTASKS.index("walk")
-    env.batch.set_state(0, standing_qpos(legs[-1][0], legs[-1][1], -np.pi / 2), np.zeros(27))  # arrived, facing -Y
+    # arrived walking across the front (toward +Y from the right side)
+    env.batch.set_state(0, standing_qpos(legs[-1][0], legs[-1][1], -side * np.pi / 2), np.zeros(27))
     ctrl.rules[0].legs = [legs[-1]]
     a = ctrl.act(None)
-    assert SUBTASKS[int(a[0, 0])] == "left-turn"           # a quarter turn left faces +X, the seat's forward
+    assert SUBTASKS[int(a[0, 0])] == "right-turn"          # a quarter turn right faces +X, the seat's forward
+    left = ScriptedMeta(env, turns=("left-turn",))            # one turn only: the side it suits
+    left.start(np.array([0]))
+    assert left.rules[0].legs[-2][1] > 0.25
     env.close()
 
 

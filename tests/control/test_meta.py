@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from scenesit.control.meta import DECISION_STEPS, SUBTASKS, ZONES, MetaEnv, spawn_pose
+from scenesit.control.meta import DECISION_STEPS, PAPER_SIZE, PLAN_SIZE, SUBTASKS, ZONES, MetaEnv, plan_feature, spawn_pose
 from scenesit.control.policy import ActorCritic
 from scenesit.control.worlds import seat_world
 from scenesit.schema import Seat
@@ -45,11 +45,25 @@ def test_one_decision_is_thirty_control_steps(box_world) -> None:
     obs, reward, term, trunc, info = env.step(np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0]]))
     assert DECISION_STEPS == 30
     assert env.batch.datas[0].time - t0 == pytest.approx(30 * 4 / 240)
-    assert obs.shape == (2, 57) and reward.shape == (2,)
+    assert obs.shape == (2, PAPER_SIZE + PLAN_SIZE) == (2, 69) and reward.shape == (2,)
+    np.testing.assert_array_equal(obs[:, PAPER_SIZE + 5:PAPER_SIZE + 11], np.eye(6)[[0, 1]])   # what runs
     assert list(env.choice) == [0, 1] and list(env.clock) == [30, 30]
     env.step(np.array([[0.0, 1.0, 0.0], [2.0, 0.0, 0.0]]))   # walk again continues its clock; a new turn restarts
     assert list(env.clock) == [60, 30]
     env.close()
+
+
+def test_plan_feature_in_the_heading_frame() -> None:
+    """Facing +Y at the origin, a path (0, 2) -> (1, 2): the pursuit point 1.2 m on, the end, the length
+    left, then the running subtask and its clip's progress."""
+    legs = [np.array([0.0, 2.0]), np.array([1.0, 2.0])]
+    f = plan_feature(np.zeros(2), math.pi / 2, legs, SUBTASKS.index("walk"), 27, 108)
+    np.testing.assert_allclose(f[0:2], [1.2, 0.0], atol=1e-12)        # straight ahead, on the first leg
+    np.testing.assert_allclose(f[2:4], [2.0, -1.0], atol=1e-12)       # the end: 2 m ahead, 1 m to the right
+    assert f[4] == pytest.approx(3.0) and f[11] == pytest.approx(0.25)
+    np.testing.assert_array_equal(f[5:11], np.eye(6)[0])
+    empty = plan_feature(np.array([3.0, 4.0]), 0.0, [], -1, 0, 0)       # no path, nothing running yet
+    np.testing.assert_array_equal(empty, np.zeros(PLAN_SIZE))
 
 
 def test_walk_target_is_in_the_heading_frame(box_world) -> None:
@@ -75,7 +89,7 @@ def test_meta_curriculum_trains_selects_and_ships(tmp_path) -> None:
     run_curriculum(tmp_path / "runs", stages=stages, n_envs=4, progress=False, policies_dir=tmp_path)
     for name in ("m1", "m2"):
         net = load_net(tmp_path / f"{name}.pt")
-        assert net.obs_size == 57 and net.n_choices == len(SUBTASKS)
+        assert net.obs_size == 69 and net.n_choices == len(SUBTASKS)
     import json
     meta = json.loads((tmp_path / "m2.json").read_text())
     assert meta["stages"] == ["m1", "m2"] and meta["samples"] == 48

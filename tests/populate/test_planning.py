@@ -155,19 +155,26 @@ def test_a_backless_seat_with_a_blocked_front_is_approached_from_another_side(sc
 
 
 def test_approach_route_ends_across_the_seats_front(scene):
-    """The last leg runs sideways along the seat's front, from the side the person comes from."""
+    """The last leg runs sideways along the seat's front, from the corner with the cheaper path (length
+    plus the walk's right turns, ``approach.path_cost``)."""
+    from scenesit.populate.planner import route
     from scenesit.populate.seating import approach_route
     _, seats, space = scene
     sofa_mid = next(s for s in seats if s.kind == "sofa" and abs(s.center[0]) < 0.1)   # faces +Y, at y = -1.52
     front = front_point(sofa_mid)
-    for start in (np.array([-1.8, 1.4]), np.array([1.2, 1.2])):
+    sides = set()
+    for start in (np.array([-1.8, 1.4]), np.array([1.2, 1.2]), np.array([2.0, -1.0])):
         r = approach_route(space, start, sofa_mid)
         corner = r.waypoints[-2]
         np.testing.assert_allclose(r.waypoints[-1], front)
         assert abs(corner[1] - front[1]) < 1e-6                          # the last leg is parallel to the sofa
-        assert np.sign(corner[0] - front[0]) == np.sign(start[0] - front[0])   # on the side the person comes from
         assert abs(corner[0] - front[0]) >= sofa_mid.size[0] / 2 + approach.CORNER - 1e-6
         assert r.length >= np.linalg.norm(front - start)
+        other = route(space, start, 2 * front - corner)                  # the mirror corner's way
+        assert approach.path_cost(start, None, list(r.waypoints)) <= approach.path_cost(
+            start, None, [*other.waypoints, front]) + 1e-9
+        sides.add(float(np.sign(corner[0] - front[0])))
+    assert sides == {-1.0, 1.0}                                          # not always the same side
 
 
 def test_approach_route_goes_straight_in_where_the_sides_are_blocked(scene):
