@@ -92,7 +92,7 @@ STAGES: tuple[Stage, ...] = (
     Stage("left-turn-stage1", "left-turn", 3_000_000, "left-turn-stage1"),
     Stage("right-turn-stage1", "right-turn", 5_000_000, "right-turn-stage1", args=_FINE),  # 0-3M at 3e-4
     # 0-16M samples with stand_prob 0.3 and no selection: from a standstill 40 % of walks fell
-    Stage("walk-stage2", "walk", 40_000_000, "walk", init_from="walk-stage1",
+    Stage("walk-stage2", "walk", 40_000_000, "walk-stage2", init_from="walk-stage1",
           overrides={"extra": {"stage": 2}, "stand_prob": 0.5}, args=_FINE,
           select=({"mode": "target"}, {"mode": "target", "standing": True})),
     # stop (beyond the paper): from its clip, then from the walk's end states
@@ -132,11 +132,17 @@ STAGES: tuple[Stage, ...] = (
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 4, "seated_reward": 0.5}},
           select=_CHAIN + _CHAIN_STOP),
     # sit once more where the chain hands over to it after its paths changed (the cheaper side, its walk
-    # turning left onto the last leg, ``approach.path_cost``; 41.7 -> 56.2 % Easy)
-    Stage("sit-stage5", "sit", 8_000_000, "sit", init_from="sit-stage4", handover_from=("scripted-nostop",),
+    # turning left onto the last leg, ``approach.path_cost``; 41.7 -> 56.2 % Easy). Stopped at 5.0M: its
+    # chain score went 53.9 -> 53.9 / 50.8 / 48.4 / 51.6 %, so it ships its start (stage 4's weights)
+    Stage("sit-stage5", "sit", 4_988_928, "sit", init_from="sit-stage4", handover_from=("scripted-nostop",),
           args={**_SEATED, "checkpoint_minutes": 5.0},
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 5, "seated_reward": 0.5}},
           select=_CHAIN),
+    # the walk again, progress weighed 5x (``tasks.walk``): at eq. 5's 0.1 it hardly turns right toward a
+    # target behind it; scored on the chain, which starts every turn and sit from its end states
+    Stage("walk-stage3", "walk", 10_000_000, "walk", init_from="walk-stage2",
+          overrides={"extra": {"stage": 2, "progress_weight": 0.5}, "stand_prob": 0.5},
+          args={**_FINER, "lr": 5e-5, "checkpoint_minutes": 5.0}, select=_CHAIN),
 )
 """Every subtask stage, in training order."""
 

@@ -83,6 +83,8 @@ def test_walk_goal_terms_by_hand() -> None:
     task.target[0] = sim.qpos[0, :2] + [2.0, 0.0]
     task.dist[0] = 2.0 + 0.01                       # 1 cm closer in one control step: V = -0.6 m/s
     assert task.goal_terms(sim)["progress"][0] == pytest.approx(0.1 / (1 + math.exp(10 * -0.6)), rel=1e-6)
+    task.progress_weight, task.dist[0] = 0.5, 2.0 + 0.01   # stage 3's weight
+    assert task.goal_terms(sim)["progress"][0] == pytest.approx(0.5 / (1 + math.exp(10 * -0.6)), rel=1e-6)
     env.close()
 
 

@@ -7,6 +7,11 @@ Stage 2 (``stage=2``): the goal reward is progress toward a target ``0.1 / (1 + 
 ``V = (D_{t+1} - D_t) / dt`` the rate of change of the horizontal root-target distance; targets are
 drawn 3-5 m away in any direction and a new one is drawn when the root comes within 0.3 m.
 Success: a target reached (stage 2) or no fall (stage 1).
+
+``extra["progress_weight"]`` (default 0.1, eq. 5's) scales the stage-2 progress term: beyond the paper,
+stage 3 raises it, since at 0.1 (against about 0.45 per step of pose similarity) the stage-2 walk
+learned to reach targets on its left but hardly turns toward one behind it on its right
+(``benchmarks/bench_walk_turning.py``).
 """
 from __future__ import annotations
 
@@ -34,6 +39,7 @@ class Walk(Task):
     def __init__(self, n: int, config: TaskConfig | None = None) -> None:
         super().__init__(n, config)
         self.stage = int(self.config.extra.get("stage", 1))
+        self.progress_weight = float(self.config.extra.get("progress_weight", 0.1))
         self.target = np.zeros((n, 2))
         self.dist = np.zeros(n)
         self.reached = np.zeros(n, dtype=bool)
@@ -72,7 +78,7 @@ class Walk(Task):
         dist = np.linalg.norm(sim.qpos[:, :2] - self.target, axis=1)
         rate = (dist - self.dist) / CTRL_DT
         self.dist = dist
-        return {"progress": 0.1 / (1.0 + np.exp(np.clip(10.0 * rate, -50.0, 50.0)))}
+        return {"progress": self.progress_weight / (1.0 + np.exp(np.clip(10.0 * rate, -50.0, 50.0)))}
 
     def after_reward(self, sim: SimBatch, rng: np.random.Generator) -> None:
         """Count reached targets and draw new ones (stage 2)."""
