@@ -17,15 +17,19 @@ import sys
 from scenesit.control.evaluate import evaluate
 from scenesit.control.policy import POLICIES_DIR
 
-_CONTROLLERS = (  # (controller, label, paper Easy success / min dist)
-    ("kinematic", "kinematic (holistic clip played, no physics)", "- / 1.266 m"),
-    ("holistic", "physics, one imitation policy on the holistic clip", "0.00 % / 1.332 m"),
-    ("scripted-left", "walk / left turn / sit (rule-timed)", "29.38 % / 0.391 m"),
-    ("scripted-right", "walk / right turn / sit (rule-timed)", "23.01 % / 0.362 m"),
-    ("scripted-nostop", "walk -> either turn -> sit (rule-timed)", "-"),
-    ("scripted", "walk -> stop -> either turn -> sit (rule-timed; stop is beyond the paper)", "-"),
-    ("scripted-back", "walk -> either turn -> step back if far -> sit (rule-timed; step back is beyond the paper)", "-"),
-    ("meta", "full model (learned meta controller)", "31.61 % / 0.330 m"),
+_CONTROLLERS = (  # (controller, meta policy, label, paper Easy success / min dist)
+    ("kinematic", None, "kinematic (holistic clip played, no physics)", "- / 1.266 m"),
+    ("holistic", None, "physics, one imitation policy on the holistic clip", "0.00 % / 1.332 m"),
+    ("scripted-left", None, "walk / left turn / sit (rule-timed)", "29.38 % / 0.391 m"),
+    ("scripted-right", None, "walk / right turn / sit (rule-timed)", "23.01 % / 0.362 m"),
+    ("scripted-nostop", None, "walk -> either turn -> sit (rule-timed)", "-"),
+    ("scripted", None, "walk -> stop -> either turn -> sit (rule-timed; stop is beyond the paper)", "-"),
+    ("scripted-back", None, "walk -> either turn -> step back if far -> sit (rule-timed; step back is beyond the paper)",
+     "-"),
+    ("meta", "meta-zone3", "learned meta, the paper's 57-d state and zone curriculum (PPO from scratch)",
+     "31.61 % / 0.330 m"),
+    ("meta", "meta-clone", "learned meta, planned state, the rules cloned (no PPO)", "-"),
+    ("meta", "meta", "full model: learned meta, planned state, cloned then PPO", "31.61 % / 0.330 m"),
 )
 _SETTINGS = (("easy", "train"), ("zone2", "train"), ("zone3", "train"), ("easy", "heldout"))
 
@@ -33,8 +37,9 @@ _SETTINGS = (("easy", "train"), ("zone2", "train"), ("zone3", "train"), ("easy",
 def main(trials: int = 200, workers: int = 2) -> str:
     """Evaluate every controller in every setting; return the markdown section."""
     lines = []
-    for controller, label, paper in _CONTROLLERS:
-        if controller in ("meta", "holistic") and not (POLICIES_DIR / f"{controller}.pt").is_file():
+    for controller, policy, label, paper in _CONTROLLERS:
+        name = policy or controller
+        if controller in ("meta", "holistic") and not (POLICIES_DIR / f"{name}.pt").is_file():
             lines.append(f"| {label} | not shipped yet | | | | | {paper} |")
             continue
         cells, wall = [], 0.0
@@ -42,7 +47,7 @@ def main(trials: int = 200, workers: int = 2) -> str:
             if controller in ("kinematic", "holistic") and setting != "easy":
                 cells.append("-")
                 continue
-            r = evaluate(setting, controller, trials=trials, seed=2000, chairs=chairs, workers=workers)
+            r = evaluate(setting, controller, trials=trials, seed=2000, chairs=chairs, workers=workers, net=policy)
             wall += r.wall_s
             rate = "-" if controller == "kinematic" else f"{100 * r.success_rate:.1f} %"
             cells.append(rate + (f" / {r.min_dist_mean:.3f} m" if setting == "easy" else ""))

@@ -336,6 +336,8 @@ def _add_evaluate(sub) -> None:
                    help="meta: the learned meta controller; scripted, scripted-nostop, scripted-left, scripted-right: "
                         "rule-timed baselines; scripted-back: scripted-nostop with a step back where the seat is "
                         "too far behind; kinematic, holistic: the paper's non-hierarchical baselines (Easy only)")
+    p.add_argument("--meta-policy", default="meta",
+                   help="with --controller meta: the shipped meta policy (meta, meta-clone, meta-zone1..3)")
     p.add_argument("--chairs", choices=("train", "heldout"), default="train", help="procedural chair styles")
     p.add_argument("--chair", help="a chair mesh (.obj/.ply/.glb, metres) instead of procedural chairs")
     p.add_argument("--trials", type=int, default=100)
@@ -353,7 +355,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from scenesit.control.evaluate import evaluate, plot_transitions
     report = evaluate(args.setting, args.controller, trials=args.trials, seed=args.seed, chairs=args.chairs,
                       chair_mesh=args.chair, workers=args.workers, threads=args.threads,
-                      progress=sys.stderr.isatty() and not args.json)
+                      progress=sys.stderr.isatty() and not args.json,
+                      net=args.meta_policy if args.controller == "meta" else None)
     if args.plot:
         plot_transitions(report, args.plot)
     if args.json:

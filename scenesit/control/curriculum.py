@@ -139,8 +139,10 @@ STAGES: tuple[Stage, ...] = (
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 5, "seated_reward": 0.5}},
           select=_CHAIN),
     # the walk again, progress weighed 5x (``tasks.walk``): at eq. 5's 0.1 it hardly turns right toward a
-    # target behind it; scored on the chain, which starts every turn and sit from its end states
-    Stage("walk-stage3", "walk", 10_000_000, "walk", init_from="walk-stage2",
+    # target behind it; scored on the chain, which starts every turn and sit from its end states. Stopped
+    # at 2.0M: the chain score fell 53.9 -> 10.2 % (the turns and the sit were fine-tuned on the old
+    # walk's end states), so it ships its start (stage 2's weights)
+    Stage("walk-stage3", "walk", 2_007_040, "walk", init_from="walk-stage2",
           overrides={"extra": {"stage": 2, "progress_weight": 0.5}, "stand_prob": 0.5},
           args={**_FINER, "lr": 5e-5, "checkpoint_minutes": 5.0}, select=_CHAIN),
 )

@@ -95,11 +95,13 @@ class ScriptedMeta:
 
 
 class LearnedMeta:
-    """A meta policy, the shipped one by default (deterministic: the likeliest subtask, the mean target)."""
+    """A meta policy (deterministic: the likeliest subtask, the mean target): ``net`` a network or the name
+    of a shipped meta policy (default ``meta``)."""
 
     def __init__(self, env: MetaEnv, net=None) -> None:
         from scenesit.control.policy import load_policy
-        self.env, self.net = env, net if net is not None else load_policy("meta").net
+        self.env = env
+        self.net = load_policy(net or "meta").net if net is None or isinstance(net, str) else net
 
     def start(self, ids: np.ndarray) -> None:
         """Nothing to plan: the policy reads the state."""
@@ -262,8 +264,9 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
              progress: bool = False, net=None, policies: dict | None = None) -> EvaluationReport:
     """Run the seeded trials of a setting with a controller and report (see the module docstring).
 
-    ``net``: with ``controller="meta"``, this meta network instead of the shipped one; ``policies``:
-    subtask name -> network run instead of the shipped one (either: one process).
+    ``net``: with ``controller="meta"``, this meta network (one process) or the name of a shipped meta
+    policy instead of ``meta``; ``policies``: subtask name -> network run instead of the shipped one
+    (one process).
 
     Raises:
         InputError: unknown setting, controller or chair option, or a non-positive count.
@@ -278,13 +281,18 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
         raise InputError("trials, workers and threads should be positive")
     if controller in HOLISTIC and setting not in ("easy", "zone1"):
         raise InputError(f"the {controller} baseline runs the Easy setting only (the paper's Table 1)")
-    if controller in ("meta", "holistic") and net is None and not (policies or {}).get(controller):
+    named = net is None or isinstance(net, str)
+    if controller in ("meta", "holistic") and named and not (policies or {}).get(controller):
         from scenesit.control.policy import load_policy
-        load_policy(controller)  # fail early and clearly when it is not shipped
+        loaded = load_policy(net or controller)  # fail early and clearly when it is not shipped
+        if controller == "meta" and not getattr(loaded.net, "n_choices", 0):
+            raise InputError(f"{loaded.name!r} is a subtask policy, not a meta policy")
     t0 = time.perf_counter()
     waves = list(range(-(-trials // _WAVE)))
     job = partial(run_waves, setting=setting, controller=controller, trials=trials, seed=seed, chairs=chairs,
                   chair_mesh=chair_mesh, threads=threads)
+    if isinstance(net, str):  # a shipped policy's name travels to the worker processes
+        job, net = partial(job, net=net), None
     given = net is not None or policies is not None
     results = job(waves, net=net, policies=policies) if given else _run(job, waves, workers, progress, trials)
     success = np.array([r["success"] for r in results])

@@ -98,6 +98,11 @@ def test_evaluate_runs_given_subtask_policies() -> None:
     assert untrained.transitions[0] == shipped.transitions[0]    # the same spawns: every trial walks first
 
 
+def test_evaluate_runs_a_named_meta_policy_in_worker_processes() -> None:
+    r = evaluate("easy", "meta", trials=2, seed=5, workers=2, net="meta-clone")
+    assert r.trials == 2 and np.asarray(r.transitions).sum(axis=1)[0] == 2
+
+
 def test_kinematic_baseline_passes_the_seat_without_touching_it() -> None:
     """The holistic clip played from Zone-1 spawns: the path passes near the seat (the walk heads for
     it, 2.6 m, then sits 0.2 m further on) but success is never claimed without physics."""
@@ -116,7 +121,8 @@ def test_holistic_baseline_runs_its_imitation_policy() -> None:
 
 def test_evaluate_refuses_bad_options() -> None:
     for kwargs in ({"setting": "medium"}, {"controller": "magic"}, {"trials": 0}, {"chairs": "other"},
-                   {"setting": "hard", "controller": "kinematic"}):
+                   {"setting": "hard", "controller": "kinematic"}, {"controller": "meta", "net": "sit"},
+                   {"controller": "meta", "net": "no-such-meta"}):
         with pytest.raises(InputError):
             evaluate(**kwargs)
 
@@ -124,7 +130,7 @@ def test_evaluate_refuses_bad_options() -> None:
 def test_cli_evaluate_mistakes_are_one_line() -> None:
     import subprocess
     import sys
-    for args in (["--trials", "0"], ["--setting", "medium"]):
+    for args in (["--trials", "0"], ["--setting", "medium"], ["--controller", "meta", "--meta-policy", "walk"]):
         out = subprocess.run([sys.executable, "-m", "scenesit.cli", "evaluate", *args], capture_output=True,
                              text=True, timeout=120)
         assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1, out.stderr

@@ -84,3 +84,14 @@ def test_shipped_stop_stops_a_walk() -> None:
     r = evaluate_subtask("stop", trials=8, seed=81, from_subtask="walk", net=load_net(POLICIES_DIR / "stop.pt"),
                          threads=1)
     assert r.success_rate >= 0.5, r
+
+
+@_needs("meta")
+def test_shipped_meta_seats_the_humanoid_from_easy_spawns() -> None:
+    """The learned meta controller over the shipped subtasks (about 60 % of Easy trials, README): at least
+    a quarter of 12 seeded trials; its first choice is to walk."""
+    from scenesit.control.evaluate import evaluate
+    from scenesit.control.meta import SUBTASKS
+    r = evaluate("easy", "meta", trials=12, seed=79)
+    assert r.success_rate >= 0.25, r
+    assert np.asarray(r.transitions)[0, SUBTASKS.index("walk")] == 12
