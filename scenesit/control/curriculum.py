@@ -166,12 +166,17 @@ META_STAGES: tuple[Stage, ...] = (
           args=_META, select=({"setting": "zone1"}, {"setting": "zone2"}, {"setting": "zone3"})),
     # beyond the paper: the rules cloned from the planned state (``clone``), then PPO over all zones
     Stage("meta-clone", "meta", 90_000, "meta-clone", clone_of="scripted-nostop"),
-    Stage("meta-planned", "meta", 300_000, "meta", init_from="meta-clone", overrides={"zones": [1, 2, 3]},
+    Stage("meta-planned", "meta", 300_000, "meta-planned", init_from="meta-clone", overrides={"zones": [1, 2, 3]},
+          args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
+    # on, with half the episodes in Zone 1: over Zones 1-3 evenly PPO traded Easy (clone 56 -> 44 %,
+    # 100 trials) for Zones 2-3 (61 / 40 -> 66 / 71 %)
+    Stage("meta-planned2", "meta", 600_000, "meta", init_from="meta-planned", overrides={"zones": [1, 1, 2, 3]},
           args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
 )
 """The meta controller's curriculum: the paper's (Fig. 4: spawns in Zone 1, then Zones 1-2, then all three,
 each stage fine-tuned from the one before), from the paper's 57-d state; then ours: the rules cloned from
-the 69-d planned state and PPO from there, which ships as ``meta``."""
+the 69-d planned state, PPO from there over all zones, and on with half its episodes in Zone 1, which ships
+as ``meta`` (until it finishes, ``meta`` holds ``meta-planned``'s weights)."""
 
 BASELINE_STAGES: tuple[Stage, ...] = (
     Stage("holistic", "holistic", 4_000_000, "holistic", select=({"setting": "easy", "controller": "holistic"},)),
