@@ -9,8 +9,9 @@ person-furniture contact at the end (over 2 cm counts as "inside"), falls, and t
     .venv/bin/python -m benchmarks.bench_populate [--rooms 20] [--realism easy|hard] [--controller NAME]
 
 The default controller is ``scripted`` (the rule-timed hierarchy over the shipped subtask policies);
-with ``hold-pose`` nobody sits, and the rest of the figures (planning succeeds, nobody inside anything)
-still hold. Each realism is its own RESULTS.md section.
+``meta`` is the learned meta controller (``populate-room``'s default); with ``hold-pose`` nobody sits,
+and the rest of the figures (planning succeeds, nobody inside anything) still hold. Each realism and
+controller is its own RESULTS.md section.
 """
 from __future__ import annotations
 
@@ -84,4 +85,5 @@ if __name__ == "__main__":
     parser.add_argument("--print", action="store_true", help="print the section instead of storing it")
     a = parser.parse_args()
     text = main(a.rooms, a.realism, a.controller, a.first_seed)
-    print(text) if a.print else write_section(f"populate-{a.realism}", text)
+    name = f"populate-{a.realism}" + ("" if a.controller == "scripted" else f"-{a.controller}")
+    print(text) if a.print else write_section(name, text)

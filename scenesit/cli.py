@@ -377,9 +377,9 @@ def _add_populate_room(sub) -> None:
     p.add_argument("--no-video", action="store_true", help="skip the video and its stills")
     p.add_argument("--force", action="store_true", help="replace an existing output folder")
     p.add_argument("--cap-humans", action="store_true", help="more people than seats: cap to the seats")
-    p.add_argument("--controller", default="scripted",
-                   help="person controller: scripted (default: rule-timed walk, turn, sit over the trained "
-                        "subtask policies), meta (the learned meta controller), hold-pose (stands still)")
+    p.add_argument("--controller", default="meta",
+                   help="person controller: meta (default: the learned meta controller over the trained subtask "
+                        "policies), scripted (rule-timed walk, turn, sit), hold-pose (stands still)")
     p.add_argument("--duration", type=float, default=20.0, help="simulated seconds at most (default 20)")
     _add_frame_args(p)
     p.add_argument("--json", action="store_true", help="print report.json")
