@@ -171,8 +171,9 @@ def path_cost(pos: np.ndarray, yaw: float | None, legs: list[np.ndarray]) -> flo
     heading, cost = yaw, 0.0
     for a, b in zip(pts[:-1], pts[1:]):
         d = b - a
-        cost += float(np.linalg.norm(d))
-        if np.linalg.norm(d) > 1e-6:
+        length = float(np.linalg.norm(d))
+        cost += length
+        if length > 1e-6:
             new = math.atan2(d[1], d[0])
             if heading is not None:
                 cost += RIGHT_TURN_COST * max(0.0, -float(angle_diff(new, heading)))

@@ -111,7 +111,7 @@ def collect_handover_bank(n_states: int, subtask: str = "sit", *, controller: st
         qpos (n_states, 28) and qvel (n_states, 27) normalised by ``normalise_state``, and seat
         (n_states, 3) from ``seat_relative``.
     """
-    from scenesit.control.evaluate import _controller
+    from scenesit.control.evaluate import _controller, drive_step
     from scenesit.control.meta import SUBTASKS, MetaEnv
     from scenesit.control.worlds import TRAIN_STYLES, procedural_chair_worlds
     env = MetaEnv(n_envs, zones=zones, policies=policies, threads=threads, seed=seed,
@@ -136,10 +136,7 @@ def collect_handover_bank(n_states: int, subtask: str = "sit", *, controller: st
                 env.reset_worlds(ready)
                 ctrl.start(ready)
                 action[ready] = ctrl.act(env.observe())[ready]
-            obs, _, _, _, info = env.step(action)
-            done = info.get("done_ids", np.zeros(0, dtype=int))
-            if len(done):
-                ctrl.start(done)
+            obs = drive_step(env, ctrl, action)[0]
     finally:
         env.close()
     return np.array(qpos[:n_states]), np.array(qvel[:n_states]), np.array(seat[:n_states])

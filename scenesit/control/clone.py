@@ -46,7 +46,7 @@ def collect_decisions(n_decisions: int, *, controller: str = "scripted-nostop", 
     Returns:
         obs (n_decisions, ``MetaEnv.obs_size``) and the rules' actions (n_decisions, 3) ``[k, x, y]``.
     """
-    from scenesit.control.evaluate import _controller
+    from scenesit.control.evaluate import _controller, drive_step
     from scenesit.control.meta import MetaEnv
     from scenesit.control.worlds import TRAIN_STYLES, procedural_chair_worlds
     if net is None and beta < 1.0:
@@ -67,10 +67,7 @@ def collect_decisions(n_decisions: int, *, controller: str = "scripted-nostop", 
             if beta < 1.0:
                 learner = rng.random(env.n) >= beta
                 action = np.where(learner[:, None], net.act(obs), label)
-            obs, _, _, _, info = env.step(action)
-            done = info.get("done_ids", np.zeros(0, dtype=int))
-            if len(done):
-                rules.start(done)
+            obs = drive_step(env, rules, action)[0]
     finally:
         env.close()
     return np.concatenate(obs_rows)[:n_decisions], np.concatenate(act_rows)[:n_decisions]

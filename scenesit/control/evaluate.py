@@ -222,6 +222,16 @@ def _kinematic_min_dist(n: int, worlds, seed: int) -> np.ndarray:
     return out
 
 
+def drive_step(env: MetaEnv, ctrl, action: np.ndarray) -> tuple:
+    """One decision of ``env`` (``MetaEnv.step``'s tuple); the worlds that ended respawn, and ``ctrl`` (a
+    ``ScriptedMeta`` or ``LearnedMeta``) plans them."""
+    out = env.step(action)
+    done = out[4].get("done_ids", np.zeros(0, dtype=int))
+    if len(done):
+        ctrl.start(done)
+    return out
+
+
 def _wave(env: MetaEnv, ctrl) -> list[dict]:
     obs = env.reset()
     zone = env.zone.copy()
@@ -229,9 +239,8 @@ def _wave(env: MetaEnv, ctrl) -> list[dict]:
     alive = np.ones(env.n, dtype=bool)
     trials: list[dict | None] = [None] * env.n
     while alive.any():
-        obs, _, term, _, info = env.step(ctrl.act(obs))
-        done = info.get("done_ids", np.zeros(0, dtype=int))
-        for j, i in enumerate(done):
+        obs, _, term, _, info = drive_step(env, ctrl, ctrl.act(obs))   # respawned worlds are not counted
+        for j, i in enumerate(info.get("done_ids", ())):
             if alive[i]:
                 alive[i] = False
                 success = bool(info["episode_success"][j])
@@ -240,8 +249,6 @@ def _wave(env: MetaEnv, ctrl) -> list[dict]:
                              "final_dist": float(info["episode_final_dist"][j]),
                              "decisions": int(info["episode_length"][j]),
                              "subtasks": [int(k) for k in info["episode_subtasks"][j]]}
-        if len(done):
-            ctrl.start(done)  # respawned worlds (not counted) need a plan too
     return trials
 
 

@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 
+from scenesit.control import approach
 from scenesit.control.batch import BatchEnv, SimBatch, World
 from scenesit.control.features import chair_feature_batch, proprioception_batch, walk_goal_batch
 from scenesit.control.policy import ActorCritic
@@ -67,7 +68,6 @@ def plan_feature(pos: np.ndarray, yaw: float, legs: list[np.ndarray], running: i
         running: index of the running subtask in ``SUBTASKS`` (-1: none); clock: its control steps so far;
         clip_steps: its clip's length, control steps.
     """
-    from scenesit.control import approach
     c, s = math.cos(yaw), math.sin(yaw)
     local = lambda p: [c * (p[0] - pos[0]) + s * (p[1] - pos[1]), -s * (p[0] - pos[0]) + c * (p[1] - pos[1])]
     legs = legs or [np.asarray(pos, dtype=np.float64)[:2]]   # no path: there already
@@ -85,7 +85,6 @@ def footprints(worlds: list[World]) -> tuple[np.ndarray, np.ndarray]:
     """Per scene variant, the seating object's half width across the seat and its back's u (seat frame),
     metres, from its geoms' bounding spheres (a safe over-estimate)."""
     import mujoco
-    from scenesit.control import approach
     half, back = np.zeros(len(worlds)), np.zeros(len(worlds))
     for k, world in enumerate(worlds):
         data = mujoco.MjData(world.model)
@@ -174,7 +173,6 @@ class MetaEnv:
         """Waypoints (2,) world xy from world ``i``'s humanoid round its seating object to the seat's front
         point (``approach.legs_round``), from the side whose quarter turn is in ``turns``, the cheaper
         (``approach.path_cost``) when both are."""
-        from scenesit.control import approach
         sim = self.batch.sim
         pos, yaw = sim.qpos[i, :2], float(yaw_pitch_roll(sim.qpos[i:i + 1, 3:7])[0, 0])
         depth = self.batch.world(i).seat_size[1]
@@ -190,7 +188,6 @@ class MetaEnv:
 
     def observe(self) -> np.ndarray:
         """(n, obs_size) proprioception + chair feature + plan (``plan_feature``; waypoints passed are dropped)."""
-        from scenesit.control import approach
         sim = self.batch.sim
         yaw = yaw_pitch_roll(sim.qpos[:, 3:7])[:, 0]
         plan = np.zeros((self.n, PLAN_SIZE))
