@@ -74,8 +74,9 @@ class SegmentParams:
     floating_top: float = 1.35  # ... (unless it reaches above this, as wall remnants do) ...
     float_gap: float = 0.07  # ... and joins an instance with points this close ...
     stack_gap: float = 0.35  # ... or one below it, this close under it, ...
-    stack_overlap: float = 0.7  # ... whose footprint lies this much under it
+    stack_overlap: float = 0.5  # ... whose footprint and its own overlap by this much of the smaller
     stack_overlap_z: float = 0.05  # ... and whose top reaches at most this far into it
+    float_seat_side: float = 0.6  # a floating part no longer than this (a stool's seat) joins what stands under it first
     normal_knn: int = 20  # neighbours for normal estimation when the scan has none ...
     normal_voxel: float = 0.015  # ... on one point per voxel of this edge (metres)
     surface: SurfaceParams = field(default_factory=SurfaceParams)
@@ -535,6 +536,8 @@ def _merge_floating(points: np.ndarray, labels: np.ndarray, p: SegmentParams) ->
     ``float_gap`` of its own; a stool seat above its half-hidden pedestal joins the
     instance below it whose footprint lies mostly under it (within ``stack_gap``); so does a
     high floating part (the upper boards of a shelf), which otherwise stays apart as a wall's remnant.
+    A seat-sized floating part (at most ``float_seat_side`` long) looks under itself first: a bar
+    stool's seat pushed under a counter's overhang has the counter's front within ``float_gap``.
     """
     from scipy.spatial import cKDTree
 
@@ -555,6 +558,10 @@ def _merge_floating(points: np.ndarray, labels: np.ndarray, p: SegmentParams) ->
             if target is not None:
                 out[mine] = target
             continue
+        extent = points[mine, :2].max(axis=0) - points[mine, :2].min(axis=0)
+        if extent.max() <= p.float_seat_side and (target := _stacked_under(points, out, lab, p)) is not None:
+            out[mine] = target
+            continue
         dist, idx = cKDTree(points[others]).query(points[mine], k=1, distance_upper_bound=p.float_gap)
         if np.isfinite(dist).any():
             near = out[others][idx[np.isfinite(dist)]]
@@ -567,18 +574,22 @@ def _merge_floating(points: np.ndarray, labels: np.ndarray, p: SegmentParams) ->
 
 
 def _stacked_under(points: np.ndarray, labels: np.ndarray, lab: int, p: SegmentParams) -> int | None:
-    """The instance just below ``lab`` whose footprint lies mostly under ``lab``'s, or None."""
+    """The instance just below ``lab`` whose footprint and ``lab``'s overlap the most, by at least
+    ``stack_overlap`` of the smaller of the two (a counter's top over its cabinets with the bar
+    stools in front of them; a stool's seat over its pedestal), or None."""
     up = points[labels == lab]
     up_lo, up_hi = up.min(axis=0), up.max(axis=0)
+    up_area = np.prod(np.maximum(up_hi[:2] - up_lo[:2], 1e-3))
+    best, best_inter = None, 0.0
     for other in np.unique(labels[(labels >= 0) & (labels != lab)]):
         pts = points[labels == other]
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         if hi[2] > up_lo[2] + p.stack_overlap_z or up_lo[2] - hi[2] > p.stack_gap:
             continue
-        inter = np.clip(np.minimum(hi[:2], up_hi[:2]) - np.maximum(lo[:2], up_lo[:2]), 0, None)
-        if np.prod(inter) >= p.stack_overlap * np.prod(np.maximum(hi[:2] - lo[:2], 1e-3)):
-            return int(other)
-    return None
+        inter = np.prod(np.clip(np.minimum(hi[:2], up_hi[:2]) - np.maximum(lo[:2], up_lo[:2]), 0, None))
+        if inter >= p.stack_overlap * min(up_area, np.prod(np.maximum(hi[:2] - lo[:2], 1e-3))) and inter > best_inter:
+            best, best_inter = int(other), float(inter)
+    return best
 
 
 def _instance_order(points: np.ndarray, labels: np.ndarray) -> list[int]:

@@ -290,7 +290,7 @@ def _gap(a: np.ndarray, b: np.ndarray) -> float:
     return float(max(d.min() - 1.0, 0.0))
 
 
-def _grow(ijk: np.ndarray, shape, source_group: np.ndarray, margin: int = 1) -> np.ndarray:
+def _grow(ijk: np.ndarray, shape, source_group: np.ndarray, margin: int = 1, hang_voxels: int = 3) -> np.ndarray:
     """(v,) int64: the group each voxel joins, along the 26-neighbour voxel graph.
 
     Parts hang beneath the surface they belong to: first each group grows alone through
@@ -298,7 +298,10 @@ def _grow(ijk: np.ndarray, shape, source_group: np.ndarray, margin: int = 1) -> 
     voxel under several footprints joins the nearest of those groups (geodesic distance); so
     a cabinet front under a counter top stays with the counter even where a bar stool's
     seat, beside it, is nearer. Voxels under no footprint reached this way then join the
-    group nearest along the whole graph, counting the distance already travelled.
+    group nearest along the whole graph, counting the distance already travelled. In the first
+    step a voxel also hangs from its group's seed right above it, across up to ``hang_voxels``
+    empty voxels of its column (a link as long as the gap): the shadow under a counter's
+    overhang cuts the cabinet front off the top in the scan, not the stool pushed under it.
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra
@@ -318,6 +321,11 @@ def _grow(ijk: np.ndarray, shape, source_group: np.ndarray, margin: int = 1) -> 
         weights.append(np.full(len(src), float(np.linalg.norm(off))))
     rows, cols, weights = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
     n = len(lin)
+    # Column neighbours across a short unseen gap: (lower voxel, the next occupied one above, gap).
+    order = np.argsort(lin)  # by (i, j), then height
+    gap = ijk[order[1:], 2] - ijk[order[:-1], 2]
+    hang = np.all(ijk[order[1:], :2] == ijk[order[:-1], :2], axis=1) & (gap > 1) & (gap <= hang_voxels + 1)
+    low, high, gap = order[:-1][hang], order[1:][hang], gap[hang].astype(float)
     groups = [int(g) for g in np.unique(source_group[source_group >= 0])]
     dist = np.full((len(groups), n), np.inf)
     for k, g in enumerate(groups):
@@ -327,7 +335,10 @@ def _grow(ijk: np.ndarray, shape, source_group: np.ndarray, margin: int = 1) -> 
         foot = ndimage.binary_dilation(foot, structure=np.ones((3, 3)), iterations=margin) if margin else foot
         allowed = foot[ijk[:, 0], ijk[:, 1]]
         keep = allowed[rows] & allowed[cols]
-        graph = coo_matrix((weights[keep], (rows[keep], cols[keep])), shape=(n, n)).tocsr()
+        hangs = (source_group[high] == g) & allowed[low]  # hangs right under the group's own seed
+        graph = coo_matrix((np.concatenate([weights[keep], gap[hangs]]),
+                            (np.concatenate([rows[keep], low[hangs]]), np.concatenate([cols[keep], high[hangs]]))),
+                           shape=(n, n)).tocsr()
         dist[k] = dijkstra(graph, directed=False, indices=np.flatnonzero(src), min_only=True)
     out = np.full(n, -1, dtype=np.int64)
     best = np.argmin(dist, axis=0)

@@ -96,7 +96,8 @@ class SurfaceParams:
     back_min_span: float = 0.5  # ... at least this share hold its raised points
     armrest_z: tuple[float, float] = (0.08, 0.35)  # armrest band above the seat
     armrest_min_fraction: float = 0.08  # raised points at one lateral side, per point of the seat
-    arm_search: float = 0.9  # armrests are looked for this far beyond the seen seat's side
+    arm_search: float = 0.9  # armrests are looked for this far beyond the seen seat's side ...
+    arm_front: float = 0.6  # ... beside this front share of its depth
     table_z: float = 0.65  # a large top above this is a table
     table_min_area: float = 0.2  # square metres
     table_min_side: float = 0.45  # a table top is at least this deep (a sofa's back top is not)
@@ -581,7 +582,8 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
         # Armrests bound the place, also where the scan missed part of the seat between them.
         above = points[points[:, 2] > s.height + p.armrest_z[0]]
         aloc, adz = (above[:, :2] - s.center) @ frame.T, above[:, 2] - s.height
-        beside = (aloc[:, 1] > d_lo) & (aloc[:, 1] < d_hi - p.rise_band / 2)
+        # Beside the seat's front part: arms run its whole depth, a cushion leans on the backrest.
+        beside = (aloc[:, 1] > d_lo) & (aloc[:, 1] < d_lo + p.arm_front * (d_hi - d_lo))
         arm_lo, arm_hi = _armrest_faces(aloc[beside, 0], adz[beside], l_lo, l_hi, len(s.xy), p)
         armrests = arm_lo is not None and arm_hi is not None
         l_lo = l_lo if arm_lo is None else arm_lo
