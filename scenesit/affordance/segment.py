@@ -76,7 +76,6 @@ class SegmentParams:
     stack_gap: float = 0.35  # ... or one below it, this close under it, ...
     stack_overlap: float = 0.5  # ... whose footprint and its own overlap by this much of the smaller
     stack_overlap_z: float = 0.05  # ... and whose top reaches at most this far into it
-    float_seat_side: float = 0.6  # a floating part no longer than this (a stool's seat) joins what stands under it first
     normal_knn: int = 20  # neighbours for normal estimation when the scan has none ...
     normal_voxel: float = 0.015  # ... on one point per voxel of this edge (metres)
     surface: SurfaceParams = field(default_factory=SurfaceParams)
@@ -536,8 +535,6 @@ def _merge_floating(points: np.ndarray, labels: np.ndarray, p: SegmentParams) ->
     ``float_gap`` of its own; a stool seat above its half-hidden pedestal joins the
     instance below it whose footprint lies mostly under it (within ``stack_gap``); so does a
     high floating part (the upper boards of a shelf), which otherwise stays apart as a wall's remnant.
-    A seat-sized floating part (at most ``float_seat_side`` long) looks under itself first: a bar
-    stool's seat pushed under a counter's overhang has the counter's front within ``float_gap``.
     """
     from scipy.spatial import cKDTree
 
@@ -557,10 +554,6 @@ def _merge_floating(points: np.ndarray, labels: np.ndarray, p: SegmentParams) ->
             target = _stacked_under(points, out, lab, p)
             if target is not None:
                 out[mine] = target
-            continue
-        extent = points[mine, :2].max(axis=0) - points[mine, :2].min(axis=0)
-        if extent.max() <= p.float_seat_side and (target := _stacked_under(points, out, lab, p)) is not None:
-            out[mine] = target
             continue
         dist, idx = cKDTree(points[others]).query(points[mine], k=1, distance_upper_bound=p.float_gap)
         if np.isfinite(dist).any():

@@ -389,3 +389,35 @@ def test_side_table_with_a_lamp_at_its_edge_is_no_chair(make_world, make_floor):
     lamp.apply_translation((-0.2, 0.0, 0.55 + 0.225))
     world, _ = _scan([top, *legs, lamp], make_world, make_floor)
     assert detect(world).seats == []
+
+
+def test_counter_front_cut_off_its_top_by_the_overhangs_shadow_stays_with_the_counter(make_world, make_floor):
+    # Under a bar's overhang a walking scanner sees neither the underside nor the cabinet front's
+    # top band: the front reaches the top only through the stools pushed under it.
+    meshes, stools = _bar_group(4)
+    top = meshes[0].bounds[1, 2]
+    world, _ = _scan(meshes, make_world, make_floor, n=120_000,
+                     keep=lambda p: ~((p[:, 2] > top - 0.16) & (p[:, 2] < top - 0.045)))
+    detection = detect(world)
+    stool_seats = [s for s in detection.seats if s.kind == "stool"]
+    assert len(stool_seats) == len(stools), [(s.kind, s.center.round(2)) for s in detection.seats]
+    for seat in stool_seats:
+        obj = detection.objects[seat.object_id]
+        assert np.all(obj.bbox_max[:2] - obj.bbox_min[:2] < 0.6), (obj.bbox_min, obj.bbox_max)
+    counter = [o for o in detection.objects if o.bbox_max[2] > top - 0.03]
+    assert len(counter) == 1 and counter[0].bbox_min[2] < 0.2, [(o.kind, o.bbox_min, o.bbox_max) for o in counter]
+
+
+def test_cushion_on_the_backrest_beside_an_arm_leaves_the_places_where_they_are(make_world, make_floor):
+    from scenesit.synth import household
+
+    sofa = make_piece("sofa", np.random.default_rng(4), places=3, style="sofa_slab")  # faces +X, along Y
+    end = sofa.seats[int(np.argmax([s.center[1] for s in sofa.seats]))]  # the place at the +Y arm
+    cushion = household.make_clutter("cushion", np.random.default_rng(5), z0=end.height + 0.002)
+    t = cushion.mesh.extents[0]
+    cushion = cushion.moved((end.center[0] - end.size[1] / 2 + t / 2 + 0.004, end.center[1] + 0.05), 0.0)
+    world, _ = _scan([sofa.mesh, cushion.mesh], make_world, make_floor, n=100_000)
+    detection = detect(world)
+    result = match_seats(detection.seats, sofa.seats, {o.id: sofa.id for o in detection.objects},
+                         max_center_m=0.05)
+    assert result.n_matched == 3, [(s.kind, s.center.round(2), s.size.round(2)) for s in detection.seats]
