@@ -170,13 +170,17 @@ META_STAGES: tuple[Stage, ...] = (
           args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
     # on, with half the episodes in Zone 1: over Zones 1-3 evenly PPO traded Easy (clone 56 -> 44 %,
     # 100 trials) for Zones 2-3 (61 / 40 -> 66 / 71 %)
-    Stage("meta-planned2", "meta", 600_000, "meta", init_from="meta-planned", overrides={"zones": [1, 1, 2, 3]},
+    Stage("meta-planned2", "meta", 600_000, "meta-planned2", init_from="meta-planned",
+          overrides={"zones": [1, 1, 2, 3]}, args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
+    # on again, three fifths in Zone 1: meta-planned2 (its best at 402k decisions) lifted Easy 44 -> 61 %
+    # and held Zones 2-3 at 61 / 59 % (100 trials each); its Easy failures are mostly falls in the sit
+    Stage("meta-planned3", "meta", 600_000, "meta", init_from="meta-planned2", overrides={"zones": [1, 1, 1, 2, 3]},
           args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
 )
 """The meta controller's curriculum: the paper's (Fig. 4: spawns in Zone 1, then Zones 1-2, then all three,
 each stage fine-tuned from the one before), from the paper's 57-d state; then ours: the rules cloned from
-the 69-d planned state, PPO from there over all zones, and on with half its episodes in Zone 1, which ships
-as ``meta`` (until it finishes, ``meta`` holds ``meta-planned``'s weights)."""
+the 69-d planned state, PPO from there over all zones, on with half its episodes in Zone 1, and on with three
+fifths, which ships as ``meta`` (until it finishes, ``meta`` holds ``meta-planned2``'s weights)."""
 
 BASELINE_STAGES: tuple[Stage, ...] = (
     Stage("holistic", "holistic", 4_000_000, "holistic", select=({"setting": "easy", "controller": "holistic"},)),
