@@ -379,7 +379,8 @@ def _add_populate_room(sub) -> None:
     p.add_argument("--cap-humans", action="store_true", help="more people than seats: cap to the seats")
     p.add_argument("--controller", default="meta",
                    help="person controller: meta (default: the learned meta controller over the trained subtask "
-                        "policies), scripted (rule-timed walk, turn, sit), hold-pose (stands still)")
+                        "policies), the name of another shipped meta policy (meta-planned, ...: the same hierarchy "
+                        "with it), scripted (rule-timed walk, turn, sit), hold-pose (stands still)")
     p.add_argument("--duration", type=float, default=20.0, help="simulated seconds at most (default 20)")
     _add_frame_args(p)
     p.add_argument("--json", action="store_true", help="print report.json")

@@ -83,7 +83,7 @@ class HierarchicalController:
     the first 57) and returns ``[subtask index, target x, target y]`` (target in the heading frame, metres).
 
     Args:
-        meta: "scripted", "meta" (the shipped meta policy) or a meta ``Policy``.
+        meta: "scripted", a shipped meta policy's name ("meta", "meta-planned", ...) or a meta ``Policy``.
         stop: the scripted rules stop walking before the turn (``approach``; off: with sit stage 4 the
             chain seated 41.0 % of Easy trials without it, 27.3 % with it). A wait always stops.
         step_back: the scripted rules step back before sitting when the seat lies too far behind
@@ -95,7 +95,7 @@ class HierarchicalController:
     def __init__(self, meta: str | Policy = "scripted", policies: dict[str, Policy] | None = None,
                  stop: bool = False, step_back: bool = False) -> None:
         self.name = meta if isinstance(meta, str) else "meta"
-        self._meta = None if meta == "scripted" else (load_policy("meta") if meta == "meta" else meta)
+        self._meta = None if meta == "scripted" else (load_policy(meta) if isinstance(meta, str) else meta)
         self._stop, self._step_back = stop, step_back
         self._given = dict(policies or {})
         self._drivers: dict[str, SubtaskDriver] = {}
@@ -223,7 +223,8 @@ class ScriptedHierarchy(HierarchicalController):
 
 
 class LearnedHierarchy(HierarchicalController):
-    """The shipped meta policy over the shipped subtask policies (``populate-room --controller meta``)."""
+    """A shipped meta policy (default ``meta``) over the shipped subtask policies (``populate-room
+    --controller meta``, or the meta policy's name)."""
 
-    def __init__(self, policies: dict[str, Policy] | None = None) -> None:
-        super().__init__("meta", policies)
+    def __init__(self, policies: dict[str, Policy] | None = None, meta_policy: str = "meta") -> None:
+        super().__init__(meta_policy, policies)

@@ -111,16 +111,28 @@ _CONTROLLERS: dict[str, str] = {
     "meta": "scenesit.control.hierarchy:LearnedHierarchy",
 }
 """Controller name -> ``module:callable`` making one ``PersonController`` (imported when asked for).
-The learned hierarchy registers itself here as it lands in ``scenesit.control``."""
+Besides these, the name of any shipped meta policy (``meta-planned``, ``meta-clone``, ...) is the learned
+hierarchy with that meta policy."""
+
+
+def meta_policy_names() -> list[str]:
+    """The shipped meta policies (``scenesit/policies/<name>.json`` whose ``subtask`` is ``meta``)."""
+    import json
+
+    from scenesit.control.policy import POLICIES_DIR
+
+    return sorted(p.stem for p in POLICIES_DIR.glob("*.json")
+                  if p.with_suffix(".pt").is_file() and json.loads(p.read_text()).get("subtask") == "meta")
 
 
 def controller_names() -> list[str]:
     """Names ``make_controller`` accepts."""
-    return sorted(_CONTROLLERS)
+    return sorted(set(_CONTROLLERS) | set(meta_policy_names()))
 
 
 def make_controller(name: str) -> PersonController:
-    """A fresh controller by name, or by ``module:callable`` (any zero-argument factory).
+    """A fresh controller by name (``controller_names``: a shipped meta policy's name is the learned
+    hierarchy with it), or by ``module:callable`` (any zero-argument factory).
 
     Raises:
         InputError: unknown name (the message lists the valid ones), or a ``module:callable``
@@ -130,6 +142,10 @@ def make_controller(name: str) -> PersonController:
 
     from scenesit.errors import InputError
 
+    if name not in _CONTROLLERS and name in meta_policy_names():
+        from scenesit.control.hierarchy import LearnedHierarchy
+
+        return LearnedHierarchy(meta_policy=name)
     if name not in _CONTROLLERS and ":" not in name:
         raise InputError(f"unknown controller {name!r}: expected one of {', '.join(controller_names())} "
                          "or module:callable")

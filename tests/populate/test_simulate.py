@@ -109,3 +109,21 @@ def test_controllers_by_name_or_by_module_path():
         make_controller("scenesit.nope:Thing")
     with pytest.raises(InputError, match="not a PersonController"):
         make_controller("collections:OrderedDict")
+
+
+def test_a_shipped_meta_policy_by_name_is_the_learned_hierarchy_with_it():
+    import torch
+
+    from scenesit.control.hierarchy import LearnedHierarchy
+    from scenesit.errors import InputError
+    from scenesit.populate.controller import controller_names, make_controller, meta_policy_names
+
+    names = meta_policy_names()
+    assert {"meta", "meta-planned", "meta-clone"} <= set(names) and "sit" not in names
+    assert set(names) <= set(controller_names())
+    a, b = make_controller("meta-planned"), make_controller("meta")
+    assert isinstance(a, LearnedHierarchy) and a.name == "meta-planned" and b.name == "meta"
+    pa, pb = a._meta.net.state_dict(), b._meta.net.state_dict()
+    assert any(not torch.equal(pa[k], pb[k]) for k in pa)  # a different network, not the default one
+    with pytest.raises(InputError, match="unknown controller 'sit'"):
+        make_controller("sit")  # a subtask policy is no person controller
