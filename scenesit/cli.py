@@ -377,10 +377,11 @@ def _add_populate_room(sub) -> None:
     p.add_argument("--no-video", action="store_true", help="skip the video and its stills")
     p.add_argument("--force", action="store_true", help="replace an existing output folder")
     p.add_argument("--cap-humans", action="store_true", help="more people than seats: cap to the seats")
-    p.add_argument("--controller", default="meta",
-                   help="person controller: meta (default: the learned meta controller over the trained subtask "
-                        "policies), the name of another shipped meta policy (meta-planned, ...: the same hierarchy "
-                        "with it), scripted (rule-timed walk, turn, sit), hold-pose (stands still)")
+    p.add_argument("--controller", default=None,
+                   help="person controller: the name of a shipped meta policy (default meta-planned, the one that "
+                        "seats the most people in rooms; meta: evaluate's full model): the learned meta controller "
+                        "with it over the trained subtask policies; scripted (rule-timed walk, turn, sit); hold-pose "
+                        "(stands still)")
     p.add_argument("--duration", type=float, default=20.0, help="simulated seconds at most (default 20)")
     _add_frame_args(p)
     p.add_argument("--json", action="store_true", help="print report.json")
@@ -391,13 +392,13 @@ def _cmd_populate_room(args: argparse.Namespace) -> int:
     import json
 
     from scenesit.errors import NoSeatsError
-    from scenesit.pipeline import populate_room
+    from scenesit.pipeline import ROOM_CONTROLLER, populate_room
 
     def note(text: str) -> None:
         print(f"scenesit populate-room: note: {text}", file=sys.stderr)
 
     report = populate_room(args.room, args.out, humans=args.humans, seed=args.seed, video=not args.no_video,
-                           force=args.force, cap_humans=args.cap_humans, controller=args.controller,
+                           force=args.force, cap_humans=args.cap_humans, controller=args.controller or ROOM_CONTROLLER,
                            duration_s=args.duration, up=args.up, units=args.units,
                            progress=sys.stderr.isatty() and not args.json, note=note)
     if not report.ok:

@@ -211,13 +211,19 @@ def _floor_colour(world, floor_idx: np.ndarray) -> np.ndarray | None:
 
 DEFAULT_ROOM = Path(__file__).resolve().parents[1] / "scenes" / "default" / "scan.ply"
 """The bundled default room (``populate-room`` without ROOM)."""
+ROOM_CONTROLLER = "meta-planned"
+"""``populate-room``'s default controller: the learned hierarchy with the ``meta-planned`` meta policy. In
+rooms it seats more people than the full model of ``evaluate`` (``meta``, ``meta-planned2``'s pick, trained
+on with half its episodes at the DESIGN.md 2 m spawns): over 20 generated rooms (``benchmarks.bench_populate``)
+35 of 118 against 28 of 118, over 20 hard rooms 13 of 87 against 10 of 84, over 10 dev rooms (seeds 600-609)
+18 of 46 against 14 of 46."""
 SEATING_NOTE = ("controller 'hold-pose' is the scripted baseline: it holds the standing pose, so people stay "
                 "where they spawn and nobody sits; seating comes with the learned controller (scenesit.control)")
 
 
 def populate_room(room: str | os.PathLike | None = None, out: str | os.PathLike = "runs/populate", *,
                   humans: int | None = None, seed: int = 0, video: bool = True, force: bool = False,
-                  cap_humans: bool = False, controller: str = "meta", duration_s: float = 20.0,
+                  cap_humans: bool = False, controller: str = ROOM_CONTROLLER, duration_s: float = 20.0,
                   size: tuple[int, int] = (640, 480), fps: float = 30.0, up: str | None = None,
                   units: str | None = None, progress: bool = False, cache_dir: str | os.PathLike | None = None,
                   note: Callable[[str], None] | None = None) -> PopulateReport:
@@ -232,9 +238,9 @@ def populate_room(room: str | os.PathLike | None = None, out: str | os.PathLike 
         video: render ``video.mp4`` and its stills.
         force: replace an existing ``out``.
         cap_humans: more people than seats are capped to the seats instead of refused.
-        controller: controller name (``populate.controller.controller_names()``; default the learned meta
-            controller over the shipped subtask policies, ``control.hierarchy.LearnedHierarchy``: in 20
-            generated rooms it seated 35 of 118 people, the rule-timed ``scripted`` 24).
+        controller: controller name (``populate.controller.controller_names()``; default ``ROOM_CONTROLLER``,
+            the learned hierarchy over the shipped subtask policies, ``control.hierarchy.LearnedHierarchy``: in
+            20 generated rooms it seated 35 of 118 people, the rule-timed ``scripted`` 24).
         duration_s: simulated seconds at most (the run ends early once everybody sits).
         size: video (width, height), pixels. fps: video frames per second.
         up, units: the input's frame (None: detect).

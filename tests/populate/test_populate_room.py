@@ -51,7 +51,10 @@ def test_the_run_folder_holds_every_output(run):
 def test_default_controller_is_the_hierarchy(room_dir, tmp_path):
     """Without --controller people are driven by the learned hierarchy: they set off walking."""
     report = scenesit.populate_room(room_dir, tmp_path / "r", humans=1, seed=1, duration_s=1.0, video=False)
-    assert report.controller == "meta" and report.people[0].subtasks[0] == "walk"
+    from scenesit.pipeline import ROOM_CONTROLLER
+
+    assert report.controller == ROOM_CONTROLLER == "meta-planned"
+    assert report.people[0].subtasks[0] == "walk"
     assert report.people[0].walked_m > 0.2 and not report.notes
 
 
