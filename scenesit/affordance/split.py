@@ -24,7 +24,9 @@ voxel grid (``voxel`` metres) and the pieces are grown and merged again:
    under several footprints joins the nearest of them along the voxel graph (geodesic
    distance, 26-neighbourhood): legs, aprons and cabinet fronts go with the top over them,
    even where a touching neighbour's seat is nearer (a bar stool in front of a counter's
-   cabinets). The voxels under no footprint (backrests behind their seat, armrests) then join
+   cabinets). Under its footprint a voxel also hangs from the seed right above it across a
+   short unseen gap of its column (the shadow under a counter's overhang hides where the
+   cabinet front meets the top). The voxels under no footprint (backrests behind their seat, armrests) then join
    the seed nearest along the whole graph, so a touching neighbour is cut where the growths meet.
 4. A seat-height object keeps nothing higher than ``max_rise`` above its seed (a curtain or
    a wall remnant above a sofa's back); those voxels join another neighbouring object or
