@@ -9,7 +9,8 @@ person-furniture contact at the end (over 2 cm counts as "inside"), falls, and t
     .venv/bin/python -m benchmarks.bench_populate [--rooms 20] [--realism easy|hard] [--controller NAME]
 
 The default controller is ``scripted`` (the rule-timed hierarchy over the shipped subtask policies);
-``meta`` is the learned meta controller (``populate-room``'s default); with ``hold-pose`` nobody sits,
+the name of a shipped meta policy is the learned hierarchy with it (``meta-planned`` is ``populate-room``'s
+default, ``meta`` the full model of ``evaluate``); with ``hold-pose`` nobody sits,
 and the rest of the figures (planning succeeds, nobody inside anything) still hold. Each realism and
 controller is its own RESULTS.md section.
 """
