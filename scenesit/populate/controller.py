@@ -115,14 +115,21 @@ Besides these, the name of any shipped meta policy (``meta-planned``, ``meta-clo
 hierarchy with that meta policy."""
 
 
-def meta_policy_names() -> list[str]:
-    """The shipped meta policies (``scenesit/policies/<name>.json`` whose ``subtask`` is ``meta``)."""
+def _is_meta_policy(name: str) -> bool:
+    """Whether ``scenesit/policies/<name>`` is a shipped meta policy (its JSON's ``subtask`` is ``meta``)."""
     import json
 
     from scenesit.control.policy import POLICIES_DIR
 
-    return sorted(p.stem for p in POLICIES_DIR.glob("*.json")
-                  if p.with_suffix(".pt").is_file() and json.loads(p.read_text()).get("subtask") == "meta")
+    meta = POLICIES_DIR / f"{name}.json"
+    return meta.is_file() and meta.with_suffix(".pt").is_file() and json.loads(meta.read_text()).get("subtask") == "meta"
+
+
+def meta_policy_names() -> list[str]:
+    """The shipped meta policies (``scenesit/policies/<name>.json`` whose ``subtask`` is ``meta``)."""
+    from scenesit.control.policy import POLICIES_DIR
+
+    return sorted(p.stem for p in POLICIES_DIR.glob("*.json") if _is_meta_policy(p.stem))
 
 
 def controller_names() -> list[str]:
@@ -142,7 +149,7 @@ def make_controller(name: str) -> PersonController:
 
     from scenesit.errors import InputError
 
-    if name not in _CONTROLLERS and name in meta_policy_names():
+    if name not in _CONTROLLERS and ":" not in name and _is_meta_policy(name):
         from scenesit.control.hierarchy import LearnedHierarchy
 
         return LearnedHierarchy(meta_policy=name)

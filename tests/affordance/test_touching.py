@@ -184,16 +184,22 @@ def _bar_group(seed: int, n_stools: int = 3):
     return [counter.mesh] + [s.mesh for s in stools], stools
 
 
+def _stool_seats_each_alone(detection, stools):
+    """The detected stool seats, asserting one per stool, each on an object of the stool alone (not the
+    stool and the counter it touches)."""
+    stool_seats = [s for s in detection.seats if s.kind == "stool"]
+    assert len(stool_seats) == len(stools), [(s.kind, s.center.round(2)) for s in detection.seats]
+    for seat in stool_seats:
+        obj = detection.objects[seat.object_id]
+        assert np.all(obj.bbox_max[:2] - obj.bbox_min[:2] < 0.6), (obj.bbox_min, obj.bbox_max)
+    return stool_seats
+
+
 def test_bar_stools_under_a_counter_overhang_are_split_off_and_found(make_world, make_floor):
     meshes, stools = _bar_group(3)
     world, n = _scan(meshes, make_world, make_floor, n=120_000)
     detection = detect(world)
-    stool_seats = [s for s in detection.seats if s.kind == "stool"]
-    assert len(stool_seats) == len(stools), [(s.kind, s.center.round(2)) for s in detection.seats]
-    for seat in stool_seats:
-        # The seat's object is the stool alone, not the stool and the counter it touches.
-        obj = detection.objects[seat.object_id]
-        assert np.all(obj.bbox_max[:2] - obj.bbox_min[:2] < 0.6), (obj.bbox_min, obj.bbox_max)
+    for seat in _stool_seats_each_alone(detection, stools):
         assert seat.forward @ np.array([-1.0, 0.0, 0.0]) > np.cos(np.radians(15))
         assert min(np.linalg.norm(seat.center - t.seats[0].center) for t in stools) < 0.05
 
@@ -399,11 +405,7 @@ def test_counter_front_cut_off_its_top_by_the_overhangs_shadow_stays_with_the_co
     world, _ = _scan(meshes, make_world, make_floor, n=120_000,
                      keep=lambda p: ~((p[:, 2] > top - 0.16) & (p[:, 2] < top - 0.045)))
     detection = detect(world)
-    stool_seats = [s for s in detection.seats if s.kind == "stool"]
-    assert len(stool_seats) == len(stools), [(s.kind, s.center.round(2)) for s in detection.seats]
-    for seat in stool_seats:
-        obj = detection.objects[seat.object_id]
-        assert np.all(obj.bbox_max[:2] - obj.bbox_min[:2] < 0.6), (obj.bbox_min, obj.bbox_max)
+    _stool_seats_each_alone(detection, stools)
     counter = [o for o in detection.objects if o.bbox_max[2] > top - 0.03]
     assert len(counter) == 1 and counter[0].bbox_min[2] < 0.2, [(o.kind, o.bbox_min, o.bbox_max) for o in counter]
 
