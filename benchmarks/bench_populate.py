@@ -17,6 +17,7 @@ controller is its own RESULTS.md section.
 from __future__ import annotations
 
 import argparse
+from collections import Counter
 import tempfile
 import time
 from pathlib import Path
@@ -41,7 +42,29 @@ def _one(seed: int, realism: str, controller: str, tmp: Path) -> dict:
     return {"seed": seed, "seats": r.seats_found, "people": len(r.people), "seated": r.seated,
             "shared_seat": len(seats) != len(set(seats)), "pp": r.sim.get("final_penetration_people_m", 0.0),
             "pf": r.sim.get("final_penetration_furniture_m", 0.0),
-            "fell": sum(p.fell_at is not None for p in r.people), "wall_s": time.perf_counter() - start}
+            "fell": sum(p.fell_at is not None for p in r.people), "wall_s": time.perf_counter() - start,
+            "failures": [_failure(p) for p in r.people if not p.success],
+            "paths": [(p.path_m, p.success) for p in r.people]}
+
+
+def _failure(person) -> str:
+    """How a person who did not sit failed: "fell in SUBTASK" (the subtask running when the pelvis fell)
+    or "ended in SUBTASK" (still standing when time ran out)."""
+    if person.fell_at is None:
+        return f"ended in {person.subtasks[-1] if person.subtasks else 'nothing'}"
+    running = [name for name, t in zip(person.subtasks, person.subtask_starts) if t <= person.fell_at]
+    return f"fell in {running[-1] if running else person.subtasks[0]}"
+
+
+def _by_path(paths: list[tuple[float, bool]]) -> str:
+    """Seated / people by planned path length."""
+    bins = ((0.0, 2.5), (2.5, 4.0), (4.0, float("inf")))
+    parts = []
+    for lo, hi in bins:
+        inside = [ok for length, ok in paths if lo <= length < hi]
+        label = f"{lo:g}-{hi:g} m" if hi < float("inf") else f"over {lo:g} m"
+        parts.append(f"{label} {sum(inside)} of {len(inside)}")
+    return ", ".join(parts)
 
 
 def main(rooms: int = 20, realism: str = "easy", controller: str = "scripted", first_seed: int = 3000) -> str:
@@ -63,6 +86,8 @@ def main(rooms: int = 20, realism: str = "easy", controller: str = "scripted", f
     people = sum(r["people"] for r in ok)
     seated = sum(r["seated"] for r in ok)
     inside = sum(r["pp"] > _INSIDE or r["pf"] > _INSIDE for r in ok)
+    failures = Counter(f for r in ok for f in r["failures"])
+    why = ", ".join(f"{what} {count}" for what, count in failures.most_common()) or "none"
     return "\n".join([
         f"## populate-room over {rooms} generated rooms ({realism}, controller {controller})", "",
         f"Command: `.venv/bin/python -m benchmarks.bench_populate --rooms {rooms} --realism {realism} "
@@ -72,7 +97,9 @@ def main(rooms: int = 20, realism: str = "easy", controller: str = "scripted", f
         f"{len(ok)} of {rooms} rooms planned and simulated; {seated} of {people} people seated "
         f"({100 * seated / max(people, 1):.1f} %); rooms with a shared seat: "
         f"{sum(r['shared_seat'] for r in ok)}; rooms where someone ends inside furniture or another person "
-        f"(over {100 * _INSIDE:.0f} cm): {inside}.", ""])
+        f"(over {100 * _INSIDE:.0f} cm): {inside}.", "",
+        f"People not seated: {why}. Seated by planned path length: "
+        f"{_by_path([x for r in ok for x in r['paths']])}.", ""])
 
 
 if __name__ == "__main__":

@@ -330,8 +330,9 @@ def _cmd_evaluate_subtask(args: argparse.Namespace) -> int:
 
 def _add_evaluate(sub) -> None:
     p = sub.add_parser("evaluate", help="sit down from a spawn about 2 m from a chair (the paper's Tables 1 and 3)")
-    p.add_argument("--setting", choices=("easy", "hard", "zone1", "zone2", "zone3"), default="easy",
-                   help="spawn zones: easy = zone 1 (front), hard = zones 2 and 3 (sides and back)")
+    p.add_argument("--setting", choices=("easy", "hard", "zone1", "zone2", "zone3", "far"), default="easy",
+                   help="spawn zones: easy = zone 1 (front), hard = zones 2 and 3 (sides and back), about 2 m "
+                        "out; far: any side, 2.25-5 m out (beyond the paper)")
     p.add_argument("--controller", default="scripted",
                    help="meta: the learned meta controller; scripted, scripted-nostop, scripted-left, scripted-right: "
                         "rule-timed baselines; scripted-back: scripted-nostop with a step back where the seat is "
@@ -382,7 +383,9 @@ def _add_populate_room(sub) -> None:
                         "seats the most people in rooms; meta: evaluate's full model): the learned meta controller "
                         "with it over the trained subtask policies; scripted (rule-timed walk, turn, sit); hold-pose "
                         "(stands still)")
-    p.add_argument("--duration", type=float, default=20.0, help="simulated seconds at most (default 20)")
+    p.add_argument("--duration", type=float, default=20.0,
+                   help="simulated seconds each person has from setting off (default 20; people bound for "
+                        "neighbouring seats take turns)")
     _add_frame_args(p)
     p.add_argument("--json", action="store_true", help="print report.json")
     p.set_defaults(func=_cmd_populate_room)

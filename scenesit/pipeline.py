@@ -241,7 +241,9 @@ def populate_room(room: str | os.PathLike | None = None, out: str | os.PathLike 
         controller: controller name (``populate.controller.controller_names()``; default ``ROOM_CONTROLLER``,
             the learned hierarchy over the shipped subtask policies, ``control.hierarchy.LearnedHierarchy``: in
             20 generated rooms it seated 35 of 118 people, the rule-timed ``scripted`` 24).
-        duration_s: simulated seconds at most (the run ends early once everybody sits).
+        duration_s: simulated seconds each person has from setting off (people bound for neighbouring seats
+            take turns: ``populate.turns``); the run ends once everybody is seated,
+            fallen or out of time.
         size: video (width, height), pixels. fps: video frames per second.
         up, units: the input's frame (None: detect).
         progress: rich progress bars on stderr, one per stage.
@@ -392,11 +394,11 @@ def _plan_stage(stage, spec, seats, n, seed, controller, cap, one=None):
 
 
 def _simulate_stage(stage, model, data, people, plan, duration_s):
-    from scenesit.conventions import CONTROL_HZ
-    from scenesit.populate.simulate import SimParams, simulate
+    from scenesit.populate.simulate import SimParams, max_steps, simulate
 
-    done = stage("simulate", int(round(duration_s * CONTROL_HZ)))
-    result = simulate(model, data, people, SimParams(duration_s=duration_s), space=plan.space,
+    params = SimParams(duration_s=duration_s)
+    done = stage("simulate", max_steps(people, params))
+    result = simulate(model, data, people, params, space=plan.space,
                       on_progress=lambda t: done(advance=True))
     done()
     return result

@@ -173,14 +173,22 @@ META_STAGES: tuple[Stage, ...] = (
     Stage("meta-planned2", "meta", 600_000, "meta-planned2", init_from="meta-planned",
           overrides={"zones": [1, 1, 2, 3]}, args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
     # on again, three fifths in Zone 1: meta-planned2 (its best at 402k decisions) lifted Easy 44 -> 61 %
-    # and held Zones 2-3 at 61 / 59 % (100 trials each); its Easy failures are mostly falls in the sit
+    # and held Zones 2-3 at 61 / 59 % (100 trials each); its Easy failures are mostly falls in the sit.
+    # Its pick (308k decisions, best of 15 checkpoint scores on the same 64 + 64 trials) lost to its last
+    # weights on fresh trials (seed 9100, 200 + 200: Easy / Hard 66.0 / 75.5 % against 71.0 / 74.5 %), so the
+    # pick is kept as pick-308k.pt and the last weights hand on (seed 9300, 400 + 400: 62.3 / 72.2 %;
+    # meta-planned2's pick 59.0 / 60.2 %)
     Stage("meta-planned3", "meta", 600_000, "meta", init_from="meta-planned2", overrides={"zones": [1, 1, 1, 2, 3]},
           args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
+    # on for rooms: half the episodes from zone 4 (any side, 2.25-5 m out, beyond the paper), as a room's
+    # approaches are; in 20 generated rooms people with paths over 4 m sat 11 of 45 times, under 2.5 m 15 of 26
+    Stage("meta-room", "meta", 600_000, "meta-room", init_from="meta-planned3", overrides={"zones": [1, 2, 3, 4, 4, 4]},
+          args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"}, {"setting": "far"})),
 )
 """The meta controller's curriculum: the paper's (Fig. 4: spawns in Zone 1, then Zones 1-2, then all three,
 each stage fine-tuned from the one before), from the paper's 57-d state; then ours: the rules cloned from
 the 69-d planned state, PPO from there over all zones, on with half its episodes in Zone 1, and on with three
-fifths, which ships as ``meta`` (until it finishes, ``meta`` holds ``meta-planned2``'s weights)."""
+fifths, which ships as ``meta``; then on with half the episodes from a room's distances (``meta-room``)."""
 
 BASELINE_STAGES: tuple[Stage, ...] = (
     Stage("holistic", "holistic", 4_000_000, "holistic", select=({"setting": "easy", "controller": "holistic"},)),

@@ -1,7 +1,8 @@
 """The paper's main evaluation (Tables 1 and 3): sit down on a chair from a DESIGN.md spawn.
 
 Each trial spawns a standing humanoid about 2 m from a chair (``meta.spawn_pose``, zone by
-``setting``: easy = zone 1, hard = zones 2 and 3, or one zone) and runs a meta controller for at most
+``setting``: easy = zone 1, hard = zones 2 and 3, or one zone; ``far``, beyond the paper, 2.25-5 m at any
+azimuth) and runs a meta controller for at most
 20 s over the shipped subtask policies (``meta.MetaEnv``: a decision every 0.5 s). Success: the
 pelvis on the seat (DESIGN.md contact) for 3.0 s without a break; ``success_within_20cm``: the
 pelvis within 0.20 m of the seat centre at the trial's end (the later systems' looser rule). Trials
@@ -40,8 +41,9 @@ from scenesit.control.tasks.sit import start_distance
 from scenesit.conventions import CONTROL_HZ
 from scenesit.errors import InputError
 
-SETTINGS = {"easy": (1,), "hard": (2, 3), "zone1": (1,), "zone2": (2,), "zone3": (3,)}
-"""Setting -> spawn zones (drawn uniformly per trial)."""
+SETTINGS = {"easy": (1,), "hard": (2, 3), "zone1": (1,), "zone2": (2,), "zone3": (3,), "far": (4,)}
+"""Setting -> spawn zones (drawn uniformly per trial; ``meta.ZONES``). ``far`` is beyond the paper: any
+azimuth, 2.25-5 m from the seat, as a room's approaches are."""
 CONTROLLERS = ("scripted", "scripted-nostop", "scripted-left", "scripted-right", "scripted-back", "meta", "kinematic",
                "holistic")
 HOLISTIC = ("kinematic", "holistic")

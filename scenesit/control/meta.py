@@ -47,8 +47,14 @@ SEATED_STEPS = 3 * CONTROL_HZ
 """Control steps of continuous seat contact that make a success (3.0 s)."""
 MAX_DECISIONS = 40
 """Decisions per episode (20 s)."""
-ZONES = {1: (0.0, 90.0), 2: (90.0, 150.0), 3: (150.0, 180.0)}
-"""Zone -> (low, high] of |phi|, degrees."""
+ZONES = {1: (0.0, 90.0), 2: (90.0, 150.0), 3: (150.0, 180.0), 4: (0.0, 180.0)}
+"""Zone -> (low, high] of |phi|, degrees. Zones 1-3 are DESIGN.md's, 1.75-2.25 m from the seat; zone 4
+(beyond the paper) is the far approach of a furnished room, any azimuth ``FAR_RANGE`` away."""
+SPAWN_RANGE = (1.75, 2.25)
+"""DESIGN.md's spawn distance from the seat centre, metres (zones 1-3)."""
+FAR_RANGE = (2.25, 5.0)
+"""Zone 4's spawn distance, metres: ``populate-room`` starts people 1.5 m or more from a seat's front,
+across the room (in 20 generated rooms 92 of 118 paths were longer than 2.5 m)."""
 PAPER_SIZE = 57
 """The paper's meta state: proprioception (50) + chair feature (7)."""
 PLAN_SIZE = 12
@@ -99,11 +105,11 @@ def footprints(worlds: list[World]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def spawn_pose(seat_center: np.ndarray, seat_forward: np.ndarray, zone: int, rng: np.random.Generator) -> np.ndarray:
-    """(3,) x, y (world, metres), yaw (radians) of a DESIGN.md spawn in ``zone`` around a seat (centre
-    (2+,) world metres, forward (2+,) unit)."""
+    """(3,) x, y (world, metres), yaw (radians) of a spawn in ``zone`` (``ZONES``) around a seat (centre
+    (2+,) world metres, forward (2+,) unit), facing the seat within 15 degrees."""
     lo, hi = ZONES[zone]
     phi = math.radians(rng.uniform(lo, hi)) * (1 if rng.random() < 0.5 else -1)
-    r = rng.uniform(1.75, 2.25)
+    r = rng.uniform(*(FAR_RANGE if zone == 4 else SPAWN_RANGE))
     fwd = math.atan2(seat_forward[1], seat_forward[0])
     x = seat_center[0] + r * math.cos(fwd + phi)
     y = seat_center[1] + r * math.sin(fwd + phi)

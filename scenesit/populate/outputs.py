@@ -38,7 +38,7 @@ def person_reports(plan: RoomPlan, people: Sequence[Person], result: SimResult) 
             start=tuple(float(v) for v in p.start), success=o.success, time_to_sit=o.time_to_sit,
             min_dist=o.min_dist, subtasks=list(o.subtasks), subtask_starts=list(o.subtask_starts),
             path_m=plan.routes[k].length, walked_m=o.walked_m, waited_s=o.waited_s, replans=o.replans,
-            fell_at=o.fell_at, waypoints=np.asarray(o.waypoints).tolist()))
+            fell_at=o.fell_at, waypoints=np.asarray(o.waypoints).tolist(), departed_at=o.departed_at))
     return out
 
 

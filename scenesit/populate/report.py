@@ -37,6 +37,8 @@ class PersonReport:
         waited_s: seconds spent yielding to others; ``replans``: detours planned around them.
         fell_at: seconds at which the person fell (pelvis below 0.4 m off the seat), or None.
         waypoints: the last planned path, [[x, y], ...], the seat's front point last.
+        departed_at: seconds at which the person set off (later than 0: they waited for their turn,
+            people bound for neighbouring seats go one after another).
     """
 
     id: int
@@ -55,6 +57,7 @@ class PersonReport:
     replans: int
     fell_at: float | None
     waypoints: list[list[float]]
+    departed_at: float = 0.0
 
     def summary(self) -> str:
         """One line for a person reading the outcome."""
@@ -70,7 +73,7 @@ class PersonReport:
                 "time_to_sit": _r(self.time_to_sit), "min_dist": _r(self.min_dist),
                 "subtasks": list(self.subtasks), "subtask_starts": [_r(t) for t in self.subtask_starts],
                 "path_m": _r(self.path_m), "walked_m": _r(self.walked_m), "waited_s": _r(self.waited_s),
-                "replans": int(self.replans), "fell_at": _r(self.fell_at),
+                "replans": int(self.replans), "fell_at": _r(self.fell_at), "departed_at": _r(self.departed_at),
                 "waypoints": [[_r(x), _r(y)] for x, y in self.waypoints]}
 
 
@@ -144,7 +147,8 @@ class PopulateReport:
                                start=tuple(p["start"]), success=p["success"], time_to_sit=p["time_to_sit"],
                                min_dist=p["min_dist"], subtasks=p["subtasks"], subtask_starts=p["subtask_starts"],
                                path_m=p["path_m"], walked_m=p["walked_m"], waited_s=p["waited_s"],
-                               replans=p["replans"], fell_at=p["fell_at"], waypoints=p["waypoints"])
+                               replans=p["replans"], fell_at=p["fell_at"], waypoints=p["waypoints"],
+                               departed_at=p.get("departed_at", 0.0))
                   for p in d["people"]]
         return cls(out=Path(path).parent, input=d["input"], status=d["status"], seed=d["seed"],
                    controller=d["controller"], seats_found=d["seats_found"], people=people,

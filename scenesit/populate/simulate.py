@@ -7,6 +7,11 @@ updates, per person: the sitting rule (``success.SitDetector``), the pelvis-to-s
 distance, the subtask sequence, a fall (pelvis below ``fall_height`` off the seat), and the
 deepest contact between two people and between a person and furniture or a wall. The whole
 model's qpos is recorded at every control step (60 fps).
+
+People bound for neighbouring seats take turns (``turns``): until their turn a person stands where
+they spawned, holding the standing pose's PD targets (their subtask reads "wait"), and each person has
+``SimParams.duration_s`` (the DESIGN.md trial's 20 s) from setting off. The run ends once everybody is
+over (seated, fallen or out of time; ``linger_s`` more when all sat).
 """
 from __future__ import annotations
 
@@ -22,9 +27,11 @@ from scenesit.conventions import CONTROL_HZ, CTRL_DT
 from scenesit.populate import traffic
 from scenesit.populate.controller import PersonController
 from scenesit.populate.freespace import FreeSpace
+from scenesit.populate.seating import approach_route, front_point
 from scenesit.populate.success import SitDetector, SuccessParams, in_footprint, on_seat
+from scenesit.populate.turns import TurnParams, Turns
 from scenesit.schema import Seat
-from scenesit.sim.humanoid import HumanoidIndex
+from scenesit.sim.humanoid import HumanoidIndex, standing_angles
 
 
 @dataclass
@@ -54,12 +61,14 @@ class Person:
 class SimParams:
     """Simulation settings."""
 
-    duration_s: float = 20.0  # seconds of simulated time at most (DESIGN.md: a trial's limit)
+    duration_s: float = 20.0  # seconds each person has from setting off (DESIGN.md: a trial's limit)
+    take_turns: bool = True  # people bound for neighbouring seats set off one after another (``turns``)
     stop_when_seated: bool = True  # end early once everybody has sat (plus ``linger_s``)
     linger_s: float = 0.5  # seconds simulated after the last person sat
     fall_height: float = 0.4  # metres: a pelvis lower than this, off its seat, has fallen
     success: SuccessParams = SuccessParams()
     traffic: traffic.TrafficParams = traffic.TrafficParams()
+    turns: TurnParams = TurnParams()
 
 
 @dataclass
@@ -72,7 +81,8 @@ class PersonOutcome:
         min_dist: metres: smallest 3-D distance from the pelvis to the seat centre.
         subtasks: the controller's subtasks in order (consecutive repeats merged).
         subtask_starts: (same length) seconds at which each began.
-        waited_s: seconds spent yielding to others.
+        departed_at: seconds at which the person set off (later than 0 when waiting for their turn).
+        waited_s: seconds spent yielding to others on the way.
         replans: detours planned around others.
         fell_at: seconds at which the pelvis first fell below ``fall_height`` off the seat, or None.
         walked_m: metres the pelvis moved over the floor.
@@ -85,6 +95,7 @@ class PersonOutcome:
     min_dist: float = float("inf")
     subtasks: list[str] = field(default_factory=list)
     subtask_starts: list[float] = field(default_factory=list)
+    departed_at: float = 0.0
     waited_s: float = 0.0
     replans: int = 0
     fell_at: float | None = None
@@ -155,8 +166,8 @@ class _Contacts:
 class _Recorder:
     """Frames of the run: whole-model qpos, pelvis positions and subtask ids per control step."""
 
-    def __init__(self, people: Sequence[Person], t0: float) -> None:
-        self.people, self.t0 = people, t0
+    def __init__(self, people: Sequence[Person], t0: float, subtask: Callable[[int], str]) -> None:
+        self.people, self.t0, self.subtask_of = people, t0, subtask
         self.names: list[str] = []
         self.qpos, self.time, self.pelvis, self.subtask = [], [], [], []
 
@@ -164,7 +175,7 @@ class _Recorder:
         self.qpos.append(data.qpos.copy())
         self.time.append(float(data.time) - self.t0)
         self.pelvis.append(np.array([data.xpos[p.idx.pelvis_body] for p in self.people]).reshape(-1, 3))
-        self.subtask.append([self._name_id(p.controller.subtask) for p in self.people])
+        self.subtask.append([self._name_id(self.subtask_of(k)) for k in range(len(self.people))])
 
     def _name_id(self, name: str) -> int:
         if name not in self.names:
@@ -196,22 +207,25 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, people: Sequence[Person
     outcomes = [PersonOutcome(waypoints=np.asarray(p.waypoints, dtype=np.float64).reshape(-1, 2),
                               final_xy=np.array(data.xpos[p.idx.pelvis_body][:2])) for p in people]
     rule = traffic.Traffic(people, params.traffic)
-    for p in people:
-        p.controller.reset(model, data, p.idx, p.seat, np.asarray(p.waypoints, dtype=np.float64).reshape(-1, 2))
+    turns = _turns(people, params)
+    started = np.zeros(len(people), dtype=bool)
+    standing = standing_angles()
     check_every = max(1, int(round(CONTROL_HZ / params.traffic.check_hz)))
     start_wall, t0, done_at = time.perf_counter(), float(data.time), None
-    record = _Recorder(people, t0)
+    record = _Recorder(people, t0, lambda k: people[k].controller.subtask if started[k] else "wait")
+    _set_off(turns, people, outcomes, started, model, data, 0.0, space, params)
     record(data)
-    for step in range(int(round(params.duration_s * CONTROL_HZ))):
-        for p in people:
-            data.ctrl[p.idx.actuators] = p.controller.act(model, data, p.idx)
+    for step in range(max_steps(people, params)):
+        for p, go in zip(people, started):
+            data.ctrl[p.idx.actuators] = p.controller.act(model, data, p.idx) if go else standing
         mujoco.mj_step(model, data, nstep=n_sub)
         t = float(data.time) - t0
         geoms, points = contacts.read(data)
-        for p, det, out, mask in zip(people, detectors, outcomes, masks):
-            _observe(p, det, out, model, data, mask, geoms, points, t, params)
+        for k, (p, det, out, mask) in enumerate(zip(people, detectors, outcomes, masks)):
+            _observe(p, det, out, model, data, mask, geoms, points, t, params, record.subtask_of(k))
         if (step + 1) % check_every == 0:
-            rule.check(model, data, t, outcomes, space)
+            _set_off(turns, people, outcomes, started, model, data, t, space, params)
+            rule.check(model, data, t, outcomes, space, active=started)
         record(data)
         if on_progress is not None:
             on_progress(t)
@@ -219,6 +233,8 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, people: Sequence[Person
             done_at = t if done_at is None else done_at
             if t - done_at >= params.linger_s:
                 break
+        elif turns.all_over(t, [o.success for o in outcomes], [o.fell_at is not None for o in outcomes]):
+            break
     rule.finish(float(data.time) - t0, outcomes)
     return SimResult(time=np.array(record.time), qpos=np.array(record.qpos), fps=float(CONTROL_HZ),
                      pelvis=np.array(record.pelvis), subtask=np.array(record.subtask, dtype=np.int16),
@@ -228,14 +244,49 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, people: Sequence[Person
                      wall_s=time.perf_counter() - start_wall)
 
 
+def max_steps(people: Sequence[Person], params: SimParams = SimParams()) -> int:
+    """Control steps a run takes at most: ``duration_s`` for each person of the longest queue (``turns``)."""
+    longest = max((len(q) for q in _turns(people, params).queues), default=1)
+    return int(round(params.duration_s * CONTROL_HZ)) * longest
+
+
+def _turns(people: Sequence[Person], params: SimParams) -> Turns:
+    """The run's turn taking; without ``take_turns`` everyone is a group of one and sets off at once."""
+    fronts = np.array([front_point(p.seat) for p in people]).reshape(-1, 2)
+    ways = [np.asarray(p.waypoints, dtype=np.float64).reshape(-1, 2) for p in people]
+    lengths = [float(np.sum(np.linalg.norm(np.diff(np.vstack([p.start[:2], w]), axis=0), axis=1))) for p, w in
+               zip(people, ways)]
+    turn = params.turns if params.take_turns else TurnParams(group_radius=0.0)
+    return Turns(fronts, ways, lengths, params.duration_s, turn)
+
+
+def _set_off(turns: Turns, people: Sequence[Person], outcomes: list[PersonOutcome], started: np.ndarray,
+             model: mujoco.MjModel, data: mujoco.MjData, t: float, space: FreeSpace | None, params: SimParams) -> None:
+    """Start the people whose turn it is at ``t`` seconds: one setting off after others re-plans round
+    those seated by then (their legs are in front of their seats) and those still waiting for their
+    turn, then its controller is reset."""
+    seated = [o.success for o in outcomes]
+    for i in turns.set_off(t, seated, [o.fell_at is not None for o in outcomes]):
+        p, out = people[i], outcomes[i]
+        here = np.array(data.xpos[p.idx.pelvis_body][:2])
+        around = [np.array(data.xpos[q.idx.pelvis_body][:2]) for k, (q, s) in enumerate(zip(people, seated))
+                  if k != i and (s or not started[k])]
+        if space is not None and around:
+            found = approach_route(space, here, p.seat, blocked=traffic.keep_out(around, space, params.traffic))
+            if found is not None:
+                out.waypoints = found.waypoints
+        started[i], out.departed_at = True, t
+        p.controller.reset(model, data, p.idx, p.seat, out.waypoints)
+
+
 def _observe(p: Person, det: SitDetector, out: PersonOutcome, model: mujoco.MjModel, data: mujoco.MjData,
              masks: tuple[np.ndarray, np.ndarray], geoms: np.ndarray, points: np.ndarray, t: float,
-             params: SimParams) -> None:
+             params: SimParams, name: str) -> None:
     """Update one person's outcome after a control step (t seconds) from its pelvis and the contacts.
 
     A pelvis within ``conventions.SEAT_TOUCH`` of the seat with no listed contact (a resting body drops
     out of the contact list for single solver steps) touches it too, as in ``control.batch``; ``masks``
-    are the person's pelvis and seat geom masks (``control.batch.geom_mask``).
+    are the person's pelvis and seat geom masks (``control.batch.geom_mask``); ``name`` the subtask now.
     """
     pelvis = data.xpos[p.idx.pelvis_body]
     touching = on_seat(geoms, points, p.idx.pelvis_geoms, p.seat_geoms, p.seat, params.success)
@@ -247,7 +298,6 @@ def _observe(p: Person, det: SitDetector, out: PersonOutcome, model: mujoco.MjMo
     out.min_dist = min(out.min_dist, float(np.linalg.norm(pelvis - p.seat.center)))
     if out.fell_at is None and pelvis[2] < params.fall_height and not touching:
         out.fell_at = t
-    name = p.controller.subtask
     if not out.subtasks or out.subtasks[-1] != name:
         out.subtasks.append(name)
         out.subtask_starts.append(round(t - CTRL_DT, 4))

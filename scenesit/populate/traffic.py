@@ -1,10 +1,10 @@
 """Who waits for whom, and when to walk around: the traffic rule between people.
 
 Rule (checked at ``TrafficParams.check_hz``): person i *yields* while some person j with a
-lower id who is still on their way (not yet on their seat) stands within ``yield_radius`` of
-i's pelvis and ahead of i (within ``cone_deg`` of i's direction to its next waypoint). Ids
-give a total order, so the lowest-id person among any group never yields and waits cannot
-form a cycle. After ``replan_after_s`` of waiting, i re-plans: a path on the grid that keeps
+lower id who is still on their way (not yet on their seat), or anyone standing still waiting for
+their turn (``turns``), stands within ``yield_radius`` of i's pelvis and ahead of i (within
+``cone_deg`` of i's direction to its next waypoint). Ids give a total order among those under
+way, and the standing ones never wait on anyone, so waits cannot form a cycle. After ``replan_after_s`` of waiting, i re-plans: a path on the grid that keeps
 ``blocker_radius`` plus i's body radius away from each person who blocks it (and from people
 already sitting, whose legs are in front of their seats); when one exists i takes it and stops
 waiting, otherwise i keeps waiting and tries again each ``replan_after_s``.
@@ -43,7 +43,7 @@ class TrafficParams:
 
 
 def blockers(i: int, positions_xy: np.ndarray, heading_xy: np.ndarray, moving: np.ndarray,
-             params: TrafficParams = TrafficParams()) -> list[int]:
+             params: TrafficParams = TrafficParams(), standing: np.ndarray | None = None) -> list[int]:
     """Ids of the people person ``i`` must yield to now.
 
     Args:
@@ -53,6 +53,8 @@ def blockers(i: int, positions_xy: np.ndarray, heading_xy: np.ndarray, moving: n
             not walking and yields to nobody).
         moving: (n,) bool: who is still on their way (not seated, not given up).
         params: the rule's settings.
+        standing: (n,) bool: who stands waiting for their turn (``turns``): they cannot step aside, so
+            they block whatever their id (None: nobody).
     """
     positions_xy = np.asarray(positions_xy, dtype=np.float64).reshape(-1, 2)
     norm = float(np.linalg.norm(heading_xy))
@@ -61,14 +63,21 @@ def blockers(i: int, positions_xy: np.ndarray, heading_xy: np.ndarray, moving: n
     direction = np.asarray(heading_xy, dtype=np.float64) / norm
     cos_cone = np.cos(np.radians(params.cone_deg))
     out = []
-    for j in range(min(i, len(positions_xy))):
-        if not moving[j]:
+    for j in range(len(positions_xy)):
+        if j == i or not moving[j] or (j > i and (standing is None or not standing[j])):
             continue
         rel = positions_xy[j] - positions_xy[i]
         dist = float(np.linalg.norm(rel))
         if dist < params.yield_radius and (dist < 1e-9 or rel @ direction / dist >= cos_cone):
             out.append(j)
     return out
+
+
+def keep_out(points_xy: Sequence[np.ndarray], space: FreeSpace, params: TrafficParams = TrafficParams()) -> list[Disc]:
+    """Keep-out discs round people (pelvis xy (2,) each, world metres): ``blocker_radius`` plus the
+    grid's body radius, so a path planned past them keeps a body clear."""
+    keep = params.blocker_radius + space.params.body_radius
+    return [Disc(center=tuple(np.asarray(xy, dtype=np.float64)[:2]), radius=keep) for xy in points_xy]
 
 
 def next_waypoint(position_xy: np.ndarray, waypoints: np.ndarray, current: int,
@@ -103,10 +112,14 @@ class Traffic:
         self.ignore_until = np.full(n, -np.inf)
 
     def check(self, model: mujoco.MjModel, data: mujoco.MjData, t: float, outcomes: list[PersonOutcome],
-              space: FreeSpace | None) -> None:
+              space: FreeSpace | None, active: np.ndarray | None = None) -> None:
+        """Apply the rule at time ``t`` (seconds). ``active``: (n,) bool, who is under way (None: everyone);
+        the others stand still (waiting for their turn, ``turns``): they block, but are not told to wait."""
         xy = np.array([data.xpos[p.idx.pelvis_body][:2] for p in self.people]).reshape(-1, 2)
         moving = np.array([not o.success and o.fell_at is None for o in outcomes])
         for i, (p, out) in enumerate(zip(self.people, outcomes)):
+            if active is not None and not active[i]:
+                continue
             if not moving[i]:
                 self._set_waiting(i, False, t, out)
                 continue
@@ -115,7 +128,8 @@ class Traffic:
             if np.linalg.norm(heading) < self.params.reach:
                 heading = np.zeros(2)  # arrived: turning and sitting, nobody to yield to
             ignore = self.ignore[i] if t < self.ignore_until[i] else set()
-            block = [j for j in blockers(i, xy, heading, moving, self.params) if j not in ignore]
+            standing = None if active is None else ~np.asarray(active, dtype=bool)
+            block = [j for j in blockers(i, xy, heading, moving, self.params, standing) if j not in ignore]
             if not block:
                 self._set_waiting(i, False, t, out)
                 continue
@@ -126,9 +140,8 @@ class Traffic:
 
     def _detour(self, i: int, xy: np.ndarray, block: list[int], moving: np.ndarray, space: FreeSpace,
                 t: float, out: PersonOutcome) -> None:
-        keep = self.params.blocker_radius + space.params.body_radius
         seated = [j for j in range(len(self.people)) if j != i and not moving[j]]
-        discs = [Disc(center=tuple(xy[j]), radius=keep) for j in sorted(set(block) | set(seated))]
+        discs = keep_out([xy[j] for j in sorted(set(block) | set(seated))], space, self.params)
         found = approach_route(space, xy[i], self.people[i].seat, blocked=discs)
         if found is None:
             return

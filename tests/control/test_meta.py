@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from scenesit.control.meta import DECISION_STEPS, PAPER_SIZE, PLAN_SIZE, SUBTASKS, ZONES, MetaEnv, plan_feature, spawn_pose
+from scenesit.control.meta import (DECISION_STEPS, FAR_RANGE, PAPER_SIZE, PLAN_SIZE, SUBTASKS, ZONES, MetaEnv,
+                                   plan_feature, spawn_pose)
 from scenesit.control.policy import ActorCritic
 from scenesit.control.worlds import seat_world
 from scenesit.schema import Seat
@@ -25,17 +26,21 @@ def _nets() -> dict:
     return {s: ActorCritic(sizes[s], 21, (16, 16)) for s in SUBTASKS}
 
 
-@pytest.mark.parametrize("zone", [1, 2, 3])
+@pytest.mark.parametrize("zone", [1, 2, 3, 4])
 def test_spawn_protocol(box_world, zone: int) -> None:
     rng = np.random.default_rng(zone)
     lo, hi = ZONES[zone]
+    near, far = FAR_RANGE if zone == 4 else (1.75, 2.25)
+    radii = []
     for _ in range(200):
         x, y, yaw = spawn_pose(box_world.seat_center, box_world.seat_forward, zone, rng)
         r = math.hypot(x, y)
         phi = math.degrees(abs(math.remainder(math.atan2(y, x) - math.pi / 2, 2 * math.pi)))  # from forward (+Y)
         toward = math.atan2(-y, -x)
-        assert 1.75 <= r <= 2.25 and lo - 1e-9 <= phi <= hi + 1e-9
+        assert near <= r <= far and lo - 1e-9 <= phi <= hi + 1e-9
         assert abs(math.degrees(math.remainder(yaw - toward, 2 * math.pi))) <= 15.0 + 1e-9
+        radii.append(r)
+    assert max(radii) - min(radii) > 0.8 * (far - near)  # the whole range is drawn
 
 
 def test_one_decision_is_thirty_control_steps(box_world) -> None:

@@ -65,7 +65,9 @@ def test_report_json_is_the_typed_report(run):
     assert set(d["timings_s"]) >= {"build-scene", "plan", "simulate", "write", "bvh", "render", "report"}
     assert sorted(p["seat"] for p in d["people"]) == sorted(set(p["seat"] for p in d["people"]))
     for p in d["people"]:
-        assert p["success"] is False and p["time_to_sit"] is None and p["subtasks"] == ["stand"]
+        assert p["success"] is False and p["time_to_sit"] is None
+        # people bound for neighbouring seats take turns: a later one waits standing, then has its own 1.5 s
+        assert p["subtasks"] in (["stand"], ["wait", "stand"]) and (p["departed_at"] > 0) == (p["subtasks"][0] == "wait")
         assert p["min_dist"] > 0.5 and p["path_m"] > 0 and len(p["waypoints"]) >= 1
     again = PopulateReport.load(run.out / "report.json")
     assert again.to_json() == run.to_json()
@@ -77,7 +79,10 @@ def test_report_json_is_the_typed_report(run):
 def test_scene_replays_in_plain_mujoco_and_renders(run):
     model = mujoco.MjModel.from_xml_path(str(run.out / "scene.xml"))
     traj = Trajectory.load(run.out / "trajectory.npz")
-    assert traj.qpos.shape == (91, model.nq) and traj.fps == 60
+    # nobody sits or falls: the run lasts until the last to set off has had its 1.5 s
+    assert run.duration_s == pytest.approx(max(p.departed_at for p in run.people) + 1.5, abs=0.02)
+    frames = int(round(run.duration_s * 60)) + 1
+    assert traj.qpos.shape == (frames, model.nq) and traj.fps == 60
     data = mujoco.MjData(model)
     data.qpos[:] = traj.qpos[-1]
     mujoco.mj_forward(model, data)
@@ -86,11 +91,11 @@ def test_scene_replays_in_plain_mujoco_and_renders(run):
     _, _, _, seats = load_run(run.out)  # what `scenesit render DIR` reads
     assert len(seats) == 4
     with np.load(run.out / "trajectories.npz") as z:
-        assert z["qpos"].shape == (91, 3, 28) and z["pelvis"].shape == (91, 3, 3)
+        assert z["qpos"].shape == (frames, 3, 28) and z["pelvis"].shape == (frames, 3, 3)
         np.testing.assert_allclose(z["pelvis"][0, :, :2], z["start"][:, :2], atol=0.02)
         assert z["waypoint_offsets"][-1] == len(z["waypoints"])
     video = probe(run.out / "video.mp4")
-    assert video["codec"] == "h264" and video["size"] == (320, 240) and video["frames"] == 46
+    assert video["codec"] == "h264" and video["size"] == (320, 240) and video["frames"] == (frames - 1) // 2 + 1
 
 
 def test_existing_folder_needs_force(run, room_dir):

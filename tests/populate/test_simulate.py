@@ -42,7 +42,7 @@ def _populated(room_dir, n, make, seed=0):
 def test_hold_pose_people_stand_where_they_spawn_and_nobody_sits(room_dir):
     assert isinstance(HoldPoseController(), PersonController)
     plan, model, data, people = _populated(room_dir, 4, lambda k: HoldPoseController())
-    res = simulate(model, data, people, SimParams(duration_s=3.0), space=plan.space)
+    res = simulate(model, data, people, SimParams(duration_s=3.0, take_turns=False), space=plan.space)
     assert res.qpos.shape == (181, model.nq) and res.time[-1] == pytest.approx(3.0)
     assert res.pelvis.shape == (181, 4, 3) and res.subtask.shape == (181, 4)
     assert np.all(res.pelvis[:, :, 2] > 0.85)  # standing all along
@@ -57,7 +57,7 @@ def test_a_person_held_on_the_seat_is_seated_after_three_seconds(room_dir):
     plan, model, data, people = _populated(room_dir, 2, lambda k: _HoldSitting() if k == 0 else HoldPoseController())
     seat = people[0].seat
     set_pose(model, data, people[0].idx, sitting_qpos(seat.center, seat.yaw))
-    res = simulate(model, data, people, SimParams(duration_s=5.0), space=plan.space)
+    res = simulate(model, data, people, SimParams(duration_s=5.0, take_turns=False), space=plan.space)
     sat, stood = res.people
     assert sat.success and sat.time_to_sit < 0.3 and sat.min_dist < 0.25 and sat.subtasks == ["sit"]
     assert not stood.success
@@ -87,7 +87,7 @@ def test_the_higher_id_waits_then_replans_around_a_lower_id_in_its_way(room_dir)
         set_pose(model, data, idx, pose)
         people.append(Person(prefix.rstrip("_"), idx, seat, np.flatnonzero(model.geom_bodyid == model.body("object_0").id),
                              np.array(pose), front_point(seat)[None], HoldPoseController()))
-    res = simulate(model, data, people, SimParams(duration_s=3.0), space=space)
+    res = simulate(model, data, people, SimParams(duration_s=3.0, take_turns=False), space=space)
     first, second = res.people
     assert first.waited_s == 0.0 and first.replans == 0
     assert second.waited_s >= 1.5 and second.replans >= 1 and "wait" in second.subtasks
@@ -95,6 +95,43 @@ def test_the_higher_id_waits_then_replans_around_a_lower_id_in_its_way(room_dir)
     t = np.linspace(0, 1, 50)[:, None]
     gap = min(np.linalg.norm(a + t * (b - a) - poses[0][:2], axis=1).min() for a, b in zip(detour[:-1], detour[1:]))
     assert gap > 0.5  # the new path keeps clear of person 0
+
+
+def test_people_bound_for_neighbouring_seats_take_turns(room_dir):
+    spec, doc = load_scene(room_dir)
+    fronts = np.array([front_point(s) for s in doc.seats])
+    gaps = np.linalg.norm(fronts[:, None] - fronts[None], axis=2) + 9 * np.eye(len(fronts))
+    a, b = np.unravel_index(np.argmin(gaps), gaps.shape)
+    assert gaps[a, b] < 1.5  # the default room has neighbouring seats
+    space = free_space(spec.compile())
+    poses = [(-0.5, 1.0, 0.0), (0.6, 1.0, 0.0)]  # the second behind the first: nobody in anyone's way
+    prefixes = add_humanoids(spec, 2, poses=poses, collide=True)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    people = []
+    for prefix, pose, k in zip(prefixes, poses, (a, b)):
+        idx = HumanoidIndex.from_model(model, prefix)
+        set_pose(model, data, idx, pose)
+        people.append(Person(prefix.rstrip("_"), idx, doc.seats[k], np.zeros(0, dtype=np.int64), np.array(pose),
+                             front_point(doc.seats[k])[None], HoldPoseController()))
+    res = simulate(model, data, people, SimParams(duration_s=1.0), space=space)
+    first, second = res.people
+    assert first.departed_at == 0.0 and first.subtasks == ["stand"]
+    # the second stands waiting until the first is out of its 1 s, then has its own 1 s
+    assert second.departed_at == pytest.approx(1.0) and second.subtasks == ["wait", "stand"]
+    assert res.time[-1] == pytest.approx(2.0, abs=0.02)
+    assert np.all(res.pelvis[:, :, 2] > 0.85)  # standing still while waiting: nobody falls
+    alone = simulate(*_fresh(model, poses, people), SimParams(duration_s=1.0, take_turns=False), space=space)
+    assert [o.departed_at for o in alone.people] == [0.0, 0.0] and alone.time[-1] == pytest.approx(1.0, abs=0.02)
+
+
+def _fresh(model, poses, people):
+    """A new MjData with the people posed again, and the same people."""
+    data = mujoco.MjData(model)
+    for p, pose in zip(people, poses):
+        set_pose(model, data, p.idx, pose)
+    mujoco.mj_forward(model, data)
+    return model, data, people
 
 
 def test_controllers_by_name_or_by_module_path():

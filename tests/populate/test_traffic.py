@@ -1,4 +1,5 @@
-"""The traffic rule: the higher id yields to a lower id within 1 m ahead, never the other way."""
+"""The traffic rule: the higher id yields to a lower id within 1 m ahead, never the other way, and anyone
+yields to a person standing still waiting for their turn."""
 from __future__ import annotations
 
 import numpy as np
@@ -24,6 +25,14 @@ def test_far_or_seated_people_do_not_block():
     assert blockers(2, xy, np.array([-1.0, 0.0]), MOVING) == [1]
     assert blockers(2, xy, np.array([-1.0, 0.0]), np.array([True, False, True])) == []  # 1 sits
     assert blockers(1, xy, np.array([1.0, 0.0]), MOVING, TrafficParams(yield_radius=1.2)) == [0]
+
+
+def test_a_person_waiting_for_their_turn_blocks_whatever_their_id():
+    xy = np.array([[0.0, 0.0], [0.8, 0.0], [5.0, 5.0]])
+    assert blockers(0, xy, np.array([1.0, 0.0]), MOVING) == []  # 1 under way: 0 has right of way
+    standing = np.array([False, True, False])
+    assert blockers(0, xy, np.array([1.0, 0.0]), MOVING, standing=standing) == [1]  # 1 cannot step aside
+    assert blockers(0, xy, np.array([-1.0, 0.0]), MOVING, standing=standing) == []  # behind: no matter
 
 
 def test_waypoints_advance_once_reached():
