@@ -92,7 +92,7 @@ def main(rooms: int = 20, realism: str = "easy", controller: str = "scripted", f
         f"## populate-room over {rooms} generated rooms ({realism}, controller {controller})", "",
         f"Command: `.venv/bin/python -m benchmarks.bench_populate --rooms {rooms} --realism {realism} "
         f"--controller {controller}`. Seeds {first_seed}-{first_seed + rooms - 1}, 200k-point scans, one person "
-        "per detected seat, 20 s.", "",
+        "per detected seat, 20 s each from setting off (people bound for neighbouring seats take turns).", "",
         *rows, "",
         f"{len(ok)} of {rooms} rooms planned and simulated; {seated} of {people} people seated "
         f"({100 * seated / max(people, 1):.1f} %); rooms with a shared seat: "

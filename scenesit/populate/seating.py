@@ -39,7 +39,8 @@ def approach_route(space: FreeSpace, start_xy: np.ndarray, seat: Seat, *, field:
 
     The last leg runs from a corner beside the front point to it, so the walk arrives sideways and a
     quarter turn faces the seat's forward direction. A corner is usable when the leg from it to the
-    front point has the front point's clearance (at most ``goal_radius``) less one cell; of the usable
+    front point has the front point's clearance (at most ``goal_radius``) less one cell and crosses no
+    keep-out disc (the legs of someone seated next to the seat); of the usable
     corners the one with the cheaper path wins (``control.approach.path_cost``: length plus the walk's
     right turns). With neither (a seat between others, a chair at a table), the plain path.
 
@@ -65,7 +66,7 @@ def approach_route(space: FreeSpace, start_xy: np.ndarray, seat: Seat, *, field:
         corner = approach.corner_point(seat.center, seat.forward, float(seat.size[1]), side, float(seat.size[0]) / 2)
         cells = int(np.ceil(np.linalg.norm(front - corner) / space.cell)) + 1   # a sample per grid cell
         leg = corner + np.linspace(0.0, 1.0, cells)[:, None] * (front - corner)
-        if np.min(space.clearance_at(leg)) < need:
+        if np.min(space.clearance_at(leg)) < need or _crosses(leg, blocked):
             continue
         to_corner = route(space, start_xy, corner, blocked=blocked)
         if to_corner is not None:
@@ -75,6 +76,11 @@ def approach_route(space: FreeSpace, start_xy: np.ndarray, seat: Seat, *, field:
         return plain
     start = np.asarray(start_xy, dtype=np.float64)[:2]
     return min(found, key=lambda r: approach.path_cost(start, yaw, list(r.waypoints)))
+
+
+def _crosses(points: np.ndarray, discs: Sequence[Disc]) -> bool:
+    """Whether any of ``points`` (m, 2) world xy lies inside one of ``discs``."""
+    return any(bool(np.any(np.linalg.norm(points - np.asarray(d.center), axis=1) < d.radius)) for d in discs)
 
 
 @dataclass(frozen=True, eq=False)

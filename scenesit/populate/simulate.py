@@ -269,8 +269,9 @@ def _set_off(turns: Turns, people: Sequence[Person], outcomes: list[PersonOutcom
     for i in turns.set_off(t, seated, [o.fell_at is not None for o in outcomes]):
         p, out = people[i], outcomes[i]
         here = np.array(data.xpos[p.idx.pelvis_body][:2])
-        around = [np.array(data.xpos[q.idx.pelvis_body][:2]) for k, (q, s) in enumerate(zip(people, seated))
-                  if k != i and (s or not started[k])]
+        around = [traffic.seated_point(data.xpos[q.idx.pelvis_body], q.seat) if s
+                  else np.array(data.xpos[q.idx.pelvis_body][:2])
+                  for k, (q, s) in enumerate(zip(people, seated)) if k != i and (s or not started[k])]
         if space is not None and around:
             found = approach_route(space, here, p.seat, blocked=traffic.keep_out(around, space, params.traffic))
             if found is not None:

@@ -25,6 +25,7 @@ from scenesit.populate.controller import SupportsWaiting
 from scenesit.populate.freespace import FreeSpace
 from scenesit.populate.planner import Disc
 from scenesit.populate.seating import approach_route
+from scenesit.schema import Seat
 
 if TYPE_CHECKING:
     from scenesit.populate.simulate import Person, PersonOutcome
@@ -73,11 +74,22 @@ def blockers(i: int, positions_xy: np.ndarray, heading_xy: np.ndarray, moving: n
     return out
 
 
+SEATED_LEGS = 0.3
+"""Metres in front of a seated person's pelvis, along their seat's forward direction, where the keep-out
+disc round them is centred: their knees and feet reach about 0.6 m out, so a disc at the pelvis let the
+walk across a sofa's front pass through a neighbour's legs."""
+
+
 def keep_out(points_xy: Sequence[np.ndarray], space: FreeSpace, params: TrafficParams = TrafficParams()) -> list[Disc]:
-    """Keep-out discs round people (pelvis xy (2,) each, world metres): ``blocker_radius`` plus the
-    grid's body radius, so a path planned past them keeps a body clear."""
+    """Keep-out discs round people (pelvis xy (2,) each, world metres; for someone seated, ``seated_point``):
+    ``blocker_radius`` plus the grid's body radius, so a path planned past them keeps a body clear."""
     keep = params.blocker_radius + space.params.body_radius
     return [Disc(center=tuple(np.asarray(xy, dtype=np.float64)[:2]), radius=keep) for xy in points_xy]
+
+
+def seated_point(pelvis_xy: np.ndarray, seat: Seat) -> np.ndarray:
+    """(2,) world xy, metres: where the keep-out disc of someone seated on ``seat`` goes (``SEATED_LEGS``)."""
+    return np.asarray(pelvis_xy, dtype=np.float64)[:2] + SEATED_LEGS * np.asarray(seat.forward, dtype=np.float64)[:2]
 
 
 def next_waypoint(position_xy: np.ndarray, waypoints: np.ndarray, current: int,
@@ -136,12 +148,16 @@ class Traffic:
             self._set_waiting(i, True, t, out)
             if space is not None and t - max(self.waiting_since[i], self.last_try[i]) >= self.params.replan_after_s:
                 self.last_try[i] = t
-                self._detour(i, xy, block, moving, space, t, out)
+                self._detour(i, xy, block, outcomes, space, t, out)
 
-    def _detour(self, i: int, xy: np.ndarray, block: list[int], moving: np.ndarray, space: FreeSpace,
+    def _detour(self, i: int, xy: np.ndarray, block: list[int], outcomes: list[PersonOutcome], space: FreeSpace,
                 t: float, out: PersonOutcome) -> None:
-        seated = [j for j in range(len(self.people)) if j != i and not moving[j]]
-        discs = keep_out([xy[j] for j in sorted(set(block) | set(seated))], space, self.params)
+        """Re-plan person i round those blocking it, those seated (their legs) and those fallen."""
+        around = [xy[j] for j in block]
+        for j, o in enumerate(outcomes):
+            if j != i and j not in block and (o.success or o.fell_at is not None):
+                around.append(seated_point(xy[j], self.people[j].seat) if o.success else xy[j])
+        discs = keep_out(around, space, self.params)
         found = approach_route(space, xy[i], self.people[i].seat, blocked=discs)
         if found is None:
             return

@@ -186,3 +186,22 @@ def test_approach_route_goes_straight_in_where_the_sides_are_blocked(scene):
     r = approach_route(space, np.array([-1.8, 1.4]), narrow)
     plain = route(space, np.array([-1.8, 1.4]), front_point(narrow))
     np.testing.assert_allclose(r.waypoints, plain.waypoints)
+
+
+def test_approach_route_keeps_its_last_leg_clear_of_a_seated_neighbours_legs(scene):
+    """A keep-out disc on one corner's leg (someone seated on the next place of the sofa) rules that
+    corner out: the route comes from the other side."""
+    from scenesit.populate.planner import Disc
+    from scenesit.populate.seating import approach_route
+    from scenesit.populate.traffic import keep_out, seated_point
+    _, seats, space = scene
+    sofa_mid = next(s for s in seats if s.kind == "sofa" and abs(s.center[0]) < 0.1)
+    start = np.array([-1.8, 1.4])
+    free = approach_route(space, start, sofa_mid)
+    side = float(np.sign(free.waypoints[-2][0] - front_point(sofa_mid)[0]))
+    neighbour = np.array(sofa_mid.center[:2]) + np.array([side * 0.6, 0.0])   # the pelvis on the next place
+    discs = keep_out([seated_point(neighbour, sofa_mid)], space)
+    assert isinstance(discs[0], Disc) and discs[0].center[1] > neighbour[1]      # the disc sits on the legs
+    blocked = approach_route(space, start, sofa_mid, blocked=discs)
+    np.testing.assert_allclose(blocked.waypoints[-1], front_point(sofa_mid))
+    assert np.sign(blocked.waypoints[-2][0] - front_point(sofa_mid)[0]) == -side   # the other corner
