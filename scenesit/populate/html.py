@@ -57,7 +57,8 @@ def write_html(report: PopulateReport, folder: Path, *, video: str | None, plot:
             f"<tr><td class=l>{e(p.label)}</td><td>{p.seat} ({e(p.seat_kind)})</td>"
             f"<td>{p.start[0]:.2f}, {p.start[1]:.2f}</td><td>{state}</td>"
             f"<td>{'-' if p.time_to_sit is None else f'{p.time_to_sit:.2f}'}</td><td>{p.min_dist:.3f}</td>"
-            f"<td>{p.path_m:.2f}</td><td>{p.waited_s:.1f}</td><td class=l>{e(' > '.join(p.subtasks))}</td></tr>")
+            f"<td>{p.path_m:.2f}</td><td>{p.departed_at:.1f}</td><td>{p.waited_s:.1f}</td>"
+            f"<td class=l>{e(' > '.join(p.subtasks))}</td></tr>")
     timings = "".join(f"<tr><td class=l>{e(k)}</td><td>{v:.2f}</td></tr>" for k, v in report.timings_s.items())
     sim = "".join(f"<tr><td class=l>{e(k)}</td><td>{e(str(v))}</td></tr>" for k, v in report.sim.items())
     notes = "".join(f'<p class="note">{e(n)}</p>' for n in report.notes)
@@ -77,7 +78,7 @@ def write_html(report: PopulateReport, folder: Path, *, video: str | None, plot:
 <img id="plot" src="{e(plot)}" alt="top-down plot of the room" width="420"></div>
 <h2>People</h2>
 <table><tr><th>person</th><th>seat</th><th>start x, y (m)</th><th>outcome</th><th>time to sit (s)</th>
-<th>min dist (m)</th><th>path (m)</th><th>waited (s)</th><th>subtasks</th></tr>
+<th>min dist (m)</th><th>path (m)</th><th>set off (s)</th><th>waited (s)</th><th>subtasks</th></tr>
 {''.join(rows)}</table>
 <h2>Stills</h2><div class="row">{stills}</div>
 <h2>Figures</h2><div class="row">

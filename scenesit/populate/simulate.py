@@ -262,18 +262,16 @@ def _turns(people: Sequence[Person], params: SimParams) -> Turns:
 
 def _set_off(turns: Turns, people: Sequence[Person], outcomes: list[PersonOutcome], started: np.ndarray,
              model: mujoco.MjModel, data: mujoco.MjData, t: float, space: FreeSpace | None, params: SimParams) -> None:
-    """Start the people whose turn it is at ``t`` seconds: one setting off after others re-plans round
-    those seated by then (their legs are in front of their seats) and those still waiting for their
-    turn, then its controller is reset."""
-    seated = [o.success for o in outcomes]
-    for i in turns.set_off(t, seated, [o.fell_at is not None for o in outcomes]):
+    """Start the people whose turn it is at ``t`` seconds: one setting off re-plans round those seated
+    by then (their legs are in front of their seats), those fallen and those still waiting for their turn
+    (``traffic.obstacles``), then its controller is reset."""
+    for i in turns.set_off(t, [o.success for o in outcomes], [o.fell_at is not None for o in outcomes]):
         p, out = people[i], outcomes[i]
         here = np.array(data.xpos[p.idx.pelvis_body][:2])
-        around = [traffic.seated_point(data.xpos[q.idx.pelvis_body], q.seat) if s
-                  else np.array(data.xpos[q.idx.pelvis_body][:2])
-                  for k, (q, s) in enumerate(zip(people, seated)) if k != i and (s or not started[k])]
-        if space is not None and around:
-            found = approach_route(space, here, p.seat, blocked=traffic.keep_out(around, space, params.traffic))
+        waiting = [k for k in range(len(people)) if not started[k]]
+        discs = traffic.obstacles(i, data, people, outcomes, space, params.traffic, waiting) if space else []
+        if discs:
+            found = approach_route(space, here, p.seat, blocked=discs)
             if found is not None:
                 out.waypoints = found.waypoints
         started[i], out.departed_at = True, t

@@ -1,13 +1,14 @@
 """Who waits for whom, and when to walk around: the traffic rule between people.
 
-Rule (checked at ``TrafficParams.check_hz``): person i *yields* while some person j with a
-lower id who is still on their way (not yet on their seat), or anyone standing still waiting for
-their turn (``turns``), stands within ``yield_radius`` of i's pelvis and ahead of i (within
-``cone_deg`` of i's direction to its next waypoint). Ids give a total order among those under
-way, and the standing ones never wait on anyone, so waits cannot form a cycle. After ``replan_after_s`` of waiting, i re-plans: a path on the grid that keeps
-``blocker_radius`` plus i's body radius away from each person who blocks it (and from people
-already sitting, whose legs are in front of their seats); when one exists i takes it and stops
-waiting, otherwise i keeps waiting and tries again each ``replan_after_s``.
+Rule (checked at ``TrafficParams.check_hz``): person i *yields* while some person j with a lower id
+who is still on their way (not yet on their seat), or anyone who cannot step aside (standing still
+waiting for their turn, ``turns``, or fallen), is within ``yield_radius`` of i's pelvis and ahead of
+i (within ``cone_deg`` of i's direction to its next waypoint). Ids give a total order among those
+under way, and the still ones never wait on anyone, so waits cannot form a cycle. After
+``replan_after_s`` of waiting, i re-plans: a path on the grid that keeps ``blocker_radius`` plus i's
+body radius away from each person who blocks it, from the legs of those seated and from every body
+part of those fallen (``obstacles``); when one exists i takes it and stops waiting, otherwise i keeps
+waiting and tries again each ``replan_after_s``.
 
 Waiting reaches the controller through ``set_waiting`` when it has one (``SupportsWaiting``);
 a re-plan through ``set_waypoints``. ``blockers`` and ``next_waypoint`` are the rule as pure
@@ -92,6 +93,32 @@ def seated_point(pelvis_xy: np.ndarray, seat: Seat) -> np.ndarray:
     return np.asarray(pelvis_xy, dtype=np.float64)[:2] + SEATED_LEGS * np.asarray(seat.forward, dtype=np.float64)[:2]
 
 
+LYING_MARGIN = 0.1
+"""Metres kept (besides the grid's body radius) from each body part of someone lying on the floor: a disc
+round the pelvis alone left the legs and head of a fallen person on the next walker's path (in 6 generated
+rooms, 4 people set off after a fall and walked into the body)."""
+
+
+def obstacles(i: int, data: mujoco.MjData, people: Sequence[Person], outcomes: Sequence[PersonOutcome],
+              space: FreeSpace, params: TrafficParams = TrafficParams(), standing: Sequence[int] = ()) -> list[Disc]:
+    """Keep-out discs for planning person ``i``'s path among the others now: round the legs of those seated
+    (``seated_point``) and the pelvis of those in ``standing`` (``keep_out``), and round every body part of
+    those fallen (``LYING_MARGIN``)."""
+    centres, lying = [], []
+    for j, (q, o) in enumerate(zip(people, outcomes)):
+        pelvis = data.xpos[q.idx.pelvis_body]
+        if j == i:
+            continue
+        if o.success:
+            centres.append(seated_point(pelvis, q.seat))
+        elif o.fell_at is not None:
+            lying.extend(data.geom_xpos[q.idx.geoms, :2])
+        elif j in standing:
+            centres.append(np.array(pelvis[:2]))
+    lie = space.params.body_radius + LYING_MARGIN
+    return keep_out(centres, space, params) + [Disc(center=tuple(xy), radius=lie) for xy in lying]
+
+
 def next_waypoint(position_xy: np.ndarray, waypoints: np.ndarray, current: int,
                   params: TrafficParams = TrafficParams()) -> int:
     """Index of the waypoint a person heads for: ``current``, advanced past those within ``reach``.
@@ -129,6 +156,8 @@ class Traffic:
         the others stand still (waiting for their turn, ``turns``): they block, but are not told to wait."""
         xy = np.array([data.xpos[p.idx.pelvis_body][:2] for p in self.people]).reshape(-1, 2)
         moving = np.array([not o.success and o.fell_at is None for o in outcomes])
+        fallen = np.array([not o.success and o.fell_at is not None for o in outcomes])
+        still = fallen if active is None else fallen | ~np.asarray(active, dtype=bool)   # cannot step aside
         for i, (p, out) in enumerate(zip(self.people, outcomes)):
             if active is not None and not active[i]:
                 continue
@@ -140,24 +169,19 @@ class Traffic:
             if np.linalg.norm(heading) < self.params.reach:
                 heading = np.zeros(2)  # arrived: turning and sitting, nobody to yield to
             ignore = self.ignore[i] if t < self.ignore_until[i] else set()
-            standing = None if active is None else ~np.asarray(active, dtype=bool)
-            block = [j for j in blockers(i, xy, heading, moving, self.params, standing) if j not in ignore]
+            block = [j for j in blockers(i, xy, heading, moving | fallen, self.params, still) if j not in ignore]
             if not block:
                 self._set_waiting(i, False, t, out)
                 continue
             self._set_waiting(i, True, t, out)
             if space is not None and t - max(self.waiting_since[i], self.last_try[i]) >= self.params.replan_after_s:
                 self.last_try[i] = t
-                self._detour(i, xy, block, outcomes, space, t, out)
+                self._detour(i, data, xy, block, outcomes, space, t, out)
 
-    def _detour(self, i: int, xy: np.ndarray, block: list[int], outcomes: list[PersonOutcome], space: FreeSpace,
-                t: float, out: PersonOutcome) -> None:
+    def _detour(self, i: int, data: mujoco.MjData, xy: np.ndarray, block: list[int], outcomes: list[PersonOutcome],
+                space: FreeSpace, t: float, out: PersonOutcome) -> None:
         """Re-plan person i round those blocking it, those seated (their legs) and those fallen."""
-        around = [xy[j] for j in block]
-        for j, o in enumerate(outcomes):
-            if j != i and j not in block and (o.success or o.fell_at is not None):
-                around.append(seated_point(xy[j], self.people[j].seat) if o.success else xy[j])
-        discs = keep_out(around, space, self.params)
+        discs = obstacles(i, data, self.people, outcomes, space, self.params, standing=block)
         found = approach_route(space, xy[i], self.people[i].seat, blocked=discs)
         if found is None:
             return

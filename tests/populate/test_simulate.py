@@ -164,3 +164,32 @@ def test_a_shipped_meta_policy_by_name_is_the_learned_hierarchy_with_it():
     assert any(not torch.equal(pa[k], pb[k]) for k in pa)  # a different network, not the default one
     with pytest.raises(InputError, match="unknown controller 'sit'"):
         make_controller("sit")  # a subtask policy is no person controller
+
+
+def test_planning_keeps_clear_of_every_part_of_someone_lying_on_the_floor(room_dir):
+    from scenesit.populate.simulate import PersonOutcome
+    from scenesit.populate.traffic import LYING_MARGIN, obstacles
+    from scenesit.sim import standing_qpos
+
+    spec, doc = load_scene(room_dir)
+    space = free_space(spec.compile())
+    prefixes = add_humanoids(spec, 2, poses=[(-0.5, 1.0, 0.0), (0.6, 1.0, 0.0)], collide=True)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    idx = [HumanoidIndex.from_model(model, p) for p in prefixes]
+    lying = standing_qpos(-0.5, 1.0, 0.0)
+    lying[2], lying[3:7] = 0.15, [np.cos(np.pi / 4), 0.0, np.sin(np.pi / 4), 0.0]   # face down along +X
+    set_pose(model, data, idx[0], lying)
+    set_pose(model, data, idx[1], (0.6, 1.0, 0.0))
+    people = [Person(p.rstrip("_"), k, doc.seats[0], np.zeros(0, dtype=np.int64), np.zeros(3), np.zeros((1, 2)),
+                     HoldPoseController()) for p, k in zip(prefixes, idx)]
+    fell, up = PersonOutcome(fell_at=1.0), PersonOutcome()
+    discs = obstacles(1, data, people, [fell, up], space)
+    centres = np.array([d.center for d in discs])
+    head, feet = data.geom_xpos[idx[0].geoms, 0].max(), data.geom_xpos[idx[0].geoms, 0].min()
+    assert head - feet > 1.2                                        # the body lies along x
+    for x in (head, feet):                                          # both ends are kept clear, not the pelvis alone
+        assert np.min(np.abs(centres[:, 0] - x)) < 0.05
+    assert all(d.radius == pytest.approx(space.params.body_radius + LYING_MARGIN) for d in discs)
+    assert obstacles(1, data, people, [up, up], space) == []        # nobody down, nobody seated, nobody waiting
+    assert len(obstacles(1, data, people, [up, up], space, standing=[0])) == 1
