@@ -265,16 +265,18 @@ def _set_off(turns: Turns, people: Sequence[Person], outcomes: list[PersonOutcom
     """Start the people whose turn it is at ``t`` seconds: one setting off re-plans round those seated
     by then (their legs are in front of their seats), those fallen and those still waiting for their turn
     (``traffic.obstacles``), then its controller is reset."""
-    for i in turns.set_off(t, [o.success for o in outcomes], [o.fell_at is not None for o in outcomes]):
+    going = turns.set_off(t, [o.success for o in outcomes], [o.fell_at is not None for o in outcomes])
+    started[going] = True   # those setting off together are no obstacles to each other
+    waiting = [k for k in range(len(people)) if not started[k]]
+    for i in going:
         p, out = people[i], outcomes[i]
         here = np.array(data.xpos[p.idx.pelvis_body][:2])
-        waiting = [k for k in range(len(people)) if not started[k]]
         discs = traffic.obstacles(i, data, people, outcomes, space, params.traffic, waiting) if space else []
         if discs:
             found = approach_route(space, here, p.seat, blocked=discs)
             if found is not None:
                 out.waypoints = found.waypoints
-        started[i], out.departed_at = True, t
+        out.departed_at = t
         p.controller.reset(model, data, p.idx, p.seat, out.waypoints)
 
 
