@@ -245,9 +245,10 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, people: Sequence[Person
 
 
 def max_steps(people: Sequence[Person], params: SimParams = SimParams()) -> int:
-    """Control steps a run takes at most: ``duration_s`` for each person of the longest queue (``turns``)."""
+    """Control steps a run takes at most: ``duration_s`` for each person of the longest queue (``turns``), and
+    one traffic check each (people set off at the checks)."""
     longest = max((len(q) for q in _turns(people, params).queues), default=1)
-    return int(round(params.duration_s * CONTROL_HZ)) * longest
+    return int(round((params.duration_s + 1.0 / params.traffic.check_hz) * CONTROL_HZ)) * longest
 
 
 def _turns(people: Sequence[Person], params: SimParams) -> Turns:
