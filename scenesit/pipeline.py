@@ -214,7 +214,7 @@ DEFAULT_ROOM = Path(__file__).resolve().parents[1] / "scenes" / "default" / "sca
 ROOM_CONTROLLER = "meta-planned"
 """``populate-room``'s default controller: the learned hierarchy with the ``meta-planned`` meta policy. In
 rooms it seats more people than the full model of ``evaluate`` (``meta``, trained on with most episodes at
-the DESIGN.md 2 m spawns): over 20 generated rooms (``benchmarks.bench_populate``, with turn taking) 43 of
+the DESIGN.md 2 m spawns): over 20 generated rooms (``benchmarks.bench_populate``, with turn taking) 45 of
 118 against 34; before turn taking, 35 of 118 against 28, over 20 hard rooms 13 of 87 against 10 of 84."""
 SEATING_NOTE = ("controller 'hold-pose' is the scripted baseline: it holds the standing pose, so people stay "
                 "where they spawn and nobody sits; seating comes with the learned controller (scenesit.control)")
@@ -239,7 +239,7 @@ def populate_room(room: str | os.PathLike | None = None, out: str | os.PathLike 
         cap_humans: more people than seats are capped to the seats instead of refused.
         controller: controller name (``populate.controller.controller_names()``; default ``ROOM_CONTROLLER``,
             the learned hierarchy over the shipped subtask policies, ``control.hierarchy.LearnedHierarchy``: in
-            20 generated rooms it seated 43 of 118 people, the full model ``meta`` 34).
+            20 generated rooms it seated 45 of 118 people, the full model ``meta`` 34).
         duration_s: simulated seconds each person has from setting off (people bound for neighbouring seats
             take turns: ``populate.turns``); the run ends once everybody is seated,
             fallen or out of time.

@@ -173,23 +173,29 @@ class Traffic:
             if not block:
                 self._set_waiting(i, False, t, out)
                 continue
+            lying = all(fallen[j] for j in block) and t - self.last_try[i] >= self.params.replan_after_s
+            if space is not None and lying:   # a body on the floor never moves on: round it at once, no stop
+                self.last_try[i] = t
+                if self._detour(i, data, xy, block, outcomes, space, t, out):
+                    continue
             self._set_waiting(i, True, t, out)
             if space is not None and t - max(self.waiting_since[i], self.last_try[i]) >= self.params.replan_after_s:
                 self.last_try[i] = t
                 self._detour(i, data, xy, block, outcomes, space, t, out)
 
     def _detour(self, i: int, data: mujoco.MjData, xy: np.ndarray, block: list[int], outcomes: list[PersonOutcome],
-                space: FreeSpace, t: float, out: PersonOutcome) -> None:
-        """Re-plan person i round those blocking it, those seated (their legs) and those fallen."""
+                space: FreeSpace, t: float, out: PersonOutcome) -> bool:
+        """Re-plan person i round those blocking it, those seated (their legs) and those fallen; False: no way."""
         discs = obstacles(i, data, self.people, outcomes, space, self.params, standing=block)
         found = approach_route(space, xy[i], self.people[i].seat, blocked=discs)
         if found is None:
-            return
+            return False
         out.waypoints, out.replans = found.waypoints, out.replans + 1
         self.next[i] = 0
         self.people[i].controller.set_waypoints(found.waypoints)
         self.ignore[i], self.ignore_until[i] = set(block), t + self.params.replan_after_s
         self._set_waiting(i, False, t, out)
+        return True
 
     def _set_waiting(self, i: int, waiting: bool, t: float, out: PersonOutcome) -> None:
         since = self.waiting_since[i]

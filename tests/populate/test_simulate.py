@@ -73,20 +73,30 @@ def test_the_run_stops_once_everybody_sits(room_dir):
     assert res.time[-1] == pytest.approx(res.people[0].time_to_sit + 3.0 + 0.5, abs=0.05)
 
 
-def test_the_higher_id_waits_then_replans_around_a_lower_id_in_its_way(room_dir):
+def _two_in_a_row(room_dir, first_lying: bool = False):
+    """Person 0 0.8 m ahead of person 1 on the way to seat 0 (standing, or lying across the way); both hold their pose."""
+    from scenesit.sim import standing_qpos
     spec, doc = load_scene(room_dir)
     space = free_space(spec.compile())
-    poses = [(-0.5, 1.0, 0.0), (-1.3, 1.0, 0.0)]  # person 0 stands 0.8 m ahead of person 1
+    poses = [(-0.5, 1.0, 0.0), (-1.3, 1.0, 0.0)]
     prefixes = add_humanoids(spec, 2, poses=poses, collide=True)
     model = spec.compile()
     data = mujoco.MjData(model)
     seat = doc.seats[0]
     people = []
-    for prefix, pose in zip(prefixes, poses):
+    for k, (prefix, pose) in enumerate(zip(prefixes, poses)):
         idx = HumanoidIndex.from_model(model, prefix)
-        set_pose(model, data, idx, pose)
+        q = standing_qpos(*pose)
+        if k == 0 and first_lying:
+            q[2], q[3:7] = 0.15, [np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0]   # lying across the way (along y)
+        set_pose(model, data, idx, q)
         people.append(Person(prefix.rstrip("_"), idx, seat, np.flatnonzero(model.geom_bodyid == model.body("object_0").id),
                              np.array(pose), front_point(seat)[None], HoldPoseController()))
+    return model, data, people, space, poses
+
+
+def test_the_higher_id_waits_then_replans_around_a_lower_id_in_its_way(room_dir):
+    model, data, people, space, poses = _two_in_a_row(room_dir)
     res = simulate(model, data, people, SimParams(duration_s=3.0, take_turns=False), space=space)
     first, second = res.people
     assert first.waited_s == 0.0 and first.replans == 0
@@ -95,6 +105,20 @@ def test_the_higher_id_waits_then_replans_around_a_lower_id_in_its_way(room_dir)
     t = np.linspace(0, 1, 50)[:, None]
     gap = min(np.linalg.norm(a + t * (b - a) - poses[0][:2], axis=1).min() for a, b in zip(detour[:-1], detour[1:]))
     assert gap > 0.5  # the new path keeps clear of person 0
+
+
+def test_a_walker_goes_round_someone_lying_in_its_way_without_stopping(room_dir):
+    model, data, people, space, poses = _two_in_a_row(room_dir, first_lying=True)
+    res = simulate(model, data, people, SimParams(duration_s=3.0, take_turns=False), space=space)
+    lying, walker = res.people
+    assert lying.fell_at is not None and lying.fell_at < 0.1
+    assert walker.replans >= 1 and walker.waited_s == 0.0 and "wait" not in walker.subtasks
+    body = data.geom_xpos[people[0].idx.geoms, :2]
+    detour = np.vstack([poses[1][:2], walker.waypoints])
+    t = np.linspace(0, 1, 50)[:, None]
+    gap = min(np.linalg.norm((a + t * (b - a))[:, None] - body[None], axis=2).min()
+              for a, b in zip(detour[:-1], detour[1:]))
+    assert gap > 0.3  # clear of every part of the body, not its pelvis alone
 
 
 def test_people_bound_for_neighbouring_seats_take_turns(room_dir):
