@@ -41,6 +41,10 @@ class Disc:
     center: tuple[float, float]
     radius: float
 
+    def contains(self, points_xy: np.ndarray) -> np.ndarray:
+        """(...) bool: which of ``points_xy`` (..., 2) world xy, metres, lie inside the disc."""
+        return np.linalg.norm(np.asarray(points_xy)[..., :2] - np.asarray(self.center), axis=-1) <= self.radius
+
 
 @dataclass(frozen=True, eq=False)
 class CostField:
@@ -91,7 +95,7 @@ def walkable(space: FreeSpace, goal_xy: np.ndarray | None = None, blocked: Seque
         near = np.linalg.norm(centres - np.asarray(goal_xy, dtype=np.float64)[:2], axis=-1) <= p.approach_zone
         ok |= near & (space.clearance >= p.goal_radius)
     for disc in blocked:
-        ok &= np.linalg.norm(centres - np.asarray(disc.center), axis=-1) > disc.radius
+        ok &= ~disc.contains(centres)
     return ok
 
 

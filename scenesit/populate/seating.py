@@ -66,7 +66,7 @@ def approach_route(space: FreeSpace, start_xy: np.ndarray, seat: Seat, *, field:
         corner = approach.corner_point(seat.center, seat.forward, float(seat.size[1]), side, float(seat.size[0]) / 2)
         cells = int(np.ceil(np.linalg.norm(front - corner) / space.cell)) + 1   # a sample per grid cell
         leg = corner + np.linspace(0.0, 1.0, cells)[:, None] * (front - corner)
-        if np.min(space.clearance_at(leg)) < need or _crosses(leg, blocked):
+        if np.min(space.clearance_at(leg)) < need or any(d.contains(leg).any() for d in blocked):
             continue
         to_corner = route(space, start_xy, corner, blocked=blocked)
         if to_corner is not None:
@@ -76,11 +76,6 @@ def approach_route(space: FreeSpace, start_xy: np.ndarray, seat: Seat, *, field:
         return plain
     start = np.asarray(start_xy, dtype=np.float64)[:2]
     return min(found, key=lambda r: approach.path_cost(start, yaw, list(r.waypoints)))
-
-
-def _crosses(points: np.ndarray, discs: Sequence[Disc]) -> bool:
-    """Whether any of ``points`` (m, 2) world xy lies inside one of ``discs``."""
-    return any(bool(np.any(np.linalg.norm(points - np.asarray(d.center), axis=1) < d.radius)) for d in discs)
 
 
 @dataclass(frozen=True, eq=False)

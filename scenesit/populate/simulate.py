@@ -22,6 +22,7 @@ from typing import Callable, Sequence
 import mujoco
 import numpy as np
 
+from scenesit.control.approach import path_left
 from scenesit.control.batch import geom_mask, pelvis_seat_points
 from scenesit.conventions import CONTROL_HZ, CTRL_DT
 from scenesit.populate import traffic
@@ -215,7 +216,7 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, people: Sequence[Person
     record = _Recorder(people, t0, lambda k: people[k].controller.subtask if started[k] else "wait")
     _set_off(turns, people, outcomes, started, model, data, 0.0, space, params)
     record(data)
-    for step in range(max_steps(people, params)):
+    for step in range(_step_limit(turns, params)):
         for p, go in zip(people, started):
             data.ctrl[p.idx.actuators] = p.controller.act(model, data, p.idx) if go else standing
         mujoco.mj_step(model, data, nstep=n_sub)
@@ -247,7 +248,11 @@ def simulate(model: mujoco.MjModel, data: mujoco.MjData, people: Sequence[Person
 def max_steps(people: Sequence[Person], params: SimParams = SimParams()) -> int:
     """Control steps a run takes at most: ``duration_s`` for each person of the longest queue (``turns``), and
     one traffic check each (people set off at the checks)."""
-    longest = max((len(q) for q in _turns(people, params).queues), default=1)
+    return _step_limit(_turns(people, params), params)
+
+
+def _step_limit(turns: Turns, params: SimParams) -> int:
+    longest = max((len(q) for q in turns.queues), default=1)
     return int(round((params.duration_s + 1.0 / params.traffic.check_hz) * CONTROL_HZ)) * longest
 
 
@@ -255,8 +260,7 @@ def _turns(people: Sequence[Person], params: SimParams) -> Turns:
     """The run's turn taking; without ``take_turns`` everyone is a group of one and sets off at once."""
     fronts = np.array([front_point(p.seat) for p in people]).reshape(-1, 2)
     ways = [np.asarray(p.waypoints, dtype=np.float64).reshape(-1, 2) for p in people]
-    lengths = [float(np.sum(np.linalg.norm(np.diff(np.vstack([p.start[:2], w]), axis=0), axis=1))) for p, w in
-               zip(people, ways)]
+    lengths = [path_left(p.start[:2], list(w)) for p, w in zip(people, ways)]
     turn = params.turns if params.take_turns else TurnParams(group_radius=0.0)
     return Turns(fronts, ways, lengths, params.duration_s, turn)
 

@@ -55,8 +55,8 @@ def blockers(i: int, positions_xy: np.ndarray, heading_xy: np.ndarray, moving: n
             not walking and yields to nobody).
         moving: (n,) bool: who is still on their way (not seated, not given up).
         params: the rule's settings.
-        standing: (n,) bool: who stands waiting for their turn (``turns``): they cannot step aside, so
-            they block whatever their id (None: nobody).
+        standing: (n,) bool: who cannot step aside (waiting for their turn, ``turns``, or fallen; those
+            fallen count only when ``moving`` includes them): they block whatever their id (None: nobody).
     """
     positions_xy = np.asarray(positions_xy, dtype=np.float64).reshape(-1, 2)
     norm = float(np.linalg.norm(heading_xy))

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 
 
 @dataclass(frozen=True)
@@ -40,19 +42,7 @@ def groups(fronts: np.ndarray, radius: float = TurnParams.group_radius) -> np.nd
     """
     fronts = np.asarray(fronts, dtype=np.float64).reshape(-1, 2)
     near = np.linalg.norm(fronts[:, None] - fronts[None], axis=2) < radius
-    label = np.full(len(fronts), -1, dtype=np.int64)
-    count = 0
-    for i in range(len(fronts)):
-        if label[i] >= 0:
-            continue
-        stack, label[i] = [i], count
-        while stack:
-            j = stack.pop()
-            for k in np.flatnonzero(near[j] & (label < 0)):
-                label[k] = count
-                stack.append(int(k))
-        count += 1
-    return label
+    return connected_components(csr_matrix(near), directed=False)[1].astype(np.int64)
 
 
 def _segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
