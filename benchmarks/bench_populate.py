@@ -48,8 +48,11 @@ def _one(seed: int, realism: str, controller: str, tmp: Path) -> dict:
 
 
 def _failure(person) -> str:
-    """How a person who did not sit failed: "fell in SUBTASK" (the subtask running when the pelvis fell)
-    or "ended in SUBTASK" (still standing when time ran out)."""
+    """How a person who did not sit failed: "fell in SUBTASK" (the subtask running when the pelvis fell;
+    "fell before setting off" while standing for their turn) or "ended in SUBTASK" (still standing when
+    time ran out)."""
+    if person.fell_at is not None and person.fell_at < person.departed_at:
+        return "fell before setting off"
     if person.fell_at is None:
         return f"ended in {person.subtasks[-1] if person.subtasks else 'nothing'}"
     running = [name for name, t in zip(person.subtasks, person.subtask_starts) if t <= person.fell_at]

@@ -1,14 +1,16 @@
 """Who waits for whom, and when to walk around: the traffic rule between people.
 
-Rule (checked at ``TrafficParams.check_hz``): person i *yields* while some person j with a lower id
-who is still on their way (not yet on their seat), or anyone who cannot step aside (standing still
-waiting for their turn, ``turns``, or fallen), is within ``yield_radius`` of i's pelvis and ahead of
-i (within ``cone_deg`` of i's direction to its next waypoint). Ids give a total order among those
-under way, and the still ones never wait on anyone, so waits cannot form a cycle. After
-``replan_after_s`` of waiting, i re-plans: a path on the grid that keeps ``blocker_radius`` plus i's
-body radius away from each person who blocks it, from the legs of those seated and from every body
-part of those fallen (``obstacles``); when one exists i takes it and stops waiting, otherwise i keeps
-waiting and tries again each ``replan_after_s``.
+Rule (checked at ``TrafficParams.check_hz``): person i is *blocked* while some person j with a lower id
+who is still on their way (not yet on their seat), or anyone standing still (waiting for their turn,
+``turns``, stopped for someone else, or fallen), is within ``yield_radius`` of i's pelvis and ahead of
+i (within ``cone_deg`` of i's direction to its next waypoint). Blocked only by people standing still,
+i walks round them at once: a path on the grid that keeps ``blocker_radius`` plus i's body radius away
+from each person who blocks it, from the legs of those seated and from every body part of those fallen
+(``obstacles``). Otherwise, or when there is no such path, i stops and waits, and after
+``replan_after_s`` of waiting tries that detour again each ``replan_after_s``. Ids order those under
+way; two people stopped for each other (no detour for either) stay so until one finds a way round: a
+walker that only a lower id stopped for would otherwise walk into them (in a generated room, two walkers
+meeting head-on both fell).
 
 Waiting reaches the controller through ``set_waiting`` when it has one (``SupportsWaiting``);
 a re-plan through ``set_waypoints``. ``blockers`` and ``next_waypoint`` are the rule as pure
@@ -55,8 +57,9 @@ def blockers(i: int, positions_xy: np.ndarray, heading_xy: np.ndarray, moving: n
             not walking and yields to nobody).
         moving: (n,) bool: who is still on their way (not seated, not given up).
         params: the rule's settings.
-        standing: (n,) bool: who cannot step aside (waiting for their turn, ``turns``, or fallen; those
-            fallen count only when ``moving`` includes them): they block whatever their id (None: nobody).
+        standing: (n,) bool: who stands still (waiting for their turn, ``turns``, stopped for someone, or
+            fallen; those fallen count only when ``moving`` includes them): they block whatever their id
+            (None: nobody).
     """
     positions_xy = np.asarray(positions_xy, dtype=np.float64).reshape(-1, 2)
     norm = float(np.linalg.norm(heading_xy))
@@ -157,7 +160,8 @@ class Traffic:
         xy = np.array([data.xpos[p.idx.pelvis_body][:2] for p in self.people]).reshape(-1, 2)
         moving = np.array([not o.success and o.fell_at is None for o in outcomes])
         fallen = np.array([not o.success and o.fell_at is not None for o in outcomes])
-        still = fallen if active is None else fallen | ~np.asarray(active, dtype=bool)   # cannot step aside
+        halted = np.array([w is not None for w in self.waiting_since])   # stopped for someone else
+        still = fallen | halted if active is None else fallen | halted | ~np.asarray(active, dtype=bool)
         for i, (p, out) in enumerate(zip(self.people, outcomes)):
             if active is not None and not active[i]:
                 continue
@@ -173,8 +177,8 @@ class Traffic:
             if not block:
                 self._set_waiting(i, False, t, out)
                 continue
-            lying = all(fallen[j] for j in block) and t - self.last_try[i] >= self.params.replan_after_s
-            if space is not None and lying:   # a body on the floor never moves on: round it at once, no stop
+            fixed = all(still[j] for j in block) and t - self.last_try[i] >= self.params.replan_after_s
+            if space is not None and fixed:   # someone lying, waiting their turn or stopped: round them at once
                 self.last_try[i] = t
                 if self._detour(i, data, xy, block, outcomes, space, t, out):
                     continue

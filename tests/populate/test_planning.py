@@ -91,7 +91,7 @@ def test_spawn_points_are_free_apart_reachable_and_seeded(scene):
     assert pts.shape == (4, 2)
     assert np.all(space.clearance_at(pts) >= space.params.spawn_radius)
     gaps = [np.linalg.norm(a - b) for a, b in itertools.combinations(pts, 2)]
-    assert min(gaps) >= 0.9
+    assert min(gaps) >= SpawnParams().separation   # a 5 x 4 m room has room for 4 people 1.44 m apart
     for f in fields:
         assert all(np.isfinite(f.cost[tuple(c)]) for c in space.to_cell(pts))
         assert np.linalg.norm(pts - f.goal, axis=1).min() >= 0.8
@@ -135,7 +135,7 @@ def test_a_crowded_room_packs_people_closer_but_never_overlapping(scene):
         pts = spawn_points(space, fields, n, np.random.default_rng(0), wide)
         gap = min(np.linalg.norm(a - b) for a, b in itertools.combinations(pts, 2))
         if gap < 2.0:  # the first count that needed the relaxed spacing
-            assert gap >= 0.7 * 2.0 - 1e-9
+            assert gap >= 0.44 * 2.0 - 1e-9   # the tightest spacing tried still keeps bodies apart
             break
     else:
         pytest.fail("2 m spacing never needed relaxing in a 5 x 4 m room")

@@ -121,6 +121,27 @@ def test_a_walker_goes_round_someone_lying_in_its_way_without_stopping(room_dir)
     assert gap > 0.3  # clear of every part of the body, not its pelvis alone
 
 
+def test_a_walker_goes_round_someone_stopped_for_it_without_stopping(room_dir):
+    from scenesit.populate.simulate import PersonOutcome
+    from scenesit.populate.traffic import Traffic, TrafficParams
+
+    model, data, people, space, poses = _two_in_a_row(room_dir)
+    behind, ahead = people[1], people[0]
+    people = [behind, ahead]   # head-on: id 0 walks on toward the seat, id 1 comes the other way
+    outcomes = [PersonOutcome(waypoints=front_point(behind.seat)[None]), PersonOutcome(waypoints=np.array([[-3.0, 1.0]]))]
+    rule = Traffic(people, TrafficParams())
+    mujoco.mj_forward(model, data)
+    rule.check(model, data, 0.0, outcomes, space)
+    assert ahead.controller.subtask == "wait" and behind.controller.subtask != "wait"   # id 1 yields to id 0
+    assert outcomes[0].replans == 0                                   # id 0 has right of way, nobody stopped yet
+    rule.check(model, data, 0.5, outcomes, space)
+    assert outcomes[0].replans == 1 and outcomes[0].waited_s == 0.0 and behind.controller.subtask != "wait"
+    detour = np.vstack([poses[1][:2], outcomes[0].waypoints])
+    t = np.linspace(0, 1, 50)[:, None]
+    gap = min(np.linalg.norm(a + t * (b - a) - poses[0][:2], axis=1).min() for a, b in zip(detour[:-1], detour[1:]))
+    assert gap > 0.5  # round the one stopped, not into them
+
+
 def test_people_bound_for_neighbouring_seats_take_turns(room_dir):
     spec, doc = load_scene(room_dir)
     fronts = np.array([front_point(s) for s in doc.seats])
