@@ -27,7 +27,7 @@ from scenesit.control.features import chair_feature, proprioception, walk_goal_f
 from scenesit.control.meta import DECISION_STEPS, plan_feature
 from scenesit.control.meta import SUBTASKS as META_SUBTASKS
 from scenesit.control.policy import Policy, load_policy
-from scenesit.control.reference import Reference, to_heading
+from scenesit.control.reference import Reference, angle_diff, to_heading
 from scenesit.control.sequencing import policy_name, shipped_policy
 from scenesit.control.tasks.sit import start_distance
 from scenesit.motion.rotations import heading
@@ -72,6 +72,14 @@ class SubtaskDriver:
         return np.clip(targets, lo, hi)
 
 
+SIT_FACING_TOL = math.radians(45.0)
+"""A learned meta's sit begun facing further than this off the seat's forward direction is turned into the
+turn toward it. The sit trained from starts within 17 degrees (``tasks.sit``); in 20 generated rooms (seeds
+3000-3019, ``meta-planned``) sits begun 45-90 degrees off seated 1 in 20 (beyond 90: 2 in 12) against 43 of
+63 within 45. With the rule there, 49 of 118 people sat against 45 (seeds 3020-3039: 28 of 99 against 27): a
+small gain, within run-to-run spread."""
+
+
 class HierarchicalController:
     """meta -> subtask -> physics for one humanoid in any scene (a ``PersonController``).
 
@@ -90,11 +98,14 @@ class HierarchicalController:
             (``approach.BACK_TRIGGER``).
         policies: subtask name -> policy; a subtask not given loads its shipped policy when first needed
             (``sequencing.shipped_policy``), so a person who only sits needs only a sit policy.
+        sit_facing_tol: radians: a learned meta's sit chosen facing further than this off the seat's
+            forward direction becomes the turn toward it (``SIT_FACING_TOL``; None: the choice as made).
     """
 
     def __init__(self, meta: str | Policy = "scripted", policies: dict[str, Policy] | None = None,
-                 stop: bool = False, step_back: bool = False) -> None:
+                 stop: bool = False, step_back: bool = False, sit_facing_tol: float | None = SIT_FACING_TOL) -> None:
         self.name = meta if isinstance(meta, str) else "meta"
+        self.sit_facing_tol = sit_facing_tol
         self._meta = None if meta == "scripted" else (load_policy(meta) if isinstance(meta, str) else meta)
         self._stop, self._step_back = stop, step_back
         self._given = dict(policies or {})
@@ -192,10 +203,25 @@ class HierarchicalController:
             k, x, y = self._meta.act(obs[:self._meta.net.obs_size])[0]
             name = META_SUBTASKS[int(np.clip(round(k), 0, len(META_SUBTASKS) - 1))]
             self._target = root[:2] + to_heading(np.array([[x, y, 0.0]]), np.array([-yaw]))[0, :2]  # heading -> world
+            guarded = self._facing_guard(name, yaw, seat_yaw)
+            if guarded != name and guarded == self._subtask and clock >= steps - 1:   # that turn again, from its start
+                self.history.append(guarded)
+                self._driver(guarded).restart()
+            name = guarded
         if name != self._subtask:
             self._subtask = name
             self.history.append(name)
             self._driver(name).restart()
+
+    def _facing_guard(self, name: str, yaw: float, seat_yaw: float) -> str:
+        """The learned meta's choice, with a sit begun facing more than ``SIT_FACING_TOL`` off the seat's
+        forward direction turned into the turn toward it (the rules' ``approach.FACING_TOL`` does the same)."""
+        if name != "sit" or self._subtask == "sit" or self.sit_facing_tol is None:
+            return name
+        diff = float(angle_diff(seat_yaw, yaw))
+        if abs(diff) <= self.sit_facing_tol:
+            return name
+        return "left-turn" if diff > 0 else "right-turn"
 
     def act(self, model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidIndex) -> np.ndarray:
         """(21,) PD targets for this 60 Hz step."""

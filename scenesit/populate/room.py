@@ -59,10 +59,11 @@ def plan_room(scene_model: mujoco.MjModel, seats: Sequence[Seat], n: int | None,
     Args:
         scene_model: the compiled scene (``load_scene(...)[0].compile()``).
         seats: its seats.
-        n: people, 1..len(seats); None: one per reachable seat.
+        n: people, 1..len(seats); None: one per reachable seat, or as many as have room to stand apart
+            on the open floor when that is fewer (``len(starts)`` says how many).
         rng: seeded generator (start points).
         grid, spawn: settings.
-        cap: more people than reachable seats are capped to those (else refused).
+        cap: more people than reachable seats, or than have room to stand, are capped to those (else refused).
 
     Raises:
         NoSeatsError: no seats. ScenesitError: n out of range or above the reachable seats, no
@@ -80,11 +81,13 @@ def plan_room(scene_model: mujoco.MjModel, seats: Sequence[Seat], n: int | None,
     shut = [seats[k].id for k in range(len(seats)) if k not in open_seats]
     if not open_seats:
         raise ScenesitError(f"none of the {len(seats)} seats can be reached from the open floor")
+    fewer = n is None or cap
     n = len(open_seats) if n is None or (cap and n > len(open_seats)) else n
     if n > len(open_seats):
         raise ScenesitError(f"{n} people but only {len(open_seats)} of {len(seats)} seats can be reached from the "
                             f"open floor (no free floor in front of seat {', '.join(map(str, shut))})")
-    starts_xy = spawn_points(space, fields, n, rng, spawn)
+    starts_xy = spawn_points(space, fields, n, rng, spawn, fewer=fewer)
+    n = len(starts_xy)
     costs = np.full((n, len(seats)), np.inf)
     costs[:, open_seats] = cost_matrix(space, [fields[k] for k in open_seats], starts_xy)
     assignment = assign(costs)

@@ -19,9 +19,9 @@ from scenesit.errors import ScenesitError
 from scenesit.populate.freespace import FreeSpace
 from scenesit.populate.planner import CostField
 
-_RELAX = ((1.0, 1.0), (0.8, 1.0), (0.625, 1.0), (0.53, 0.7), (0.44, 0.55), (0.44, 0.373))
-"""Scales of (``separation``, ``keep_off_seats``) tried in turn when a room is crowded: 0.44 x 1.44 m
-still keeps two 0.25 m bodies apart, and the last keeps 0.56 m off the seat fronts (a generated room
+_RELAX = ((1.0, 1.0), (0.8, 1.0), (0.625, 1.0), (0.53125, 0.7), (0.4375, 0.55), (0.4375, 0.373))
+"""Scales of (``separation``, ``keep_off_seats``) tried in turn when a room is crowded: 0.4375 x 1.44 m
+(0.63 m) still keeps two 0.25 m bodies apart, and the last keeps 0.56 m off the seat fronts (a generated room
 with 6 seats had room for only 4 people 1.05 m off them)."""
 
 
@@ -55,7 +55,7 @@ def reachable(field: CostField | None, region: np.ndarray) -> bool:
 
 
 def spawn_points(space: FreeSpace, fields: Sequence[CostField | None], n: int, rng: np.random.Generator,
-                 params: SpawnParams = SpawnParams()) -> np.ndarray:
+                 params: SpawnParams = SpawnParams(), *, fewer: bool = False) -> np.ndarray:
     """Draw n start points.
 
     Args:
@@ -64,17 +64,18 @@ def spawn_points(space: FreeSpace, fields: Sequence[CostField | None], n: int, r
         n: number of people.
         rng: the random generator (seeded by the caller).
         params: separation settings.
+        fewer: when fewer than n fit, return as many as fit (at least one) instead of raising.
 
     Returns:
-        (n, 2) float64 world xy, metres.
+        (n, 2) float64 world xy, metres ((k < n, 2) with ``fewer``).
 
     Raises:
-        ScenesitError: fewer than n such points fit in the room.
+        ScenesitError: fewer than n such points fit in the room (without ``fewer``; with it: none fits).
     """
     goals = np.array([f.goal for f in fields if f is not None]).reshape(-1, 2)
     region = space.to_world(np.argwhere(main_region(space)))
     order = rng.permutation(len(region))
-    most = 0
+    most = np.zeros((0, 2))
     for apart, off in _RELAX:  # a crowded room: closer together, closer to the seats, never overlapping
         xy = region[order]
         if len(goals):
@@ -82,8 +83,10 @@ def spawn_points(space: FreeSpace, fields: Sequence[CostField | None], n: int, r
         kept = _greedy(xy, n, apart * params.separation)
         if len(kept) == n:
             return kept
-        most = max(most, len(kept))
-    raise ScenesitError(f"room for {most} people to stand apart on the free floor, not {n}: "
+        most = kept if len(kept) > len(most) else most
+    if fewer and len(most):
+        return most
+    raise ScenesitError(f"room for {len(most)} people to stand apart on the free floor, not {n}: "
                         "ask for fewer with --humans")
 
 

@@ -148,3 +148,35 @@ def test_learned_meta_picks_the_subtask_and_a_heading_frame_target() -> None:
         ctrl.act(world.model, d, world.idx)
     assert ctrl.history == ["right-turn"]            # chosen again at the next decision: the clip goes on
     env.close()
+
+
+def test_a_sit_chosen_facing_away_from_the_seat_becomes_the_turn_toward_it() -> None:
+    from scenesit.control.hierarchy import SIT_FACING_TOL, HierarchicalController
+    from scenesit.sim.humanoid import standing_qpos
+    world, seat = _stool()                                   # the seat faces +X
+    env = VecEnv(Sit, 1, worlds=[world], seed=2)
+    env.reset()
+    d = env.batch.datas[0]
+    subtasks = {n: _policy(n) for n in _SIZES}
+    sit = 3                                                  # meta.SUBTASKS: walk, left-turn, right-turn, sit
+    for yaw, want in ((0.2, "sit"), (math.pi / 2, "right-turn"), (-math.pi / 2, "left-turn"),
+                      (SIT_FACING_TOL - 0.05, "sit"), (-SIT_FACING_TOL - 0.05, "left-turn")):
+        env.batch.set_state(0, standing_qpos(0.6, 0.0, yaw), np.zeros(27))
+        ctrl = HierarchicalController(_meta_policy(sit, (0.0, 0.0)), subtasks)
+        ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
+        assert ctrl.subtask == want, yaw
+    env.batch.set_state(0, standing_qpos(0.6, 0.0, math.pi / 2), np.zeros(27))
+    ctrl = HierarchicalController(_meta_policy(sit, (0.0, 0.0)), subtasks)
+    ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
+    turn = next(iter(ctrl.drivers.values()))
+    while turn.t < turn.ref.n_steps - 1:                     # the turn plays out
+        ctrl.act(world.model, d, world.idx)
+    env.batch.set_state(0, standing_qpos(0.6, 0.0, math.pi / 2), np.zeros(27))   # still facing away
+    for _ in range(30):
+        ctrl.act(world.model, d, world.idx)
+    assert ctrl.history == ["right-turn", "right-turn"] and turn.t < 30   # that turn again, from its start
+    env.batch.set_state(0, standing_qpos(0.6, 0.0, math.pi / 2), np.zeros(27))
+    ctrl = HierarchicalController(_meta_policy(sit, (0.0, 0.0)), subtasks, sit_facing_tol=None)
+    ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
+    assert ctrl.subtask == "sit"                             # the guard off: the choice as made
+    env.close()

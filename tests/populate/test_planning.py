@@ -135,10 +135,25 @@ def test_a_crowded_room_packs_people_closer_but_never_overlapping(scene):
         pts = spawn_points(space, fields, n, np.random.default_rng(0), wide)
         gap = min(np.linalg.norm(a - b) for a, b in itertools.combinations(pts, 2))
         if gap < 2.0:  # the first count that needed the relaxed spacing
-            assert gap >= 0.44 * 2.0 - 1e-9   # the tightest spacing tried still keeps bodies apart
+            assert gap >= 0.4375 * 2.0 - 1e-9   # the tightest spacing tried still keeps bodies apart
             break
     else:
         pytest.fail("2 m spacing never needed relaxing in a 5 x 4 m room")
+
+
+def test_one_per_seat_is_capped_to_the_people_with_room_to_stand(scene):
+    model, seats, space = scene
+    fields = seat_fields(space, seats)
+    few = spawn_points(space, fields, 40, np.random.default_rng(5), fewer=True)
+    assert 1 <= len(few) < 40
+    assert min(np.linalg.norm(a - b) for a, b in itertools.combinations(few, 2)) >= 0.63 - 1e-9
+    roomy = SpawnParams(separation=8.0)                     # 5 x 4 m: not 4 people 3.5 m or more apart
+    with pytest.raises(ScenesitError, match="room for .* people to stand apart"):
+        plan_room(model, seats, 4, np.random.default_rng(0), spawn=roomy)    # asked for: refused
+    plan = plan_room(model, seats, None, np.random.default_rng(0), spawn=roomy)  # one per seat: as many as fit
+    assert 1 <= len(plan.starts) < 4 and len(plan.routes) == len(plan.starts)
+    assert len(set(plan.assignment.seat_of.tolist())) == len(plan.starts)
+    assert len(plan_room(model, seats, 4, np.random.default_rng(0), spawn=roomy, cap=True).starts) == len(plan.starts)
 
 
 def test_a_backless_seat_with_a_blocked_front_is_approached_from_another_side(scene):
