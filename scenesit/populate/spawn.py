@@ -19,9 +19,9 @@ from scenesit.errors import ScenesitError
 from scenesit.populate.freespace import FreeSpace
 from scenesit.populate.planner import CostField
 
-_RELAX = ((1.0, 1.0), (0.8, 1.0), (0.625, 1.0), (0.53125, 0.7), (0.4375, 0.55), (0.4375, 0.373))
-"""Scales of (``separation``, ``keep_off_seats``) tried in turn when a room is crowded: 0.4375 x 1.44 m
-(0.63 m) still keeps two 0.25 m bodies apart, and the last keeps 0.56 m off the seat fronts (a generated room
+_RELAX = ((1.0, 1.0), (0.85, 0.7), (0.7, 0.55), (0.7, 0.373))
+"""Scales of (``separation``, ``keep_off_seats``) tried in turn when a room is crowded: 0.7 x 0.9 m
+still keeps two 0.25 m bodies apart, and the last keeps 0.56 m off the seat fronts (a generated room
 with 6 seats had room for only 4 people 1.05 m off them)."""
 
 
@@ -29,9 +29,10 @@ with 6 seats had room for only 4 people 1.05 m off them)."""
 class SpawnParams:
     """Spawn settings (metres)."""
 
-    separation: float = 1.44
-    """Between two people's start points where the floor allows (``_RELAX``): at 0.9 m, in 20 generated
-    rooms walkers setting off brushed neighbours still standing for their turn, and both fell."""
+    separation: float = 0.9
+    """Between two people's start points where the floor allows (``_RELAX``). 1.44 m seated as many in 20
+    generated rooms (46 of 118 against 45) and fewer in the real room (scene0451_01, 3 people, seeds 0 and
+    3-7: 4 of 18 against 7 of 18), its open floor small: the starts move further from the seats."""
     keep_off_seats: float = 1.5
     """From every seat's front point: the rule-timed chain hands the walk over 0.7-0.9 m before that
     point, so a person spawned 0.86 m from it (0.8 m allowed) turned on the spot and sat 0.57 m from

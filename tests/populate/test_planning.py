@@ -91,7 +91,7 @@ def test_spawn_points_are_free_apart_reachable_and_seeded(scene):
     assert pts.shape == (4, 2)
     assert np.all(space.clearance_at(pts) >= space.params.spawn_radius)
     gaps = [np.linalg.norm(a - b) for a, b in itertools.combinations(pts, 2)]
-    assert min(gaps) >= SpawnParams().separation   # a 5 x 4 m room has room for 4 people 1.44 m apart
+    assert min(gaps) >= SpawnParams().separation   # a 5 x 4 m room has room for 4 people 0.9 m apart
     for f in fields:
         assert all(np.isfinite(f.cost[tuple(c)]) for c in space.to_cell(pts))
         assert np.linalg.norm(pts - f.goal, axis=1).min() >= 0.8
@@ -135,7 +135,7 @@ def test_a_crowded_room_packs_people_closer_but_never_overlapping(scene):
         pts = spawn_points(space, fields, n, np.random.default_rng(0), wide)
         gap = min(np.linalg.norm(a - b) for a, b in itertools.combinations(pts, 2))
         if gap < 2.0:  # the first count that needed the relaxed spacing
-            assert gap >= 0.4375 * 2.0 - 1e-9   # the tightest spacing tried still keeps bodies apart
+            assert gap >= 0.7 * 2.0 - 1e-9   # the tightest spacing tried still keeps bodies apart
             break
     else:
         pytest.fail("2 m spacing never needed relaxing in a 5 x 4 m room")
@@ -147,7 +147,7 @@ def test_one_per_seat_is_capped_to_the_people_with_room_to_stand(scene):
     few = spawn_points(space, fields, 40, np.random.default_rng(5), fewer=True)
     assert 1 <= len(few) < 40
     assert min(np.linalg.norm(a - b) for a, b in itertools.combinations(few, 2)) >= 0.63 - 1e-9
-    roomy = SpawnParams(separation=8.0)                     # 5 x 4 m: not 4 people 3.5 m or more apart
+    roomy = SpawnParams(separation=6.0)                     # 5 x 4 m: not 4 people 4.2 m or more apart
     with pytest.raises(ScenesitError, match="room for .* people to stand apart"):
         plan_room(model, seats, 4, np.random.default_rng(0), spawn=roomy)    # asked for: refused
     plan = plan_room(model, seats, None, np.random.default_rng(0), spawn=roomy)  # one per seat: as many as fit
