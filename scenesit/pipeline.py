@@ -366,7 +366,8 @@ def _populate(room: Path, tmp: Path, out: Path, *, humans, seed, video, cap_huma
         if plan.unreachable:
             notes.append(f"seats {', '.join(map(str, plan.unreachable))} left out: no free floor leads to them")
             say(notes[-1])
-        wanted = min(len(seats.seats) - len(plan.unreachable), len(seats.seats) if n is None else n)
+        reachable = len(seats.seats) - len(plan.unreachable)
+        wanted = reachable if n is None else min(n, reachable)
         if one is None and len(plan.starts) < wanted:
             notes.append(f"room for {len(plan.starts)} people to stand apart on the free floor: "
                          f"{len(plan.starts)} people, not {wanted}")

@@ -190,6 +190,7 @@ class HierarchicalController:
         yaw = float(heading(root[3:7]))
         running = self._driver(self._subtask) if self._subtask else None
         clock, steps = (running.t, running.ref.n_steps) if running else (0, 0)
+        replay = False   # the guard's turn again, from its start (chosen again, a clip would not restart)
         if self._meta is None:
             name, self._target = self._rules.decide(root[:2].copy(), yaw, self._subtask, clock, steps)
         else:
@@ -204,11 +205,9 @@ class HierarchicalController:
             name = META_SUBTASKS[int(np.clip(round(k), 0, len(META_SUBTASKS) - 1))]
             self._target = root[:2] + to_heading(np.array([[x, y, 0.0]]), np.array([-yaw]))[0, :2]  # heading -> world
             guarded = self._facing_guard(name, yaw, seat_yaw)
-            if guarded != name and guarded == self._subtask and clock >= steps - 1:   # that turn again, from its start
-                self.history.append(guarded)
-                self._driver(guarded).restart()
+            replay = guarded != name and guarded == self._subtask and clock >= steps - 1
             name = guarded
-        if name != self._subtask:
+        if name != self._subtask or replay:
             self._subtask = name
             self.history.append(name)
             self._driver(name).restart()

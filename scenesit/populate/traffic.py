@@ -161,7 +161,7 @@ class Traffic:
         moving = np.array([not o.success and o.fell_at is None for o in outcomes])
         fallen = np.array([not o.success and o.fell_at is not None for o in outcomes])
         halted = np.array([w is not None for w in self.waiting_since])   # stopped for someone else
-        still = fallen | halted if active is None else fallen | halted | ~np.asarray(active, dtype=bool)
+        still = fallen | halted | (False if active is None else ~np.asarray(active, dtype=bool))
         for i, (p, out) in enumerate(zip(self.people, outcomes)):
             if active is not None and not active[i]:
                 continue
