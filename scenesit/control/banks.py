@@ -103,7 +103,8 @@ def collect_handover_bank(n_states: int, subtask: str = "sit", *, controller: st
     Args:
         n_states: states to record (one per trial that reaches ``subtask``; one that falls first gives none).
         subtask: one of ``meta.SUBTASKS``.
-        controller: one of ``evaluate.CONTROLLERS`` but ``meta``.
+        controller: one of ``evaluate.CONTROLLERS`` but ``meta``, or a shipped meta policy's name (``meta``,
+            ``meta-planned``, ...: its hand-overs, deterministic).
         zones: spawn zones; seed: seeds the chairs (12, ``worlds.procedural_chair_worlds``) and spawns.
         policies: subtask networks replacing the shipped ones (``meta.MetaEnv``).
 
@@ -111,7 +112,7 @@ def collect_handover_bank(n_states: int, subtask: str = "sit", *, controller: st
         qpos (n_states, 28) and qvel (n_states, 27) normalised by ``normalise_state``, and seat
         (n_states, 3) from ``seat_relative``.
     """
-    from scenesit.control.evaluate import _controller, drive_step
+    from scenesit.control.evaluate import CONTROLLERS, _controller, drive_step
     from scenesit.control.meta import SUBTASKS, MetaEnv
     from scenesit.control.worlds import TRAIN_STYLES, procedural_chair_worlds
     env = MetaEnv(n_envs, zones=zones, policies=policies, threads=threads, seed=seed,
@@ -119,7 +120,8 @@ def collect_handover_bank(n_states: int, subtask: str = "sit", *, controller: st
     k = SUBTASKS.index(subtask)
     qpos, qvel, seat = [], [], []
     try:
-        ctrl = _controller(controller, env)
+        ctrl = _controller(controller, env) if controller in CONTROLLERS and controller != "meta" else \
+            _controller("meta", env, controller)
         obs = env.reset()
         ctrl.start(np.arange(env.n))
         while len(qpos) < n_states:

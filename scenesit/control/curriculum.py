@@ -50,7 +50,10 @@ class Stage:
     """Runs whose policies provide its start states (their subtasks' end states)."""
     handover_from: tuple[str, ...] = ()
     """``evaluate`` controllers whose hand-overs to this subtask provide its start states (and the
-    seat's pose; an equal share each), over the policies shipped when the bank is made."""
+    seat's pose; an equal share each), over the policies shipped when the bank is made; a shipped meta policy's
+    name gives that policy's hand-overs."""
+    handover_zones: tuple[int, ...] = (1, 2, 3)
+    """Spawn zones of the hand-over trials (``meta.ZONES``)."""
     overrides: dict = field(default_factory=dict)
     """``TaskConfig`` fields to replace."""
     args: dict = field(default_factory=dict)
@@ -83,6 +86,10 @@ of that left its training success flat (20-26 %) and its selection score at 19.5
 _CHAIN = ({"setting": "easy", "controller": "scripted-nostop"}, {"setting": "hard", "controller": "scripted-nostop"})
 _CHAIN_STOP = ({"setting": "easy", "controller": "scripted"}, {"setting": "hard", "controller": "scripted"})
 """Stage-3 selection: the rule-timed chains' success, the candidate running its subtask."""
+_META_CHAIN = ({"setting": "easy", "controller": "meta", "net": "meta-planned"},
+               {"setting": "far", "controller": "meta", "net": "meta-planned"})
+"""Selection under the room's meta controller (``meta-planned``): its Easy and far success, the candidate
+running its subtask."""
 
 STAGES: tuple[Stage, ...] = (
     # 0-4M at 3e-4, 4-8M at 1e-4 on 12 chairs; then 64 chairs (a failing eval chair was unlike all 12)
@@ -145,6 +152,13 @@ STAGES: tuple[Stage, ...] = (
     Stage("walk-stage3", "walk", 2_007_040, "walk", init_from="walk-stage2",
           overrides={"extra": {"stage": 2, "progress_weight": 0.5}, "stand_prob": 0.5},
           args={**_FINER, "lr": 5e-5, "checkpoint_minutes": 5.0}, select=_CHAIN),
+    # sit where the learned meta controllers hand over to it, from every zone: in 20 generated rooms half the
+    # sits ``meta-planned`` began lay outside the chain's hand-overs (turned too early, or arriving head-on) and
+    # seated 16 % against 86-93 % from inside them; scored on meta-planned's Easy and far trials
+    Stage("sit-stage6", "sit", 16_000_000, "sit-stage6", init_from="sit-stage5", handover_from=("meta-planned", "meta"),
+          handover_zones=(1, 2, 3, 4), args=_SEATED,
+          overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 6, "seated_reward": 0.5}},
+          select=_META_CHAIN),
 )
 """Every subtask stage, in training order."""
 
@@ -243,7 +257,8 @@ def _make_bank(root: Path, stage: Stage, threads: int) -> str:
     if not path.is_file():
         if stage.handover_from:
             parts = [collect_handover_bank(_BANK_STATES // len(stage.handover_from), stage.task, controller=c,
-                                           seed=13 + k, threads=threads) for k, c in enumerate(stage.handover_from)]
+                                           zones=stage.handover_zones, seed=13 + k, threads=threads)
+                     for k, c in enumerate(stage.handover_from)]
         else:
             parts = [collect_bank(load_net(weights_of(root / r)), _task_of(r), _BANK_STATES // len(stage.bank_from),
                                   seed=11 + k, threads=threads) for k, r in enumerate(stage.bank_from)]

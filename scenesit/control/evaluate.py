@@ -302,8 +302,8 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
                   chair_mesh=chair_mesh, threads=threads)
     if isinstance(net, str):  # a shipped policy's name travels to the worker processes
         job, net = partial(job, net=net), None
-    given = net is not None or policies is not None
-    results = job(waves, net=net, policies=policies) if given else _run(job, waves, workers, progress, trials)
+    given = {k: v for k, v in (("net", net), ("policies", policies)) if v is not None}
+    results = job(waves, **given) if given else _run(job, waves, workers, progress, trials)
     success = np.array([r["success"] for r in results])
     min_dist = np.array([r["min_dist"] for r in results])
     zone = np.array([r["zone"] for r in results])

@@ -30,6 +30,15 @@ def test_handover_bank_records_the_chain_at_its_sit_decision() -> None:
     assert np.all(np.abs(seat[:, 2]) < math.radians(90)) and np.all(np.abs(seat[:, :2]) < 1.5)
 
 
+def test_handover_bank_records_a_meta_policy_at_its_sit_decision() -> None:
+    """A shipped meta policy's hand-overs (how a sit is fine-tuned for the learned meta): standing states
+    and seat poses, wherever the policy chose to sit."""
+    qpos, qvel, seat = collect_handover_bank(2, controller="meta-clone", n_envs=4, zones=(1,), seed=3)
+    assert qpos.shape == (2, 28) and qvel.shape == (2, 27) and seat.shape == (2, 3)
+    np.testing.assert_allclose(qpos[:, :2], 0.0, atol=1e-9)
+    assert np.all(qpos[:, 2] > 0.8) and np.all(np.isfinite(seat))
+
+
 def test_sit_places_the_seat_where_the_handover_bank_says(tmp_path) -> None:
     row = np.array([0.3, -0.2, 0.4])
     bank = tmp_path / "bank.npz"

@@ -6,6 +6,7 @@ from scenesit.control.curriculum import META_STAGES, STAGES
 from scenesit.control.evaluate import CONTROLLERS
 from scenesit.control.meta import SUBTASKS
 from scenesit.control.sequencing import policy_name
+from scenesit.populate.controller import meta_policy_names
 
 
 def test_stages_grow_from_earlier_ones_and_ship_distinct_names() -> None:
@@ -13,7 +14,8 @@ def test_stages_grow_from_earlier_ones_and_ship_distinct_names() -> None:
     for stage in STAGES + META_STAGES:
         for parent in (stage.init_from, *stage.bank_from):
             assert parent is None or parent in seen, (stage.run, parent)
-        assert set(stage.handover_from) <= {c for c in CONTROLLERS if c.startswith("scripted")}   # rule-timed only
+        # rule-timed chains, or shipped meta policies
+        assert set(stage.handover_from) <= {c for c in CONTROLLERS if c.startswith("scripted")} | set(meta_policy_names())
         seen.add(stage.run)
     names = [s.policy for s in STAGES + META_STAGES]
     assert len(names) == len(set(names))

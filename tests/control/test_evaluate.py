@@ -103,6 +103,17 @@ def test_evaluate_runs_a_named_meta_policy_in_worker_processes() -> None:
     assert r.trials == 2 and np.asarray(r.transitions).sum(axis=1)[0] == 2
 
 
+def test_a_named_meta_policy_drives_with_given_subtask_policies() -> None:
+    """How a subtask checkpoint is scored under a named meta policy: the name still picks the meta (the
+    shipped sit given by hand gives the trials of the name alone, not those of the default ``meta``)."""
+    from scenesit.control.policy import load_policy
+    named = evaluate("easy", "meta", trials=2, seed=5, net="meta-clone")
+    given = evaluate("easy", "meta", trials=2, seed=5, net="meta-clone", policies={"sit": load_policy("sit").net})
+    default = evaluate("easy", "meta", trials=2, seed=5, policies={"sit": load_policy("sit").net})
+    assert given.min_dist_mean == named.min_dist_mean and given.transitions == named.transitions
+    assert (default.min_dist_mean, default.transitions) != (named.min_dist_mean, named.transitions)
+
+
 def test_kinematic_baseline_passes_the_seat_without_touching_it() -> None:
     """The holistic clip played from Zone-1 spawns: the path passes near the seat (the walk heads for
     it, 2.6 m, then sits 0.2 m further on) but success is never claimed without physics."""
