@@ -10,8 +10,11 @@ leads. Dijkstra (``scipy.sparse.csgraph``) runs from the goal, so one
 run gives every start's cost: seat assignment reads them, ``route`` follows one back.
 
 Smoothing is string pulling: from each corner, the path goes straight to the farthest later
-cell that a straight segment reaches without leaving walkable cells. Waypoints are those
-corners (the start left out) and, last, the goal point itself.
+cell that a straight segment reaches without leaving walkable cells or coming closer to an obstacle
+than the cells it replaces (up to ``comfort``, less a cell): pulled tight on the walkable cells
+alone, the segments cut every corner to ``squeeze_radius`` (in 20 generated rooms cell paths 0.4-0.5 m
+off the furniture became segments 0.13-0.23 m off it). Waypoints are those corners (the start left
+out) and, last, the goal point itself.
 """
 from __future__ import annotations
 
@@ -197,21 +200,23 @@ def _graph(space: FreeSpace, ok: np.ndarray, tight: np.ndarray):
                       shape=(nx * ny, nx * ny)).tocsr()
 
 
-def _visible(ok: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
-    """Whether the straight segment between cells a and b stays on ``ok`` cells."""
+def _visible(ok: np.ndarray, clearance: np.ndarray, a: np.ndarray, b: np.ndarray, floor: float) -> bool:
+    """Whether the straight segment between cells a and b stays on ``ok`` cells of ``clearance`` at least ``floor``."""
     n = int(np.ceil(np.abs(b - a).max() * 3)) + 1
     t = np.linspace(0.0, 1.0, n)[:, None]
     pts = np.rint(a + t * (b - a)).astype(np.int64)
-    return bool(ok[pts[:, 0], pts[:, 1]].all())
+    return bool(ok[pts[:, 0], pts[:, 1]].all() and clearance[pts[:, 0], pts[:, 1]].min() >= floor)
 
 
 def _string_pull(space: FreeSpace, ok: np.ndarray, cells: np.ndarray) -> np.ndarray:
-    """(k, 2) int corners of a cell path: the first cell, the turns that line of sight needs, the last."""
+    """(k, 2) int corners of a cell path: the first cell, the turns that line of sight needs (keeping the
+    path's clearance, up to ``comfort``), the last."""
     if len(cells) <= 2:
         return cells
+    kept = np.minimum(space.clearance[cells[:, 0], cells[:, 1]], space.params.comfort)
     corners, anchor, k = [cells[0]], 0, 1
     while k < len(cells):
-        if not _visible(ok, cells[anchor], cells[k]):
+        if not _visible(ok, space.clearance, cells[anchor], cells[k], float(kept[anchor:k + 1].min()) - space.cell):
             anchor = k - 1
             corners.append(cells[anchor])
         k += 1

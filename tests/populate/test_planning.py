@@ -56,6 +56,18 @@ def test_routes_keep_a_body_radius_off_obstacles_except_near_the_seat(scene):
         assert r.length >= np.linalg.norm(goal - start) - 1e-9
 
 
+def test_smoothing_keeps_the_comfort_margin_the_grid_path_had(scene):
+    """Round the table on open floor the path keeps ``comfort`` off it (to a cell or two), as its grid cells
+    did: pulled tight on the walkable cells alone it cut the table's corners at ``squeeze_radius``."""
+    _, _, space = scene
+    start, goal = np.array([-1.5, 0.0]), np.array([1.0, 0.0])
+    r = route(space, start, goal)
+    assert r is not None and r.length > 2.5 + 0.2   # round the table, not through it
+    assert space.clearance[r.cells[:, 0], r.cells[:, 1]].min() >= space.params.comfort - 0.05
+    pts = np.vstack([start, r.waypoints])
+    assert min(_segment_clearance(space, a, b) for a, b in zip(pts[:-1], pts[1:])) >= space.params.comfort - 0.1
+
+
 def test_a_disc_around_another_person_makes_a_detour(scene):
     _, _, space = scene
     start, goal = np.array([-1.8, 1.0]), np.array([1.0, 1.0])
