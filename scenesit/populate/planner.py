@@ -4,8 +4,8 @@ A cell is walkable when a person squeezing through fits there (``GridParams.sque
 or, within ``approach_zone`` of the goal (a seat's front point, which lies close to its own seat),
 when ``goal_radius`` fits. The graph joins each walkable cell to its 8 neighbours; an edge costs
 its length times ``1 + 3 * max(0, comfort - clearance) / comfort``, and ``_SQUEEZE_COST`` times
-more where ``body_radius`` does not fit (outside the approach zone), so paths keep off walls and
-furniture where the room allows and squeeze through a 0.4-0.5 m gap only where nothing wider
+more where ``body_radius`` does not fit (outside the approach zone), so paths keep off walls,
+furniture and other people (keep-out discs count as obstacles for the clearance) where the room allows and squeeze through a 0.4-0.5 m gap only where nothing wider
 leads. Dijkstra (``scipy.sparse.csgraph``) runs from the goal, so one
 run gives every start's cost: seat assignment reads them, ``route`` follows one back.
 
@@ -61,6 +61,7 @@ class CostField:
             (inf where unreachable).
         predecessor: (nx * ny,) int: next flat cell index towards the goal (-9999 at the goal and
             where unreachable).
+        clearance: (nx, ny) float64, metres: to the nearest obstacle or keep-out disc (``clearance_past``).
     """
 
     goal: np.ndarray
@@ -68,6 +69,7 @@ class CostField:
     walkable: np.ndarray
     cost: np.ndarray
     predecessor: np.ndarray
+    clearance: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,20 +104,37 @@ def walkable(space: FreeSpace, goal_xy: np.ndarray | None = None, blocked: Seque
     return ok
 
 
+def clearance_past(space: FreeSpace, blocked: Sequence[Disc] = ()) -> np.ndarray:
+    """(nx, ny) float64 metres from each cell centre to the nearest obstacle or keep-out disc's edge (0 inside one)."""
+    clear = space.clearance
+    if blocked:
+        nx, ny = space.shape
+        ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+        centres = space.origin + np.stack([ii, jj], axis=-1) * space.cell
+        for disc in blocked:
+            edge = np.linalg.norm(centres - np.asarray(disc.center), axis=-1) - disc.radius
+            clear = np.minimum(clear, np.maximum(edge, 0.0))
+    return clear
+
+
 def cost_field(space: FreeSpace, goal_xy: np.ndarray, blocked: Sequence[Disc] = ()) -> CostField | None:
-    """Costs from every cell to a goal (world xy, metres); None when no walkable cell is near the goal."""
+    """Costs from every cell to a goal (world xy, metres); None when no walkable cell is near the goal.
+
+    Keep-out discs (other people) are obstacles for the comfort cost too: a path keeps ``comfort`` off
+    a person where the room allows, as off furniture."""
     goal_xy = np.asarray(goal_xy, dtype=np.float64).reshape(2)
     ok = walkable(space, goal_xy, blocked)
     goal_cell = _snap(space, ok, goal_xy)
     if goal_cell is None:
         return None
     near = walkable(space, goal_xy) & ~walkable(space)  # the approach zone's extra cells
-    graph = _graph(space, ok, tight=(space.clearance < space.params.body_radius) & ~near)
+    clear = clearance_past(space, blocked)
+    graph = _graph(space, ok, clear, tight=(space.clearance < space.params.body_radius) & ~near)
     ny = space.shape[1]
     cost, pred = dijkstra(graph, directed=False, indices=int(goal_cell[0] * ny + goal_cell[1]),
                           return_predecessors=True)
     return CostField(goal=goal_xy, goal_cell=goal_cell, walkable=ok, cost=cost.reshape(space.shape),
-                     predecessor=pred)
+                     predecessor=pred, clearance=clear)
 
 
 def cost_from(field: CostField, space: FreeSpace, start_xy: np.ndarray) -> float:
@@ -155,7 +174,7 @@ def route(space: FreeSpace, start_xy: np.ndarray, goal_xy: np.ndarray | None = N
             break
         flat = int(field.predecessor[flat])
     cells = np.array(cells, dtype=np.int64)
-    corners = _string_pull(space, field.walkable, cells)
+    corners = _string_pull(space, field, cells)
     points = space.to_world(corners)
     points[0], points[-1] = start_xy, field.goal
     waypoints = points[1:] if len(points) > 1 else points
@@ -179,12 +198,12 @@ def _snap(space: FreeSpace, ok: np.ndarray, xy: np.ndarray) -> np.ndarray | None
     return cand[best] if dist[best] <= _SNAP else None
 
 
-def _graph(space: FreeSpace, ok: np.ndarray, tight: np.ndarray):
-    """Sparse (nx * ny) square matrix of the walkable cells' 8-neighbour edges, weighted
-    (``tight``: (nx, ny) bool cells that cost ``_SQUEEZE_COST`` times more)."""
+def _graph(space: FreeSpace, ok: np.ndarray, clearance: np.ndarray, tight: np.ndarray):
+    """Sparse (nx * ny) square matrix of the walkable cells' 8-neighbour edges, weighted by ``clearance``
+    ((nx, ny) metres; ``tight``: (nx, ny) bool cells that cost ``_SQUEEZE_COST`` times more)."""
     nx, ny = space.shape
     comfort = max(space.params.comfort, 1e-6)
-    penalty = 1.0 + _COMFORT_WEIGHT * np.clip((comfort - space.clearance) / comfort, 0.0, 1.0)
+    penalty = 1.0 + _COMFORT_WEIGHT * np.clip((comfort - clearance) / comfort, 0.0, 1.0)
     penalty = np.where(tight, penalty * _SQUEEZE_COST, penalty)
     rows, cols, weights = [], [], []
     index = np.arange(nx * ny).reshape(nx, ny)
@@ -208,15 +227,16 @@ def _visible(ok: np.ndarray, clearance: np.ndarray, a: np.ndarray, b: np.ndarray
     return bool(ok[pts[:, 0], pts[:, 1]].all() and clearance[pts[:, 0], pts[:, 1]].min() >= floor)
 
 
-def _string_pull(space: FreeSpace, ok: np.ndarray, cells: np.ndarray) -> np.ndarray:
-    """(k, 2) int corners of a cell path: the first cell, the turns that line of sight needs (keeping the
-    path's clearance, up to ``comfort``), the last."""
+def _string_pull(space: FreeSpace, field: CostField, cells: np.ndarray) -> np.ndarray:
+    """(k, 2) int corners of a cell path: the first cell, the turns that line of sight over ``field``'s
+    walkable cells needs (keeping the path's clearance, up to ``comfort``), the last."""
     if len(cells) <= 2:
         return cells
-    kept = np.minimum(space.clearance[cells[:, 0], cells[:, 1]], space.params.comfort)
+    ok, clear = field.walkable, field.clearance
+    kept = np.minimum(clear[cells[:, 0], cells[:, 1]], space.params.comfort)
     corners, anchor, k = [cells[0]], 0, 1
     while k < len(cells):
-        if not _visible(ok, space.clearance, cells[anchor], cells[k], float(kept[anchor:k + 1].min()) - space.cell):
+        if not _visible(ok, clear, cells[anchor], cells[k], float(kept[anchor:k + 1].min()) - space.cell):
             anchor = k - 1
             corners.append(cells[anchor])
         k += 1

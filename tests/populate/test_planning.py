@@ -68,6 +68,18 @@ def test_smoothing_keeps_the_comfort_margin_the_grid_path_had(scene):
     assert min(_segment_clearance(space, a, b) for a, b in zip(pts[:-1], pts[1:])) >= space.params.comfort - 0.1
 
 
+def test_a_detour_keeps_comfort_off_a_person_where_the_room_allows(scene):
+    """A person's keep-out disc counts as an obstacle for the comfort margin: the detour passes well
+    clear of its edge (hugging it, an arm's swing away, walkers brushed those they went round)."""
+    _, _, space = scene
+    start, goal, person = np.array([-1.8, 1.0]), np.array([1.0, 1.0]), np.array([-0.4, 1.0])
+    around = route(space, start, goal, blocked=[Disc(tuple(person), 0.3)])
+    pts = np.vstack([start, around.waypoints])
+    t = np.linspace(0, 1, 200)[:, None]
+    nearest = min(np.linalg.norm(a + t * (b - a) - person, axis=1).min() for a, b in zip(pts[:-1], pts[1:]))
+    assert nearest >= 0.3 + 0.2
+
+
 def test_a_disc_around_another_person_makes_a_detour(scene):
     _, _, space = scene
     start, goal = np.array([-1.8, 1.0]), np.array([1.0, 1.0])
