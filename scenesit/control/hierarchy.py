@@ -22,7 +22,7 @@ import math
 import mujoco
 import numpy as np
 
-from scenesit.control.approach import ScriptedRules, advance
+from scenesit.control.approach import ScriptedRules, advance, seat_offset
 from scenesit.control.features import chair_feature, proprioception, walk_goal_feature
 from scenesit.control.meta import DECISION_STEPS, plan_feature
 from scenesit.control.meta import SUBTASKS as META_SUBTASKS
@@ -78,6 +78,11 @@ turn toward it. The sit trained from starts within 17 degrees (``tasks.sit``); i
 3000-3019, ``meta-planned``) sits begun 45-90 degrees off seated 1 in 20 (beyond 90: 2 in 12) against 43 of
 63 within 45. With the rule there, 49 of 118 people sat against 45 (seeds 3020-3039: 28 of 99 against 27): a
 small gain, within run-to-run spread."""
+SIT_REACH = 0.55
+"""A learned meta's sit begun with the seat further than this (metres) behind where the sit clip starts
+(``tasks.sit.start_distance``, ``approach.seat_offset``) is a step back first. In 10 generated rooms
+(seeds 3000-3009, ``meta-planned``) the 8 sits begun 0.57 m or more short of the seat all fell, and those
+begun 0.3-0.55 m short seated 13 of 17."""
 
 
 class HierarchicalController:
@@ -99,13 +104,17 @@ class HierarchicalController:
         policies: subtask name -> policy; a subtask not given loads its shipped policy when first needed
             (``sequencing.shipped_policy``), so a person who only sits needs only a sit policy.
         sit_facing_tol: radians: a learned meta's sit chosen facing further than this off the seat's
-            forward direction becomes the turn toward it (``SIT_FACING_TOL``; None: the choice as made).
+            forward direction becomes the turn toward it (``SIT_FACING_TOL``; None: the choice as made,
+            ``sit_reach`` too).
+        sit_reach: metres: one chosen with the seat further than this behind where the sit clip starts
+            becomes a step back (``SIT_REACH``).
     """
 
     def __init__(self, meta: str | Policy = "scripted", policies: dict[str, Policy] | None = None,
-                 stop: bool = False, step_back: bool = False, sit_facing_tol: float | None = SIT_FACING_TOL) -> None:
+                 stop: bool = False, step_back: bool = False, sit_facing_tol: float | None = SIT_FACING_TOL,
+                 sit_reach: float = SIT_REACH) -> None:
         self.name = meta if isinstance(meta, str) else "meta"
-        self.sit_facing_tol = sit_facing_tol
+        self.sit_facing_tol, self.sit_reach = sit_facing_tol, sit_reach
         self._meta = None if meta == "scripted" else (load_policy(meta) if isinstance(meta, str) else meta)
         self._stop, self._step_back = stop, step_back
         self._given = dict(policies or {})
@@ -204,7 +213,7 @@ class HierarchicalController:
             k, x, y = self._meta.act(obs[:self._meta.net.obs_size])[0]
             name = META_SUBTASKS[int(np.clip(round(k), 0, len(META_SUBTASKS) - 1))]
             self._target = root[:2] + to_heading(np.array([[x, y, 0.0]]), np.array([-yaw]))[0, :2]  # heading -> world
-            guarded = self._facing_guard(name, yaw, seat_yaw)
+            guarded = self._sit_guard(name, root[:2], yaw, seat_yaw)
             replay = guarded != name and guarded == self._subtask and clock >= steps - 1
             name = guarded
         if name != self._subtask or replay:
@@ -212,15 +221,18 @@ class HierarchicalController:
             self.history.append(name)
             self._driver(name).restart()
 
-    def _facing_guard(self, name: str, yaw: float, seat_yaw: float) -> str:
-        """The learned meta's choice, with a sit begun facing more than ``SIT_FACING_TOL`` off the seat's
-        forward direction turned into the turn toward it (the rules' ``approach.FACING_TOL`` does the same)."""
+    def _sit_guard(self, name: str, pos: np.ndarray, yaw: float, seat_yaw: float) -> str:
+        """The learned meta's choice, with a sit begun where it cannot reach the seat made what gets it there:
+        facing more than ``sit_facing_tol`` off the seat's forward direction, the turn toward it (the rules'
+        ``approach.FACING_TOL`` does the same); the seat more than ``sit_reach`` further behind than the sit
+        clip's start, a step back (the rules' ``approach.BACK_TRIGGER``)."""
         if name != "sit" or self._subtask == "sit" or self.sit_facing_tol is None:
             return name
         diff = float(angle_diff(seat_yaw, yaw))
-        if abs(diff) <= self.sit_facing_tol:
-            return name
-        return "left-turn" if diff > 0 else "right-turn"
+        if abs(diff) > self.sit_facing_tol:
+            return "left-turn" if diff > 0 else "right-turn"
+        behind = seat_offset(pos, yaw, np.asarray(self.seat.center)[:2], start_distance(float(self.seat.size[1])))[0]
+        return "step-back" if behind > self.sit_reach else name
 
     def act(self, model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidIndex) -> np.ndarray:
         """(21,) PD targets for this 60 Hz step."""

@@ -13,7 +13,7 @@ from scenesit.control.vec_env import VecEnv
 from scenesit.control.worlds import seat_world
 from scenesit.schema import Seat
 
-_SIZES = {"walk": 52, "left-turn": 50, "right-turn": 50, "sit": 57, "stop": 50}
+_SIZES = {"walk": 52, "left-turn": 50, "right-turn": 50, "sit": 57, "stop": 50, "step-back": 50}
 
 
 def _policy(name: str) -> Policy:
@@ -179,4 +179,25 @@ def test_a_sit_chosen_facing_away_from_the_seat_becomes_the_turn_toward_it() -> 
     ctrl = HierarchicalController(_meta_policy(sit, (0.0, 0.0)), subtasks, sit_facing_tol=None)
     ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
     assert ctrl.subtask == "sit"                             # the guard off: the choice as made
+    env.close()
+
+
+def test_a_sit_chosen_short_of_the_seat_becomes_a_step_back() -> None:
+    """Facing the seat's way but further from it than the sit clip reaches: a step back first; within reach
+    (or with the guard off) the sit as chosen."""
+    from scenesit.control.hierarchy import SIT_FACING_TOL, SIT_REACH, HierarchicalController
+    from scenesit.control.tasks.sit import start_distance
+    from scenesit.sim.humanoid import standing_qpos
+    world, seat = _stool()                                   # the seat faces +X, centre at the origin
+    env = VecEnv(Sit, 1, worlds=[world], seed=2)
+    env.reset()
+    d = env.batch.datas[0]
+    subtasks = {n: _policy(n) for n in _SIZES}
+    start = start_distance(float(seat.size[1]))
+    for x, tol, want in ((start + SIT_REACH + 0.15, SIT_FACING_TOL, "step-back"),
+                         (start + SIT_REACH - 0.15, SIT_FACING_TOL, "sit"), (start + SIT_REACH + 0.15, None, "sit")):
+        env.batch.set_state(0, standing_qpos(x, 0.05, 0.1), np.zeros(27))
+        ctrl = HierarchicalController(_meta_policy(3, (0.0, 0.0)), subtasks, sit_facing_tol=tol)
+        ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
+        assert ctrl.subtask == want, x
     env.close()
