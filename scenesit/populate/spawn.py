@@ -3,9 +3,10 @@
 Candidates are the grid cells of the *main region*: the largest connected area of cells with
 ``GridParams.spawn_radius`` of clearance (so nobody starts inside or against furniture or a wall,
 and everybody starts on the same open floor), at least ``keep_off_seats`` from every seat's front
-point (people start away from the seats, not on the way into one). They are drawn in a seeded random order and kept when at
-least ``separation`` from every start already kept (people do not overlap). A room too crowded
-for that tries again with both distances scaled down (``_RELAX``).
+point (people start away from the seats, not on the way into one). They are drawn in a seeded random order, those
+with ``open_clearance`` first (open floor: someone waiting for their turn in a passage is walked into by
+those who must pass), and kept when at least ``separation`` from every start already kept (people do
+not overlap). A room too crowded for that tries again with both distances scaled down (``_RELAX``).
 """
 from __future__ import annotations
 
@@ -33,6 +34,10 @@ class SpawnParams:
     """Between two people's start points where the floor allows (``_RELAX``). 1.44 m seated as many in 20
     generated rooms (46 of 118 against 45) and fewer in the real room (scene0451_01, 3 people, seeds 0 and
     3-7: 4 of 18 against 7 of 18), its open floor small: the starts move further from the seats."""
+    open_clearance: float = 0.8
+    """Starts are drawn first where the floor has this much clearance (a person standing there leaves a
+    walker room to pass with comfort): in 20 generated rooms 16 of 118 people fell while waiting for
+    their turn or stopped, walked into by others squeezing past them."""
     keep_off_seats: float = 1.5
     """From every seat's front point: the rule-timed chain hands the walk over 0.7-0.9 m before that
     point, so a person spawned 0.86 m from it (0.8 m allowed) turned on the spot and sat 0.57 m from
@@ -74,8 +79,10 @@ def spawn_points(space: FreeSpace, fields: Sequence[CostField | None], n: int, r
         ScenesitError: fewer than n such points fit in the room (without ``fewer``; with it: none fits).
     """
     goals = np.array([f.goal for f in fields if f is not None]).reshape(-1, 2)
-    region = space.to_world(np.argwhere(main_region(space)))
+    cells = np.argwhere(main_region(space))
+    region = space.to_world(cells)
     order = rng.permutation(len(region))
+    order = order[np.argsort(space.clearance[cells[order, 0], cells[order, 1]] < params.open_clearance, kind="stable")]
     most = np.zeros((0, 2))
     for apart, off in _RELAX:  # a crowded room: closer together, closer to the seats, never overlapping
         xy = region[order]

@@ -124,6 +124,19 @@ def test_spawn_points_are_free_apart_reachable_and_seeded(scene):
         spawn_points(space, fields, 40, np.random.default_rng(5))
 
 
+def test_starts_are_drawn_on_open_floor_first(scene):
+    """Where the room has open floor, people start there, not in passages others must walk through; a
+    room asked for more people than its open floor holds fills the passages too."""
+    _, seats, space = scene
+    fields = seat_fields(space, seats)
+    open_floor = SpawnParams().open_clearance
+    for seed in range(6):
+        pts = spawn_points(space, fields, 2, np.random.default_rng(seed))
+        assert np.all(space.clearance_at(pts) >= open_floor), seed
+    many = spawn_points(space, fields, 8, np.random.default_rng(0), fewer=True)
+    assert len(many) > 2 and np.any(space.clearance_at(many) < open_floor)
+
+
 def test_plan_room_assigns_distinct_seats_and_faces_the_path(scene):
     model, seats, _ = scene
     plan = plan_room(model, seats, 4, np.random.default_rng(0))
