@@ -104,7 +104,11 @@ STAGES: tuple[Stage, ...] = (
           select=({"mode": "target"}, {"mode": "target", "standing": True})),
     # stop (beyond the paper): from its clip, then from the walk's end states
     Stage("stop-stage1", "stop", 2_000_000, "stop-stage1", select=({},)),
-    Stage("stop-stage2", "stop", 6_000_000, "stop", init_from="stop-stage1", bank_from=("walk-stage2",),
+    Stage("stop-stage2", "stop", 6_000_000, "stop-stage2", init_from="stop-stage1", bank_from=("walk-stage2",),
+          overrides={"bank_prob": 0.8}, args=_FINE, select=({"from_subtask": "walk"},)),
+    # on from there (its score was still rising, 42 -> 72 % over the last 3.6M samples): every traffic wait
+    # in a room is a stop after a walk, and 10-11 of 118 people fell in one (20 generated rooms)
+    Stage("stop-stage3", "stop", 8_000_000, "stop", init_from="stop-stage2", bank_from=("walk-stage2",),
           overrides={"bank_prob": 0.8}, args=_FINE, select=({"from_subtask": "walk"},)),
     # turns and sit after: 0-2M from the 16M walk's (and those turns') end states; then the banks anew
     Stage("left-turn-stage2", "left-turn", 6_000_000, "left-turn-stage2", init_from="left-turn-stage1",
