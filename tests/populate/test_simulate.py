@@ -49,7 +49,8 @@ def test_hold_pose_people_stand_where_they_spawn_and_nobody_sits(room_dir):
     np.testing.assert_allclose(res.pelvis[-1, :, :2], plan.starts[:, :2], atol=0.1)
     for out in res.people:
         assert not out.success and out.time_to_sit is None and out.fell_at is None
-        assert out.subtasks == ["stand"] and out.min_dist > 0.5
+        # standing the whole time ("wait" while the traffic rule has them yield to a neighbour on the open floor)
+        assert out.subtasks[0] == "stand" and set(out.subtasks) <= {"stand", "wait"} and out.min_dist > 0.5
     assert res.max_penetration_people == 0.0 and res.final_penetration_furniture < 0.005
 
 
