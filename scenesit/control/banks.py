@@ -120,8 +120,7 @@ def collect_handover_bank(n_states: int, subtask: str = "sit", *, controller: st
     k = SUBTASKS.index(subtask)
     qpos, qvel, seat = [], [], []
     try:
-        ctrl = _controller(controller, env) if controller in CONTROLLERS and controller != "meta" else \
-            _controller("meta", env, controller)
+        ctrl = _controller(controller, env) if controller in CONTROLLERS else _controller("meta", env, controller)
         obs = env.reset()
         ctrl.start(np.arange(env.n))
         while len(qpos) < n_states:

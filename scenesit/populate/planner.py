@@ -44,9 +44,13 @@ class Disc:
     center: tuple[float, float]
     radius: float
 
+    def edge_distance(self, points_xy: np.ndarray) -> np.ndarray:
+        """(...) metres from each of ``points_xy`` (..., 2) world xy to the disc's edge (negative inside)."""
+        return np.linalg.norm(np.asarray(points_xy)[..., :2] - np.asarray(self.center), axis=-1) - self.radius
+
     def contains(self, points_xy: np.ndarray) -> np.ndarray:
         """(...) bool: which of ``points_xy`` (..., 2) world xy, metres, lie inside the disc."""
-        return np.linalg.norm(np.asarray(points_xy)[..., :2] - np.asarray(self.center), axis=-1) <= self.radius
+        return self.edge_distance(points_xy) <= 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,11 +95,7 @@ def walkable(space: FreeSpace, goal_xy: np.ndarray | None = None, blocked: Seque
     """(nx, ny) bool cells a person may walk through towards ``goal_xy`` (world xy, metres), avoiding ``blocked``."""
     p = space.params
     ok = space.clearance >= min(p.squeeze_radius, p.body_radius)
-    centres = None
-    if goal_xy is not None or blocked:
-        nx, ny = space.shape
-        ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
-        centres = space.origin + np.stack([ii, jj], axis=-1) * space.cell
+    centres = _centres(space) if goal_xy is not None or blocked else None
     if goal_xy is not None:
         near = np.linalg.norm(centres - np.asarray(goal_xy, dtype=np.float64)[:2], axis=-1) <= p.approach_zone
         ok |= near & (space.clearance >= p.goal_radius)
@@ -108,13 +108,17 @@ def clearance_past(space: FreeSpace, blocked: Sequence[Disc] = ()) -> np.ndarray
     """(nx, ny) float64 metres from each cell centre to the nearest obstacle or keep-out disc's edge (0 inside one)."""
     clear = space.clearance
     if blocked:
-        nx, ny = space.shape
-        ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
-        centres = space.origin + np.stack([ii, jj], axis=-1) * space.cell
+        centres = _centres(space)
         for disc in blocked:
-            edge = np.linalg.norm(centres - np.asarray(disc.center), axis=-1) - disc.radius
-            clear = np.minimum(clear, np.maximum(edge, 0.0))
+            clear = np.minimum(clear, np.maximum(disc.edge_distance(centres), 0.0))
     return clear
+
+
+def _centres(space: FreeSpace) -> np.ndarray:
+    """(nx, ny, 2) float64 world xy of every cell centre, metres."""
+    nx, ny = space.shape
+    ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    return space.origin + np.stack([ii, jj], axis=-1) * space.cell
 
 
 def cost_field(space: FreeSpace, goal_xy: np.ndarray, blocked: Sequence[Disc] = ()) -> CostField | None:
