@@ -158,11 +158,20 @@ STAGES: tuple[Stage, ...] = (
           args={**_FINER, "lr": 5e-5, "checkpoint_minutes": 5.0}, select=_CHAIN),
     # sit where the learned meta controllers hand over to it, from every zone: in 20 generated rooms half the
     # sits ``meta-planned`` began lay outside the chain's hand-overs (turned too early, or arriving head-on) and
-    # seated 16 % against 86-93 % from inside them; scored on meta-planned's Easy and far trials
-    Stage("sit-stage6", "sit", 16_000_000, "sit-stage6", init_from="sit-stage5", handover_from=("meta-planned", "meta"),
+    # seated 16 % against 86-93 % from inside them; scored on meta-planned's Easy and far trials. Stopped at 6.3M:
+    # its score went 62.5 -> 70.3 % (2.7M) -> 64.1 / 52.3 / 52.3 %, and its 2.7M pick in place of ``sit`` seated 48
+    # of 118 people in the populate benchmark's rooms against 47, so it is not shipped
+    Stage("sit-stage6", "sit", 6_316_032, "sit-stage6", init_from="sit-stage5", handover_from=("meta-planned", "meta"),
           handover_zones=(1, 2, 3, 4), args=_SEATED,
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 6, "seated_reward": 0.5}},
           select=_META_CHAIN),
+    # the left turn where the learned meta controllers hand over to it (zones 1-4): its bank of walk end states
+    # is harder than those hand-overs (its own success there 25-35 %; in the chain 83 % of its turns go on to
+    # the sit), and in generated rooms a turn was where 9 of 26 falls began. The bank recipe at gamma 0.99
+    # with a learned spread went 37.5 -> 17.2 % on its selection trials in 3.1M samples and was dropped
+    Stage("left-turn-stage4", "left-turn", 6_000_000, "left-turn-stage4", init_from="left-turn-stage3",
+          handover_from=("meta-planned", "meta"), handover_zones=(1, 2, 3, 4), args=_FINE,
+          overrides={"bank_prob": 0.8}, select=_META_CHAIN),
 )
 """Every subtask stage, in training order."""
 
