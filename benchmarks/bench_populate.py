@@ -6,13 +6,15 @@ simulates them for 20 s with the chosen controller. Per room: seats found, peopl
 DESIGN.md success rule), whether any seat got two people, the deepest person-person and
 person-furniture contact at the end (over 2 cm counts as "inside"), falls, and the wall time.
 
-    .venv/bin/python -m benchmarks.bench_populate [--rooms 20] [--realism easy|hard] [--controller NAME]
+    .venv/bin/python -m benchmarks.bench_populate [--rooms 20] [--realism easy|hard] [--controller NAME] \
+        [--policy SUBTASK=FILE ...] [--print]
 
 The default controller is ``scripted`` (the rule-timed hierarchy over the shipped subtask policies);
 the name of a shipped meta policy is the learned hierarchy with it (``meta-planned`` is ``populate-room``'s
 default, ``meta`` the full model of ``evaluate``); with ``hold-pose`` nobody sits,
 and the rest of the figures (planning succeeds, nobody inside anything) still hold. Each realism and
-controller is its own RESULTS.md section.
+controller is its own RESULTS.md section. ``--policy SUBTASK=FILE`` runs a candidate (a training run's
+``best.pt``) in place of a shipped subtask policy; use it with ``--print``, since RESULTS.md is for what ships.
 """
 from __future__ import annotations
 
@@ -30,12 +32,12 @@ _INSIDE = 0.02
 """Metres of penetration at the end that count as ending inside furniture or another person."""
 
 
-def _one(seed: int, realism: str, controller: str, tmp: Path) -> dict:
+def _one(seed: int, realism: str, controller: str, tmp: Path, policies: dict[str, str] | None = None) -> dict:
     start = time.perf_counter()
     make_room(seed, tmp / f"room{seed}", n_points=200_000, realism=realism)
     try:
         r = populate_room(tmp / f"room{seed}" / "scan.ply", tmp / f"run{seed}", video=False, controller=controller,
-                          seed=seed)
+                          seed=seed, policies=policies)
     except ScenesitError as exc:
         return {"seed": seed, "error": str(exc), "wall_s": time.perf_counter() - start}
     seats = [p.seat for p in r.people]
@@ -70,14 +72,15 @@ def _by_path(paths: list[tuple[float, bool]]) -> str:
     return ", ".join(parts)
 
 
-def main(rooms: int = 20, realism: str = "easy", controller: str = "scripted", first_seed: int = 3000) -> str:
+def main(rooms: int = 20, realism: str = "easy", controller: str = "scripted", first_seed: int = 3000,
+         policies: dict[str, str] | None = None) -> str:
     """Measure and return the markdown section."""
     rows = ["| seed | seats | people | seated | a seat shared | deepest contact person-person / -furniture (cm) "
             "| fell | wall (s) |", "|---|---|---|---|---|---|---|---|"]
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(first_seed, first_seed + rooms):
-            res = _one(seed, realism, controller, Path(tmp))
+            res = _one(seed, realism, controller, Path(tmp), policies)
             results.append(res)
             if "error" in res:
                 rows.append(f"| {seed} | - | - | - | - | {res['error']} | - | {res['wall_s']:.0f} |")
@@ -94,7 +97,8 @@ def main(rooms: int = 20, realism: str = "easy", controller: str = "scripted", f
     return "\n".join([
         f"## populate-room over {rooms} generated rooms ({realism}, controller {controller})", "",
         f"Command: `.venv/bin/python -m benchmarks.bench_populate --rooms {rooms} --realism {realism} "
-        f"--controller {controller}`. Seeds {first_seed}-{first_seed + rooms - 1}, 200k-point scans, one person "
+        f"--controller {controller}{''.join(f' --policy {k}={v}' for k, v in (policies or {}).items())}`. "
+        f"Seeds {first_seed}-{first_seed + rooms - 1}, 200k-point scans, one person "
         "per detected seat, 20 s each from setting off (people bound for neighbouring seats take turns).", "",
         *rows, "",
         f"{len(ok)} of {rooms} rooms planned and simulated; {seated} of {people} people seated "
@@ -113,8 +117,10 @@ if __name__ == "__main__":
     parser.add_argument("--realism", choices=("easy", "hard"), default="easy")
     parser.add_argument("--controller", default="scripted")
     parser.add_argument("--first-seed", type=int, default=3000)
+    parser.add_argument("--policy", action="append", default=[], metavar="SUBTASK=FILE",
+                        help="a candidate weights file in place of a shipped subtask policy (repeatable)")
     parser.add_argument("--print", action="store_true", help="print the section instead of storing it")
     a = parser.parse_args()
-    text = main(a.rooms, a.realism, a.controller, a.first_seed)
+    text = main(a.rooms, a.realism, a.controller, a.first_seed, dict(x.split("=", 1) for x in a.policy))
     name = f"populate-{a.realism}" + ("" if a.controller == "scripted" else f"-{a.controller}")
     print(text) if a.print else write_section(name, text)

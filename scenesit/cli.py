@@ -25,6 +25,23 @@ def _parse_floats(text: str, n: int, name: str) -> list[float]:
     return values
 
 
+def _parse_policies(items: list[str] | None) -> dict[str, str]:
+    """Parse repeated 'SUBTASK=FILE' into {subtask: file}, or raise a user error."""
+    out = {}
+    for item in items or ():
+        subtask, sep, path = item.partition("=")
+        if not sep or not subtask or not path:
+            raise ScenesitError(f"--policy should be SUBTASK=FILE (e.g. sit=training/sit-stage4/best.pt): got {item!r}")
+        out[subtask] = path
+    return out
+
+
+def _add_policy_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--policy", action="append", metavar="SUBTASK=FILE",
+                   help="run this weights file (a training run's best.pt or policy.pt) instead of the shipped "
+                        "policy of SUBTASK (walk, left-turn, right-turn, sit, stop, step-back); repeatable")
+
+
 def _parse_size(text: str) -> tuple[int, int]:
     """Parse 'WxH' into positive ints, or raise a user error."""
     try:
@@ -386,6 +403,7 @@ def _add_populate_room(sub) -> None:
     p.add_argument("--duration", type=float, default=20.0,
                    help="simulated seconds each person has from setting off (default 20; people bound for "
                         "neighbouring seats take turns)")
+    _add_policy_arg(p)
     _add_frame_args(p)
     p.add_argument("--json", action="store_true", help="print report.json")
     p.set_defaults(func=_cmd_populate_room)
@@ -403,7 +421,8 @@ def _cmd_populate_room(args: argparse.Namespace) -> int:
     report = populate_room(args.room, args.out, humans=args.humans, seed=args.seed, video=not args.no_video,
                            force=args.force, cap_humans=args.cap_humans, controller=args.controller or ROOM_CONTROLLER,
                            duration_s=args.duration, up=args.up, units=args.units,
-                           progress=sys.stderr.isatty() and not args.json, note=note)
+                           progress=sys.stderr.isatty() and not args.json, note=note,
+                           policies=_parse_policies(args.policy))
     if not report.ok:
         raise NoSeatsError(f"no seats found in {args.room or 'the default room'}: nobody to seat "
                            f"(report at {report.out / 'report.json'})")
@@ -427,6 +446,7 @@ def _add_sit(sub) -> None:
     p.add_argument("--force", action="store_true", help="replace an existing run folder")
     p.add_argument("--controller", default="scripted", help="controller name (default: scripted walk -> turn -> sit)")
     p.add_argument("--duration", type=float, default=20.0, help="simulated seconds at most (default 20)")
+    _add_policy_arg(p)
     p.add_argument("--json", action="store_true", help="print report.json")
     p.set_defaults(func=_cmd_sit)
 
@@ -438,7 +458,8 @@ def _cmd_sit(args: argparse.Namespace) -> int:
     start = tuple(_parse_floats(args.start, 3, "--start")) if args.start else None
     seat = int(args.seat) if args.seat is not None and args.seat.lstrip("-").isdigit() else args.seat
     report = sit(args.scene, args.out, seat=seat, start=start, video=args.video, force=args.force,
-                 controller=args.controller, duration_s=args.duration, progress=sys.stderr.isatty() and not args.json)
+                 controller=args.controller, duration_s=args.duration, progress=sys.stderr.isatty() and not args.json,
+                 policies=_parse_policies(args.policy))
     if args.json:
         print(json.dumps(report.to_json()))
     else:

@@ -19,7 +19,7 @@ import tempfile
 import time
 from dataclasses import asdict
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable, Iterator
+from typing import TYPE_CHECKING, Callable, Iterator, Mapping
 
 import numpy as np
 
@@ -225,7 +225,8 @@ def populate_room(room: str | os.PathLike | None = None, out: str | os.PathLike 
                   cap_humans: bool = False, controller: str = ROOM_CONTROLLER, duration_s: float = 20.0,
                   size: tuple[int, int] = (640, 480), fps: float = 30.0, up: str | None = None,
                   units: str | None = None, progress: bool = False, cache_dir: str | os.PathLike | None = None,
-                  note: Callable[[str], None] | None = None) -> PopulateReport:
+                  note: Callable[[str], None] | None = None,
+                  policies: Mapping[str, str | os.PathLike] | None = None) -> PopulateReport:
     """Fill a room with people who walk to its seats and sit down; write ``out/``.
 
     Args:
@@ -248,13 +249,16 @@ def populate_room(room: str | os.PathLike | None = None, out: str | os.PathLike 
         progress: rich progress bars on stderr, one per stage.
         cache_dir: convex decomposition cache.
         note: called with remarks for the user.
+        policies: subtask name -> weights file run instead of the shipped policy (a training run's
+            ``best.pt``; ``control.policy.load_policy_file``), for the hierarchies' controllers.
 
     Returns:
         ``populate.PopulateReport``; ``status`` says "no seats" when the room has none (then
         ``out`` holds only ``scene/`` and ``report.json``).
 
     Raises:
-        InputError: bad room, existing ``out`` without ``force``, bad numbers.
+        InputError: bad room, existing ``out`` without ``force``, bad numbers, a policy file that does not
+            load or is not its subtask's.
         ScenesitError: more people than seats without ``cap_humans``; no room to stand.
     """
     from scenesit.atomic import atomic_dir
@@ -270,7 +274,8 @@ def populate_room(room: str | os.PathLike | None = None, out: str | os.PathLike 
         raise InputError(f"--humans should be at least 1: got {humans}")
     if not duration_s > 0:
         raise InputError(f"duration should be positive seconds: got {duration_s}")
-    make_controller(controller)  # an unknown name fails before any work
+    given = _load_policies(policies)
+    make_controller(controller, given)  # an unknown name fails before any work
     say = note or (lambda text: None)
     timings: dict[str, float] = {}
     with atomic_dir(out) as tmp:
@@ -279,14 +284,15 @@ def populate_room(room: str | os.PathLike | None = None, out: str | os.PathLike 
         timings["build-scene"] = round(time.perf_counter() - start, 3)
         report = _populate(room, tmp, out, humans=humans, seed=seed, video=video, cap_humans=cap_humans,
                            controller=controller, duration_s=duration_s, size=size, fps=fps,
-                           progress=progress, timings=timings, say=say)
+                           progress=progress, timings=timings, say=say, policies=given)
     return report
 
 
 def sit(scene: str | os.PathLike, out: str | os.PathLike, *, seat: int | str | None = None,
         start: tuple[float, float, float] | None = None, video: bool = False, force: bool = False,
         controller: str = "scripted", duration_s: float = 20.0, size: tuple[int, int] = (640, 480),
-        fps: float = 30.0, progress: bool = False) -> PopulateReport:
+        fps: float = 30.0, progress: bool = False,
+        policies: Mapping[str, str | os.PathLike] | None = None) -> PopulateReport:
     """One person sits on one seat of a built scene (``scenesit sit``); the run folder as ``populate_room``'s.
 
     Args:
@@ -299,6 +305,7 @@ def sit(scene: str | os.PathLike, out: str | os.PathLike, *, seat: int | str | N
         controller: controller name (default the rule-timed hierarchy over the shipped subtask policies).
         duration_s: simulated seconds at most (20 s, the DESIGN.md trial limit).
         size, fps: video settings. progress: progress bars on stderr.
+        policies: subtask name -> weights file run instead of the shipped policy (as ``populate_room``).
 
     Raises:
         InputError: bad scene, existing ``out`` without ``force``. ScenesitError: unknown seat, a start
@@ -312,7 +319,8 @@ def sit(scene: str | os.PathLike, out: str | os.PathLike, *, seat: int | str | N
         raise InputError(f"{out} exists: pass --force to replace it")
     if not duration_s > 0:
         raise InputError(f"duration should be positive seconds: got {duration_s}")
-    make_controller(controller)  # an unknown name (or no shipped policy) fails before any work
+    given = _load_policies(policies)
+    make_controller(controller, given)  # an unknown name (or no shipped policy) fails before any work
     timings: dict[str, float] = {}
     with atomic_dir(out) as tmp:
         t0 = time.perf_counter()
@@ -320,7 +328,14 @@ def sit(scene: str | os.PathLike, out: str | os.PathLike, *, seat: int | str | N
         timings["build-scene"] = round(time.perf_counter() - t0, 3)
         return _populate(scene, tmp, out, humans=1, seed=0, video=video, cap_humans=False, controller=controller,
                          duration_s=duration_s, size=size, fps=fps, progress=progress, timings=timings,
-                         say=lambda text: None, one=(seat, start))
+                         say=lambda text: None, one=(seat, start), policies=given)
+
+
+def _load_policies(files: Mapping[str, str | os.PathLike] | None) -> dict:
+    """Subtask name -> ``Policy`` loaded from each weights file (``control.policy.load_policy_file``)."""
+    from scenesit.control.policy import load_policy_file
+
+    return {subtask: load_policy_file(subtask, path) for subtask, path in (files or {}).items()}
 
 
 def _room_scene(room: Path, scene_dir: Path, **build) -> None:
@@ -339,7 +354,7 @@ def _room_scene(room: Path, scene_dir: Path, **build) -> None:
 
 
 def _populate(room: Path, tmp: Path, out: Path, *, humans, seed, video, cap_humans, controller, duration_s,
-              size, fps, progress, timings, say, one=None) -> PopulateReport:
+              size, fps, progress, timings, say, one=None, policies=None) -> PopulateReport:
     """Everything after the scene is built, into ``tmp``; returns the report (``out`` as its folder)."""
     from scenesit.errors import ScenesitError
     from scenesit.populate.report import STATUS_NO_SEATS, PopulateReport
@@ -362,7 +377,8 @@ def _populate(room: Path, tmp: Path, out: Path, *, humans, seed, video, cap_huma
         say(notes[-1])
         n = len(seats.seats)
     with _stages(progress, timings, "populate-room") as stage:
-        plan, model, data, people = _plan_stage(stage, spec, seats.seats, n, seed, controller, cap_humans, one)
+        plan, model, data, people = _plan_stage(stage, spec, seats.seats, n, seed, controller, cap_humans, one,
+                                                policies)
         if plan.unreachable:
             notes.append(f"seats {', '.join(map(str, plan.unreachable))} left out: no free floor leads to them")
             say(notes[-1])
@@ -381,7 +397,7 @@ def _populate(room: Path, tmp: Path, out: Path, *, humans, seed, video, cap_huma
     return report
 
 
-def _plan_stage(stage, spec, seats, n, seed, controller, cap, one=None):
+def _plan_stage(stage, spec, seats, n, seed, controller, cap, one=None, policies=None):
     """Plan (``plan_room``, or ``plan_person`` when ``one`` = (seat id, start) is given) and pose the people."""
     from scenesit.conventions import SIM_DT
     from scenesit.populate.controller import make_controller
@@ -393,7 +409,7 @@ def _plan_stage(stage, spec, seats, n, seed, controller, cap, one=None):
         plan = plan_person(spec.compile(), seats, *one)
     else:
         plan = plan_room(spec.compile(), seats, n, np.random.default_rng(seed), cap=cap)
-    model, data, people = populate_model(spec, plan, lambda k: make_controller(controller))
+    model, data, people = populate_model(spec, plan, lambda k: make_controller(controller, policies))
     done()
     return plan, model, data, people
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -184,7 +185,7 @@ def load_net(path: str | Path) -> ActorCritic:
         net.load_state_dict(payload["state_dict"])
     except FileNotFoundError as exc:
         raise InputError(f"policy file not found: {path}") from exc
-    except (KeyError, RuntimeError, EOFError, OSError) as exc:
+    except (KeyError, RuntimeError, EOFError, OSError, AttributeError, pickle.UnpicklingError) as exc:
         raise InputError(f"{path} is not a scenesit policy: {exc}") from exc
     net.eval()
     return net
@@ -204,3 +205,22 @@ def load_policy(name: str, directory: str | Path | None = None) -> Policy:
     meta_path = path.with_suffix(".json")
     metadata = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
     return Policy(name=name, net=load_net(path), metadata=metadata)
+
+
+def load_policy_file(subtask: str, path: str | Path) -> Policy:
+    """A subtask policy from a weights file, to run in place of the shipped one (``scenesit train``'s
+    ``policy.pt`` or ``best.pt``, or a shipped ``.pt``). Its sizes are checked against the shipped policy's,
+    so a network of another subtask is refused here rather than failing mid-simulation.
+
+    Raises:
+        InputError: unknown subtask, missing or unreadable file, or sizes other than the subtask's.
+    """
+    from scenesit.control.meta import SUBTASKS
+
+    if subtask not in SUBTASKS:
+        raise InputError(f"unknown subtask {subtask!r}: expected one of {', '.join(SUBTASKS)}")
+    net, shipped = load_net(path), load_policy(subtask).net
+    if (net.obs_size, net.act_size) != (shipped.obs_size, shipped.act_size):
+        raise InputError(f"{path} is not a {subtask} policy: it reads {net.obs_size} numbers and gives "
+                         f"{net.act_size}, a {subtask} policy {shipped.obs_size} and {shipped.act_size}")
+    return Policy(name=subtask, net=net, metadata={"subtask": subtask, "file": str(path)})

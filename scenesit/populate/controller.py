@@ -12,13 +12,16 @@ has ``set_waiting`` (``SupportsWaiting``) is told when the traffic rule makes it
 """
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Mapping, Protocol, runtime_checkable
 
 import mujoco
 import numpy as np
 
 from scenesit.schema import Seat
 from scenesit.sim.humanoid import HumanoidIndex, standing_angles
+
+if TYPE_CHECKING:
+    from scenesit.control.policy import Policy
 
 SUBTASKS = ("stand", "walk", "left-turn", "right-turn", "sit", "wait")
 """Subtask names a controller may report (a learned one may add its own)."""
@@ -137,28 +140,38 @@ def controller_names() -> list[str]:
     return sorted(set(_CONTROLLERS) | set(meta_policy_names()))
 
 
-def make_controller(name: str) -> PersonController:
+def make_controller(name: str, policies: Mapping[str, Policy] | None = None) -> PersonController:
     """A fresh controller by name (``controller_names``: a shipped meta policy's name is the learned
     hierarchy with it), or by ``module:callable`` (any zero-argument factory).
 
+    Args:
+        name: the controller.
+        policies: subtask name -> policy run instead of the shipped one (``control.policy.load_policy_file``);
+            only for the hierarchies (``scripted``, ``meta`` and the shipped meta policies' names).
+
     Raises:
-        InputError: unknown name (the message lists the valid ones), or a ``module:callable``
-            that does not import or does not make a ``PersonController``.
+        InputError: unknown name (the message lists the valid ones), a ``module:callable`` that does not
+            import or does not make a ``PersonController``, or ``policies`` for a controller that runs none.
     """
     import importlib
 
     from scenesit.errors import InputError
 
-    if name not in _CONTROLLERS and ":" not in name and _is_meta_policy(name):
-        from scenesit.control.hierarchy import LearnedHierarchy
-
-        return LearnedHierarchy(meta_policy=name)
-    if name not in _CONTROLLERS and ":" not in name:
+    meta_policy = name not in _CONTROLLERS and ":" not in name and _is_meta_policy(name)
+    if not meta_policy and name not in _CONTROLLERS and ":" not in name:
         raise InputError(f"unknown controller {name!r}: expected one of {', '.join(controller_names())} "
                          "or module:callable")
+    if policies and not (meta_policy or name in ("scripted", "meta")):
+        raise InputError(f"controller {name!r} runs no subtask policies: a policy given in place of a shipped "
+                         "one needs scripted or a meta policy's name")
+    if meta_policy:
+        from scenesit.control.hierarchy import LearnedHierarchy
+
+        return LearnedHierarchy(policies=dict(policies or {}), meta_policy=name)
     module, attr = _CONTROLLERS.get(name, name).split(":", 1)
     try:
-        controller = getattr(importlib.import_module(module), attr)()
+        factory = getattr(importlib.import_module(module), attr)
+        controller = factory(policies=dict(policies)) if policies else factory()
     except (ImportError, AttributeError) as exc:
         raise InputError(f"controller {name!r} does not load: {exc}") from exc
     if not isinstance(controller, PersonController):

@@ -126,9 +126,16 @@ def test_a_room_without_seats_writes_a_report_that_says_so_and_fails(empty_room_
 
 
 def test_bad_arguments_are_one_line(room_dir, tmp_path, capsys):
+    from scenesit.control.policy import POLICIES_DIR
+
     for args, message in ((["--humans", "0"], "--humans should be at least 1"),
                           (["--controller", "nope"], "unknown controller 'nope': expected one of"),
-                          ([str(tmp_path / "missing.ply")], "room not found")):
+                          ([str(tmp_path / "missing.ply")], "room not found"),
+                          (["--policy", "sit"], "--policy should be SUBTASK=FILE"),
+                          (["--policy", f"sit={tmp_path / 'missing.pt'}"], "policy file not found"),
+                          (["--policy", f"sit={POLICIES_DIR / 'walk.pt'}"], "is not a sit policy"),
+                          (["--controller", "hold-pose", "--policy", f"sit={POLICIES_DIR / 'sit.pt'}"],
+                           "runs no subtask policies")):
         room = [] if args[0].endswith(".ply") else [str(room_dir)]
         status, err = _cli(capsys, *room, *args, "--out", str(tmp_path / "x"))
         lines = err.strip().splitlines()
@@ -136,6 +143,18 @@ def test_bad_arguments_are_one_line(room_dir, tmp_path, capsys):
         assert not (tmp_path / "x").exists()
     with pytest.raises(ScenesitError, match="not a scene folder"):
         scenesit.populate_room(tmp_path, tmp_path / "y")
+
+
+def test_a_policy_file_drives_the_people_in_place_of_the_shipped_one(room_dir, tmp_path):
+    """``--policy walk=FILE``: the walk's stage-1 weights make another walk than the shipped stage-2 policy."""
+    from scenesit.control.policy import POLICIES_DIR
+
+    runs = [scenesit.populate_room(room_dir, tmp_path / name, humans=1, seed=1, duration_s=1.0, video=False,
+                                   policies=given)
+            for name, given in (("shipped", None), ("given", {"walk": POLICIES_DIR / "walk-stage1.pt"}))]
+    pelvis = [np.load(r.out / "trajectories.npz")["pelvis"][:, 0] for r in runs]
+    assert all(r.people[0].subtasks[0] == "walk" for r in runs)
+    assert pelvis[0].shape == pelvis[1].shape and np.abs(pelvis[0] - pelvis[1]).max() > 0.01
 
 
 def test_an_interrupted_run_leaves_nothing_half_written(room_dir, tmp_path):

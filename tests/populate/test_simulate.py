@@ -212,6 +212,22 @@ def test_a_shipped_meta_policy_by_name_is_the_learned_hierarchy_with_it():
         make_controller("sit")  # a subtask policy is no person controller
 
 
+def test_a_given_subtask_policy_runs_in_place_of_the_shipped_one():
+    from scenesit.control.policy import POLICIES_DIR, load_policy_file
+    from scenesit.errors import InputError
+    from scenesit.populate.controller import make_controller
+
+    given = load_policy_file("sit", POLICIES_DIR / "sit-stage1.pt")
+    for name in ("scripted", "meta-planned"):
+        controller = make_controller(name, {"sit": given})
+        assert controller._driver("sit", after="left-turn").policy is given  # the fine-tuned sit's place
+        assert make_controller(name)._driver("sit", after="left-turn").policy.metadata["name"] == "sit"
+    with pytest.raises(InputError, match="controller 'hold-pose' runs no subtask policies"):
+        make_controller("hold-pose", {"sit": given})
+    with pytest.raises(InputError, match="unknown controller 'x'"):
+        make_controller("x", {"sit": given})
+
+
 def test_planning_keeps_clear_of_every_part_of_someone_lying_on_the_floor(room_dir):
     from scenesit.populate.simulate import PersonOutcome
     from scenesit.populate.traffic import LYING_MARGIN, obstacles

@@ -1,0 +1,35 @@
+"""Loading a subtask policy from a weights file to run in place of the shipped one: sizes checked, bad files
+refused with a clear error."""
+from __future__ import annotations
+
+import pytest
+
+from scenesit.control.policy import POLICIES_DIR, load_policy, load_policy_file
+from scenesit.errors import InputError
+
+
+def test_a_weights_file_loads_as_its_subtask():
+    policy = load_policy_file("sit", POLICIES_DIR / "sit-stage1.pt")
+    shipped = load_policy("sit").net
+    assert policy.name == "sit" and policy.metadata["subtask"] == "sit"
+    assert (policy.net.obs_size, policy.net.act_size) == (shipped.obs_size, shipped.act_size) == (57, 21)
+    assert policy.metadata["file"].endswith("sit-stage1.pt")
+
+
+def test_another_subtasks_network_is_refused():
+    with pytest.raises(InputError, match=r"walk\.pt is not a sit policy: it reads 52 numbers and gives 21, "
+                                         r"a sit policy 57 and 21"):
+        load_policy_file("sit", POLICIES_DIR / "walk.pt")
+    with pytest.raises(InputError, match="is not a walk policy"):
+        load_policy_file("walk", POLICIES_DIR / "meta.pt")  # the meta controller's hybrid network
+
+
+def test_bad_subtasks_and_files_are_clear_errors(tmp_path):
+    with pytest.raises(InputError, match=r"unknown subtask 'dance': expected one of walk, left-turn"):
+        load_policy_file("dance", POLICIES_DIR / "walk.pt")
+    with pytest.raises(InputError, match="policy file not found"):
+        load_policy_file("walk", tmp_path / "missing.pt")
+    junk = tmp_path / "junk.pt"
+    junk.write_text("not a network\n")
+    with pytest.raises(InputError, match="is not a scenesit policy"):
+        load_policy_file("walk", junk)
