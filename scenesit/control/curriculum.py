@@ -168,8 +168,9 @@ STAGES: tuple[Stage, ...] = (
     # the left turn where the learned meta controllers hand over to it (zones 1-4): its bank of walk end states
     # is harder than those hand-overs (its own success there 25-35 %; in the chain 83 % of its turns go on to
     # the sit), and in generated rooms a turn was where 9 of 26 falls began. The bank recipe at gamma 0.99
-    # with a learned spread went 37.5 -> 17.2 % on its selection trials in 3.1M samples and was dropped
-    Stage("left-turn-stage4", "left-turn", 6_000_000, "left-turn-stage4", init_from="left-turn-stage3",
+    # with a learned spread went 37.5 -> 17.2 % on its selection trials in 3.1M samples and was dropped. Stopped
+    # at 4.5M: its score went 62.5 -> 61.7 / 57.8 / 60.2 % (its own success 32 -> 41 %), so nothing ships
+    Stage("left-turn-stage4", "left-turn", 4_468_736, "left-turn-stage4", init_from="left-turn-stage3",
           handover_from=("meta-planned", "meta"), handover_zones=(1, 2, 3, 4), args=_FINE,
           overrides={"bank_prob": 0.8}, select=_META_CHAIN),
 )
