@@ -7,7 +7,12 @@ DESIGN.md success rule), whether any seat got two people, the deepest person-per
 person-furniture contact at the end (over 2 cm counts as "inside"), falls, and the wall time.
 
     .venv/bin/python -m benchmarks.bench_populate [--rooms 20] [--realism easy|hard] [--controller NAME] \
-        [--policy SUBTASK=FILE ...] [--print]
+        [--seats 3-6|any] [--policy SUBTASK=FILE ...] [--print]
+
+``--seats LO-HI`` (default ``3-6``, the population issue 9's figure is defined on) keeps only rooms whose
+generated truth has that many seats: seeds are taken in order from ``--first-seed`` and a room outside the
+range is skipped before it is scanned, until ``--rooms`` rooms are measured; ``any`` takes every seed
+(up to 12 seats a room, as the sections measured before this option).
 
 The default controller is ``scripted`` (the rule-timed hierarchy over the shipped subtask policies);
 the name of a shipped meta policy is the learned hierarchy with it (``meta-planned`` is ``populate-room``'s
@@ -72,14 +77,29 @@ def _by_path(paths: list[tuple[float, bool]]) -> str:
     return ", ".join(parts)
 
 
+def _seed_range(first_seed: int, rooms: int, realism: str, seats: tuple[int, int] | None) -> list[int]:
+    """The first ``rooms`` seeds from ``first_seed`` whose generated room has ``seats`` (lo, hi) true seats
+    (None: any)."""
+    if seats is None:
+        return list(range(first_seed, first_seed + rooms))
+    from scenesit.synth import generate_room
+    out, seed = [], first_seed
+    while len(out) < rooms:
+        if seats[0] <= len(generate_room(seed, realism).seats) <= seats[1]:
+            out.append(seed)
+        seed += 1
+    return out
+
+
 def main(rooms: int = 20, realism: str = "easy", controller: str = "scripted", first_seed: int = 3000,
-         policies: dict[str, str] | None = None) -> str:
-    """Measure and return the markdown section."""
+         policies: dict[str, str] | None = None, seats: tuple[int, int] | None = (3, 6)) -> str:
+    """Measure and return the markdown section (``seats``: the rooms' true seat count range, None: any)."""
     rows = ["| seed | seats | people | seated | a seat shared | deepest contact person-person / -furniture (cm) "
             "| fell | wall (s) |", "|---|---|---|---|---|---|---|---|"]
     results = []
     with tempfile.TemporaryDirectory() as tmp:
-        for seed in range(first_seed, first_seed + rooms):
+        seeds = _seed_range(first_seed, rooms, realism, seats)
+        for seed in seeds:
             res = _one(seed, realism, controller, Path(tmp), policies)
             results.append(res)
             if "error" in res:
@@ -94,11 +114,15 @@ def main(rooms: int = 20, realism: str = "easy", controller: str = "scripted", f
     inside = sum(r["pp"] > _INSIDE or r["pf"] > _INSIDE for r in ok)
     failures = Counter(f for r in ok for f in r["failures"])
     why = ", ".join(f"{what} {count}" for what, count in failures.most_common()) or "none"
+    span = "any" if seats is None else f"{seats[0]}-{seats[1]}"
+    which = (f"Seeds {seeds[0]}-{seeds[-1]}" if seats is None else
+             f"The first {rooms} seeds from {first_seed} whose room has {span} true seats ({', '.join(map(str, seeds))})")
     return "\n".join([
-        f"## populate-room over {rooms} generated rooms ({realism}, controller {controller})", "",
+        f"## populate-room over {rooms} generated rooms ({realism}, {span} seats, controller {controller})", "",
         f"Command: `.venv/bin/python -m benchmarks.bench_populate --rooms {rooms} --realism {realism} "
-        f"--controller {controller}{''.join(f' --policy {k}={v}' for k, v in (policies or {}).items())}`. "
-        f"Seeds {first_seed}-{first_seed + rooms - 1}, 200k-point scans, one person "
+        f"--controller {controller} --seats {span}"
+        f"{''.join(f' --policy {k}={v}' for k, v in (policies or {}).items())}`. "
+        f"{which}, 200k-point scans, one person "
         "per detected seat, 20 s each from setting off (people bound for neighbouring seats take turns).", "",
         *rows, "",
         f"{len(ok)} of {rooms} rooms planned and simulated; {seated} of {people} people seated "
@@ -117,10 +141,13 @@ if __name__ == "__main__":
     parser.add_argument("--realism", choices=("easy", "hard"), default="easy")
     parser.add_argument("--controller", default="scripted")
     parser.add_argument("--first-seed", type=int, default=3000)
+    parser.add_argument("--seats", default="3-6", help="LO-HI true seats a room (rooms outside are skipped), or any")
     parser.add_argument("--policy", action="append", default=[], metavar="SUBTASK=FILE",
                         help="a candidate weights file in place of a shipped subtask policy (repeatable)")
     parser.add_argument("--print", action="store_true", help="print the section instead of storing it")
     a = parser.parse_args()
-    text = main(a.rooms, a.realism, a.controller, a.first_seed, dict(x.split("=", 1) for x in a.policy))
-    name = f"populate-{a.realism}" + ("" if a.controller == "scripted" else f"-{a.controller}")
+    seats = None if a.seats == "any" else tuple(int(x) for x in a.seats.split("-", 1))
+    text = main(a.rooms, a.realism, a.controller, a.first_seed, dict(x.split("=", 1) for x in a.policy), seats)
+    name = (f"populate-{a.realism}" + ("" if a.controller == "scripted" else f"-{a.controller}")
+            + ("" if seats is None else f"-seats{a.seats}"))
     print(text) if a.print else write_section(name, text)

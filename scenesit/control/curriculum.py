@@ -97,7 +97,8 @@ STAGES: tuple[Stage, ...] = (
           overrides={"extra": {"chairs": 64, "chair_seed": 1}}, select=({},)),
     Stage("walk-stage1", "walk", 5_000_000, "walk-stage1", overrides={"extra": {"stage": 1}}),
     Stage("left-turn-stage1", "left-turn", 3_000_000, "left-turn-stage1"),
-    Stage("right-turn-stage1", "right-turn", 5_000_000, "right-turn-stage1", args=_FINE),  # 0-3M at 3e-4
+    # 0-3M at 3e-4; it ships as right-turn-stage1a, since right-turn-stage1b (below) ships as right-turn-stage1
+    Stage("right-turn-stage1", "right-turn", 5_000_000, "right-turn-stage1a", args=_FINE),
     # 0-16M samples with stand_prob 0.3 and no selection: from a standstill 40 % of walks fell
     Stage("walk-stage2", "walk", 40_000_000, "walk-stage2", init_from="walk-stage1",
           overrides={"extra": {"stage": 2}, "stand_prob": 0.5}, args=_FINE,
@@ -173,6 +174,19 @@ STAGES: tuple[Stage, ...] = (
     Stage("left-turn-stage4", "left-turn", 4_468_736, "left-turn-stage4", init_from="left-turn-stage3",
           handover_from=("meta-planned", "meta"), handover_zones=(1, 2, 3, 4), args=_FINE,
           overrides={"bank_prob": 0.8}, select=_META_CHAIN),
+    # the right turn from its clip's first frame again, the heading weighed 5x (``tasks.turn``): stage 1 stood in
+    # every trial but ended within 15 degrees in 88.5 % (its mirror, the left turn, 100 %); its best weights (2.99M)
+    # 100 % of 200 trials, and they ship as right-turn-stage1 (the policy a turn from standing runs). (The same weight on
+    # both turns after the walk, from left-turn-stage3 and right-turn-stage2 on the walk bank, was dropped: the
+    # left turn's selection score stayed 37.5 % over 2.9M samples, its rotation term flat at 0.2 of 0.5; the
+    # right turn's fell 54.7 -> 28.1 % in 1.3M.)
+    Stage("right-turn-stage1b", "right-turn", 3_000_000, "right-turn-stage1", init_from="right-turn-stage1",
+          args=_FINE, overrides={"extra": {"rotation_weight": 0.5}}, select=({},)),
+    # the sit from its clip's first frame again, with the reward for being on the seat (``tasks.sit``): stage 1
+    # seated 92.5 % (12 of 200 fell) on the training styles and 74.5 % on the held-out ones; scored on both
+    Stage("sit-stage1b", "sit", 4_000_000, "sit-stage1b", init_from="sit-stage1", args=_FINE,
+          overrides={"extra": {"chairs": 64, "chair_seed": 1, "seated_reward": 0.5}},
+          select=({}, {"chairs": "heldout"})),
 )
 """Every subtask stage, in training order."""
 

@@ -95,6 +95,8 @@ def test_turn_goal_term_by_hand() -> None:
     assert task.goal_terms(sim)["root_rotation"][0] == pytest.approx(0.1)
     task.heading0[0] += 0.2                         # the reference heading 0.2 rad further round
     assert task.goal_terms(sim)["root_rotation"][0] == pytest.approx(0.1 * math.exp(-10 * 0.04), rel=1e-6)
+    task.config.extra["rotation_weight"] = 0.5      # beyond the paper: the heading weighed 5x
+    assert task.goal_terms(sim)["root_rotation"][0] == pytest.approx(0.5 * math.exp(-10 * 0.04), rel=1e-6)
     env.close()
 
 

@@ -3,6 +3,12 @@
 State (50-d): proprioception. Goal reward ``0.1 exp(-10 sum_i d(theta_i, theta^_i)^2)`` on the root's
 pitch, yaw and roll; the reference yaw is the start heading plus the clip's turn so far. Success (at
 the episode's end): no fall and the heading within 15 degrees of the clip's final heading.
+
+Beyond the paper: ``extra["rotation_weight"]`` (default 0.1, eq. 6's) scales the goal term. After a walk
+the paper's weight leaves the heading to chance: the pose term pays about 0.45 a step whatever the
+body's yaw, the rotation term at most 0.1, and of 128 shipped left turns after a walk (seed 1000) 102
+stood, but their final heading spread from 22 degrees short to 7 beyond (quartiles) and only 46 ended
+within 15 degrees.
 """
 from __future__ import annotations
 
@@ -17,7 +23,8 @@ SUCCESS_TOL = np.deg2rad(15.0)
 
 
 class LeftTurn(Task):
-    """The left (counter-clockwise) turn."""
+    """The left (counter-clockwise) turn; ``config.extra``: ``rotation_weight`` (the goal term's weight,
+    default eq. 6's 0.1)."""
 
     name = "left-turn"
     clip = "left-turn"
@@ -44,7 +51,8 @@ class LeftTurn(Task):
 
     def goal_terms(self, sim: SimBatch) -> dict[str, np.ndarray]:
         d = angle_diff(yaw_pitch_roll(sim.qpos[:, 3:7]), self.target_ypr())
-        return {"root_rotation": 0.1 * np.exp(-10.0 * np.sum(d * d, axis=1))}
+        weight = float(self.config.extra.get("rotation_weight", 0.1))
+        return {"root_rotation": weight * np.exp(-10.0 * np.sum(d * d, axis=1))}
 
     def success(self, sim: SimBatch) -> np.ndarray:
         final = self.heading0 + self.ref.root_ypr[-1, 0] - self.ref.root_ypr[self.offset, 0]
