@@ -179,14 +179,11 @@ STAGES: tuple[Stage, ...] = (
     # 100 % of 200 trials, and they ship as right-turn-stage1 (the policy a turn from standing runs). (The same weight on
     # both turns after the walk, from left-turn-stage3 and right-turn-stage2 on the walk bank, was dropped: the
     # left turn's selection score stayed 37.5 % over 2.9M samples, its rotation term flat at 0.2 of 0.5; the
-    # right turn's fell 54.7 -> 28.1 % in 1.3M.)
+    # right turn's fell 54.7 -> 28.1 % in 1.3M. And sit stage 1 fine-tuned with the reward for being on the seat,
+    # lr 5e-5 after a 50-iteration critic warm-up: its selection score, training and held-out chairs, fell
+    # 75.0 -> 44.5 % in 0.7M samples; at 1e-4 without the warm-up its training success fell 0.6 -> 0.3 in 0.3M.)
     Stage("right-turn-stage1b", "right-turn", 3_000_000, "right-turn-stage1", init_from="right-turn-stage1",
           args=_FINE, overrides={"extra": {"rotation_weight": 0.5}}, select=({},)),
-    # the sit from its clip's first frame again, with the reward for being on the seat (``tasks.sit``): stage 1
-    # seated 92.5 % (12 of 200 fell) on the training styles and 74.5 % on the held-out ones; scored on both
-    Stage("sit-stage1b", "sit", 4_000_000, "sit-stage1b", init_from="sit-stage1", args=_FINE,
-          overrides={"extra": {"chairs": 64, "chair_seed": 1, "seated_reward": 0.5}},
-          select=({}, {"chairs": "heldout"})),
 )
 """Every subtask stage, in training order."""
 
