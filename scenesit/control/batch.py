@@ -88,6 +88,11 @@ SEAT_HEIGHT_TOL = 0.10
 """Contact point within this of the seat height, metres (DESIGN.md)."""
 
 
+_LEFT, _RIGHT, _BODY, _FLOOR = 1, 2, 4, 8
+"""Contact codes of a humanoid's left foot, right foot, other geoms, and the floor (bits: a contact's two
+codes OR-ed; the feet are not ``_BODY``, so a foot on the floor is not a fall)."""
+
+
 def geom_mask(model: mujoco.MjModel, geoms: np.ndarray) -> np.ndarray:
     """(ngeom,) bool: True at ``geoms`` (looked up by index in the hot path instead of ``np.isin``)."""
     mask = np.zeros(model.ngeom, dtype=bool)
@@ -176,13 +181,16 @@ class BatchEnv:
         self._chunks = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
         head = [mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, w.idx.prefix + "head") for w in worlds]
         self._head = np.array(head)
-        # Per world: geom masks of the feet, the rest of the body, the floor, the pelvis and the seat.
+        # Per world: a contact code per geom (``_LEFT``, ``_RIGHT``, ``_BODY``, ``_FLOOR`` bits; OR-ed over
+        # a contact's two geoms, one array lookup tells every fact ``_gather`` needs), and geom masks of the
+        # pelvis and the seat.
         self._masks = []
         for w in worlds:
-            feet = geom_mask(w.model, w.idx.foot_geoms)
-            body = geom_mask(w.model, w.idx.geoms) & ~feet
-            self._masks.append((int(w.idx.foot_geoms[0]), int(w.idx.foot_geoms[1]), body, w.floor_geom,
-                                geom_mask(w.model, w.idx.pelvis_geoms), geom_mask(w.model, w.seat_geoms)))
+            code = np.zeros(w.model.ngeom, dtype=np.int64)
+            code[np.asarray(w.idx.geoms, dtype=np.int64)] = _BODY
+            code[int(w.idx.foot_geoms[0])], code[int(w.idx.foot_geoms[1])] = _LEFT, _RIGHT
+            code[w.floor_geom] = _FLOOR
+            self._masks.append((code, geom_mask(w.model, w.idx.pelvis_geoms), geom_mask(w.model, w.seat_geoms)))
 
     def close(self) -> None:
         """Stop the thread pool."""
@@ -229,14 +237,15 @@ class BatchEnv:
         s.qvel[i] = d.qvel
         s.head_z[i] = d.xpos[self._head[k], 2]
         s.up_z[i] = d.xmat[w.idx.torso_body, 8]
-        left, right, body, floor, pelvis, seat = self._masks[k]
+        code, pelvis, seat = self._masks[k]
         n = d.ncon
         if n:
-            pairs = d.contact.geom[:n]
-            a, b = pairs[:, 0], pairs[:, 1]
-            s.feet[i, 0] = float(np.any((a == left) | (b == left)))
-            s.feet[i, 1] = float(np.any((a == right) | (b == right)))
-            s.body_on_floor[i] = bool(np.any(((a == floor) & body[b]) | ((b == floor) & body[a])))
+            c = code[d.contact.geom[:n]]
+            c = c[:, 0] | c[:, 1]                        # per contact: which kinds of geom it joins
+            seen = int(np.bitwise_or.reduce(c))
+            s.feet[i, 0] = float(bool(seen & _LEFT))
+            s.feet[i, 1] = float(bool(seen & _RIGHT))
+            s.body_on_floor[i] = bool(seen & _BODY) and bool((c == (_BODY | _FLOOR)).any())
         else:
             s.feet[i] = 0.0
             s.body_on_floor[i] = False
