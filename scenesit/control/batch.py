@@ -152,6 +152,14 @@ def pelvis_on_seat(model: mujoco.MjModel, data: mujoco.MjData, pelvis_mask: np.n
     return bool(ok.any())
 
 
+def _pelvis_reach(model: mujoco.MjModel, pelvis_geoms: np.ndarray) -> float:
+    """Metres the pelvis geoms reach from the root in any pose (offset plus bounding radius); infinite when one
+    hangs on a body other than the free root (its offset would not be the root's)."""
+    if any(model.body_parentid[model.geom_bodyid[g]] != 0 for g in pelvis_geoms):
+        return float("inf")
+    return max(float(np.linalg.norm(model.geom_pos[g]) + model.geom_rbound[g]) for g in pelvis_geoms)
+
+
 class BatchEnv:
     """``n`` worlds stepped together; state in and ``SimBatch`` out.
 
@@ -191,6 +199,10 @@ class BatchEnv:
             code[int(w.idx.foot_geoms[0])], code[int(w.idx.foot_geoms[1])] = _LEFT, _RIGHT
             code[w.floor_geom] = _FLOOR
             self._masks.append((code, geom_mask(w.model, w.idx.pelvis_geoms), geom_mask(w.model, w.seat_geoms)))
+        # Per world: how far above the seat the root may be while the pelvis could still touch it (its geoms'
+        # reach below the root, plus the touch and height tolerances): higher, the contact check is skipped.
+        self._seat_reach = np.array([_pelvis_reach(w.model, w.idx.pelvis_geoms) + SEAT_TOUCH + SEAT_HEIGHT_TOL + 0.01
+                                     for w in worlds])
 
     def close(self) -> None:
         """Stop the thread pool."""
@@ -249,6 +261,8 @@ class BatchEnv:
         else:
             s.feet[i] = 0.0
             s.body_on_floor[i] = False
-        near = bool(w.seat_geoms.size) and np.sum((d.qpos[:3] - w.seat_center) ** 2) < 0.16  # root within 0.4 m
+        q, c = d.qpos, w.seat_center
+        near = (bool(w.seat_geoms.size) and q[2] - c[2] < self._seat_reach[k]
+                and (q[0] - c[0]) ** 2 + (q[1] - c[1]) ** 2 + (q[2] - c[2]) ** 2 < 0.16)  # root within 0.4 m
         s.on_seat[i] = near and pelvis_on_seat(w.model, d, pelvis, seat, w.seat_center, w.seat_forward,
                                                w.seat_size)

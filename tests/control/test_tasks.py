@@ -147,6 +147,37 @@ def test_pelvis_on_seat_footprint() -> None:
     env.close()
 
 
+def test_contact_facts_feet_body_on_floor_and_seat() -> None:
+    """What ``BatchEnv`` reads from the contacts: both feet down and no fall when standing; a body on the floor
+    when lying; nothing in the air; on the seat when seated, not when standing above it."""
+    import math
+
+    from scenesit.control.worlds import floor_world, seat_world
+    from scenesit.schema import Seat
+    from scenesit.sim.humanoid import sitting_qpos, standing_qpos
+    env = BatchEnv([floor_world()], 3)
+    lying = standing_qpos(0.0, 0.0, 0.0)
+    lying[2], lying[3:7] = 0.15, [math.cos(math.pi / 4), math.sin(math.pi / 4), 0.0, 0.0]   # on its side
+    flying = standing_qpos(0.0, 0.0, 0.0)
+    flying[2] += 0.5
+    for i, q in enumerate((standing_qpos(0.0, 0.0, 0.0), lying, flying)):
+        env.set_state(i, q, np.zeros(27))
+    env.step(env.ctrl.copy())
+    np.testing.assert_array_equal(env.sim.feet, [[1.0, 1.0], [0.0, 0.0], [0.0, 0.0]])
+    np.testing.assert_array_equal(env.sim.body_on_floor, [False, True, False])
+    env.close()
+    box = np.array([[x, y, z] for x in (-0.25, 0.25) for y in (-0.25, 0.25) for z in (0.0, 0.45)])
+    seat = Seat(id=0, object_id=0, kind="stool", center=np.array([0.0, 0.0, 0.45]), forward=np.array([1.0, 0.0, 0.0]),
+                size=np.array([0.5, 0.5]), height=0.45, has_backrest=False)
+    env = BatchEnv([seat_world([box], seat, kind="stool")], 2)
+    env.set_state(0, sitting_qpos(seat.center, 0.0), np.zeros(27))
+    env.set_state(1, standing_qpos(0.0, 0.0, 0.0), np.zeros(27))   # standing on the stool's top
+    env.datas[1].qpos[2] += 0.45
+    env.set_state(1, env.datas[1].qpos.copy(), np.zeros(27))
+    assert env.sim.on_seat[0] and not env.sim.on_seat[1]
+    env.close()
+
+
 def test_floor_world_has_one_humanoid() -> None:
     w = floor_world()
     assert w.model.nq == 28 and mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_GEOM, "floor") == w.floor_geom
