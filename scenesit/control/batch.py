@@ -190,19 +190,19 @@ class BatchEnv:
         head = [mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, w.idx.prefix + "head") for w in worlds]
         self._head = np.array(head)
         # Per world: a contact code per geom (``_LEFT``, ``_RIGHT``, ``_BODY``, ``_FLOOR`` bits; OR-ed over
-        # a contact's two geoms, one array lookup tells every fact ``_gather`` needs), and geom masks of the
-        # pelvis and the seat.
+        # a contact's two geoms, one array lookup tells every fact ``_gather`` needs), geom masks of the
+        # pelvis and the seat, and how far above the seat the root may be while the pelvis could still touch
+        # it (its geoms' reach below the root, plus the touch and height tolerances; higher, the seat
+        # contact check is skipped).
         self._masks = []
         for w in worlds:
             code = np.zeros(w.model.ngeom, dtype=np.int64)
             code[np.asarray(w.idx.geoms, dtype=np.int64)] = _BODY
             code[int(w.idx.foot_geoms[0])], code[int(w.idx.foot_geoms[1])] = _LEFT, _RIGHT
             code[w.floor_geom] = _FLOOR
-            self._masks.append((code, geom_mask(w.model, w.idx.pelvis_geoms), geom_mask(w.model, w.seat_geoms)))
-        # Per world: how far above the seat the root may be while the pelvis could still touch it (its geoms'
-        # reach below the root, plus the touch and height tolerances): higher, the contact check is skipped.
-        self._seat_reach = np.array([_pelvis_reach(w.model, w.idx.pelvis_geoms) + SEAT_TOUCH + SEAT_HEIGHT_TOL + 0.01
-                                     for w in worlds])
+            reach = _pelvis_reach(w.model, w.idx.pelvis_geoms) + SEAT_TOUCH + SEAT_HEIGHT_TOL + 0.01
+            self._masks.append((code, geom_mask(w.model, w.idx.pelvis_geoms), geom_mask(w.model, w.seat_geoms),
+                                reach))
 
     def close(self) -> None:
         """Stop the thread pool."""
@@ -249,7 +249,7 @@ class BatchEnv:
         s.qvel[i] = d.qvel
         s.head_z[i] = d.xpos[self._head[k], 2]
         s.up_z[i] = d.xmat[w.idx.torso_body, 8]
-        code, pelvis, seat = self._masks[k]
+        code, pelvis, seat, reach = self._masks[k]
         n = d.ncon
         if n:
             c = code[d.contact.geom[:n]]
@@ -262,7 +262,7 @@ class BatchEnv:
             s.feet[i] = 0.0
             s.body_on_floor[i] = False
         q, c = d.qpos, w.seat_center
-        near = (bool(w.seat_geoms.size) and q[2] - c[2] < self._seat_reach[k]
+        near = (bool(w.seat_geoms.size) and q[2] - c[2] < reach
                 and (q[0] - c[0]) ** 2 + (q[1] - c[1]) ** 2 + (q[2] - c[2]) ** 2 < 0.16)  # root within 0.4 m
         s.on_seat[i] = near and pelvis_on_seat(w.model, d, pelvis, seat, w.seat_center, w.seat_forward,
                                                w.seat_size)
