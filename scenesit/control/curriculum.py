@@ -184,6 +184,22 @@ STAGES: tuple[Stage, ...] = (
     # 75.0 -> 44.5 % in 0.7M samples; at 1e-4 without the warm-up its training success fell 0.6 -> 0.3 in 0.3M.)
     Stage("right-turn-stage1b", "right-turn", 3_000_000, "right-turn-stage1", init_from="right-turn-stage1",
           args=_FINE, overrides={"extra": {"rotation_weight": 0.5}}, select=({},)),
+    # the turns after the walk once more, now seeing the turn still to go, the yaw rate and the clip's phase (the
+    # 54-d state, ``tasks.turn``; the 50-d weights they start from get zero weights on the new inputs), the heading
+    # weighed 5x and the critic fitted to that first: from a walk the paper's state cannot tell how far the body
+    # has turned or how fast it turns (the shipped left turn ended 40 degrees past to 58 short, 10-90 %). Without
+    # the warm-up and the yaw rate its selection score fell 37.5 -> 23.4 % in 1.8M samples
+    Stage("left-turn-goal", "left-turn", 6_000_000, "left-turn-goal", init_from="left-turn-stage3",
+          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
+          args={**_FINE, "critic_warmup": 50}, select=({"from_subtask": "walk"},)),
+    # sit from its clip once more, now seeing the seat's width, depth and whether it has a back (the 60-d state,
+    # ``tasks.sit``; its 57-d start gets zero weights on them): sit-stage1 lost 8 of 16 on one backless bench,
+    # sliding off its back edge; new chairs (seed 7)
+    Stage("sit-shape", "sit", 4_000_000, "sit-shape", init_from="sit-stage1", args=_FINE,
+          overrides={"extra": {"chairs": 64, "chair_seed": 7}}, select=({},)),
+    Stage("right-turn-goal", "right-turn", 6_000_000, "right-turn-goal", init_from="right-turn-stage2",
+          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
+          args={**_FINE, "critic_warmup": 50}, select=({"from_subtask": "walk"},)),
 )
 """Every subtask stage, in training order."""
 

@@ -28,6 +28,17 @@ Chair feature (7-d), ``chair_feature``: [0:3] the vector from the pelvis origin 
 
 Walk goal feature (2-d), ``walk_goal_feature``: [sin psi, cos psi], psi the azimuth of the target in
 the heading frame (0 straight ahead, > 0 to the left).
+
+Seat shape feature (3-d, beyond the paper), ``seat_shape_batch``: the seat's width and depth (m) and
+whether it has a backrest {0, 1}. The paper's chair feature gives where the seat is and how it is turned,
+not how big it is: sits on small backless stools slid off their back edge.
+
+Turn goal feature (4-d, beyond the paper), ``turn_goal_batch``: [sin delta, cos delta, yaw rate, phase],
+delta the turn still to go (the turn's final heading minus the heading, > 0 to the left), the root's
+angular velocity about world +Z (rad/s, > 0 turning left) and phase the reference clock's place in the
+clip, 0 at its first row, 1 at its last. The paper's turn state (proprioception alone) cannot tell a
+turn that started from a walk how far it has turned, nor how fast it is turning: neither is in it (the
+walk's end states turn at +- 35 degrees/s, quartiles).
 """
 from __future__ import annotations
 
@@ -43,6 +54,8 @@ PROPRIOCEPTION_SIZE = 2 * N_JOINTS + 8
 """50."""
 CHAIR_FEATURE_SIZE = 7
 WALK_GOAL_SIZE = 2
+TURN_GOAL_SIZE = 4
+SEAT_SHAPE_SIZE = 3
 
 OBSERVATION_STRUCTURE: dict[str, slice] = {
     "joint_angles": slice(0, N_JOINTS),
@@ -233,3 +246,23 @@ def walk_goal_batch(qpos: np.ndarray, target_xy: np.ndarray) -> np.ndarray:
     local = to_heading(d, yaw)
     psi = np.arctan2(local[:, 1], local[:, 0])
     return np.stack([np.sin(psi), np.cos(psi)], axis=1)
+
+
+def turn_goal_batch(qpos: np.ndarray, qvel: np.ndarray, final_yaw: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    """The turn goal feature for many humanoids: (n, 28) qpos, (n, 27) qvel (root angular velocity in the
+    body frame), (n,) final headings (world yaw, radians), (n,) clip phases in [0, 1] -> (n, 4)
+    [sin delta, cos delta, yaw rate rad/s, phase], delta = final yaw - heading."""
+    from scenesit.control.reference import yaw_pitch_roll
+    delta = final_yaw - yaw_pitch_roll(qpos[:, 3:7])[:, 0]
+    w, x, y, z = qpos[:, 3:7].T / np.linalg.norm(qpos[:, 3:7], axis=1)
+    # world z of the body-frame angular velocity: the rotation matrix's last row dotted with it
+    rate = (2 * (x * z - w * y) * qvel[:, 3] + 2 * (y * z + w * x) * qvel[:, 4]
+            + (1 - 2 * (x * x + y * y)) * qvel[:, 5])
+    return np.stack([np.sin(delta), np.cos(delta), rate, np.asarray(phase, dtype=np.float64)], axis=1)
+
+
+def seat_shape_batch(seat_size: np.ndarray, backrest: np.ndarray) -> np.ndarray:
+    """The seat shape feature for many humanoids: (n, 2) seat width, depth (m), (n,) has a backrest ->
+    (n, 3) [width, depth, backrest {0, 1}]."""
+    return np.concatenate([np.asarray(seat_size, dtype=np.float64).reshape(-1, 2),
+                           np.asarray(backrest, dtype=np.float64).reshape(-1, 1)], axis=1)

@@ -23,12 +23,13 @@ import mujoco
 import numpy as np
 
 from scenesit.control.approach import ScriptedRules, advance, seat_offset
-from scenesit.control.features import chair_feature, proprioception, walk_goal_feature
+from scenesit.control.features import chair_feature, proprioception, seat_shape_batch, walk_goal_feature
 from scenesit.control.meta import DECISION_STEPS, plan_feature
 from scenesit.control.meta import SUBTASKS as META_SUBTASKS
 from scenesit.control.policy import Policy, load_policy
 from scenesit.control.reference import Reference, angle_diff, to_heading
 from scenesit.control.sequencing import policy_name, shipped_policy
+from scenesit.control.tasks import turn
 from scenesit.control.tasks.sit import start_distance
 from scenesit.motion.rotations import heading
 from scenesit.schema import Seat
@@ -47,6 +48,7 @@ class SubtaskDriver:
         self.name = policy.metadata.get("subtask", policy.name.removesuffix("-stage1"))
         self.ref = Reference.load(self.name)
         self.t = 0
+        self.heading0 = 0.0   # the heading where this subtask episode began (a turn's goal)
 
     def restart(self) -> None:
         """Start the subtask's reference clock from 0 (a new subtask episode)."""
@@ -56,11 +58,19 @@ class SubtaskDriver:
                 seat: Seat | None = None, target_xy: np.ndarray | None = None) -> np.ndarray:
         """The policy's observation for this humanoid now (sizes as in ``tasks``)."""
         obs = proprioception(model, data, idx)
-        if self.name == "walk":
+        if self.t == 0:
+            self.heading0 = float(heading(data.qpos[idx.root_qpos + 3:idx.root_qpos + 7]))
+        if self.name in ("left-turn", "right-turn"):
+            qpos = data.qpos[idx.root_qpos:idx.root_qpos + 7][None]
+            qvel = data.qvel[idx.root_dof:idx.root_dof + 6][None]
+            obs = np.concatenate([obs, turn.goal_feature(self.ref, qpos, qvel, np.array([self.heading0]),
+                                                         self.ref.row(np.array([self.t])))[0]])
+        elif self.name == "walk":
             obs = np.concatenate([obs, walk_goal_feature(model, data, idx, np.asarray(target_xy, dtype=np.float64))])
         elif self.name == "sit":
             yaw = math.atan2(seat.forward[1], seat.forward[0])
-            obs = np.concatenate([obs, chair_feature(model, data, idx, seat.center, yaw)])
+            obs = np.concatenate([obs, chair_feature(model, data, idx, seat.center, yaw),
+                                  seat_shape_batch(seat.size, seat.has_backrest)[0]])
         return obs
 
     def act(self, model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidIndex, **goal) -> np.ndarray:

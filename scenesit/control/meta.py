@@ -29,9 +29,10 @@ import numpy as np
 
 from scenesit.control import approach
 from scenesit.control.batch import BatchEnv, SimBatch, World
-from scenesit.control.features import chair_feature_batch, proprioception_batch, walk_goal_batch
+from scenesit.control.features import chair_feature_batch, proprioception_batch, seat_shape_batch, walk_goal_batch
 from scenesit.control.policy import ActorCritic
 from scenesit.control.sequencing import policy_name, shipped_policy
+from scenesit.control.tasks import turn
 from scenesit.control.reference import Reference, to_heading, yaw_pitch_roll
 from scenesit.conventions import CONTROL_HZ
 from scenesit.sim.humanoid import standing_qpos
@@ -144,12 +145,15 @@ class MetaEnv:
         fwd = np.array([self.batch.world(i).seat_forward for i in range(n)])
         self.seat_yaw = np.arctan2(fwd[:, 1], fwd[:, 0])
         self.seat_forward = fwd[:, :2]
+        self.seat_shape = np.concatenate([seat_shape_batch(self.batch.world(i).seat_size, self.batch.world(i).seat_backrest)
+                                          for i in range(n)])
         half, back = footprints(self.batch.worlds)
         self.half_width, self.back = half[self.batch.world_of], back[self.batch.world_of]
         self.legs: list[list[np.ndarray]] = [[] for _ in range(n)]
         self.choice = np.full(n, -1)          # subtask index running in each world
         self.previous = np.full(n, -1)        # the subtask before it (-1: none)
         self.clock = np.zeros(n, dtype=np.int64)
+        self.heading0 = np.zeros(n)           # world yaw where the running subtask began (a turn's goal)
         self.target = np.zeros((n, 2))
         self.decisions = np.zeros(n, dtype=np.int64)
         self.seated = np.zeros(n, dtype=np.int64)
@@ -231,9 +235,13 @@ class MetaEnv:
         if name == "walk":
             obs = np.concatenate([obs, walk_goal_batch(sim.qpos[ids], self.target[ids])], axis=1)
         elif name == "sit":
-            obs = np.concatenate([obs, chair_feature_batch(sim.qpos[ids], self.seat_center[ids], self.seat_yaw[ids])],
-                                 axis=1)
+            obs = np.concatenate([obs, chair_feature_batch(sim.qpos[ids], self.seat_center[ids], self.seat_yaw[ids]),
+                                  self.seat_shape[ids]], axis=1)
         ref = self.refs[name]
+        if name in ("left-turn", "right-turn"):
+            obs = np.concatenate([obs, turn.goal_feature(ref, sim.qpos[ids], sim.qvel[ids], self.heading0[ids],
+                                                       ref.row(self.clock[ids]))],
+                                 axis=1)
         return ref.joints[ref.row(self.clock[ids] + 1)] + np.clip(self.net(name, previous).act(obs), -1, 1)
 
     def step(self, action: np.ndarray):
@@ -249,6 +257,7 @@ class MetaEnv:
         self.target[walk] = sim.qpos[walk, :2] + world_offset[walk]
         changed = k != self.choice
         self.clock[changed] = 0
+        self.heading0[changed] = yaw[changed]
         self.previous[changed] = self.choice[changed]
         self.choice = k
         for i in range(self.n):

@@ -100,9 +100,29 @@ class ActorCritic(nn.Module):
 
     @torch.no_grad()
     def act(self, obs: np.ndarray, *, deterministic: bool = True) -> np.ndarray:
-        """(b, act_size) actions for raw observations (b, obs_size): the mean, or a sample."""
-        d = self.distribution(torch.as_tensor(obs, dtype=torch.float32))
+        """(b, act_size) actions for raw observations (b, obs_size): the mean, or a sample. Wider
+        observations are read up to ``obs_size`` (a network trained before a feature was appended: the
+        paper's 50-d turn state of the 54-d one, ``tasks.turn``)."""
+        d = self.distribution(torch.as_tensor(np.asarray(obs)[..., :self.obs_size], dtype=torch.float32))
         return (d.mode if deterministic else d.sample()).numpy().astype(np.float64)
+
+    def load_fewer_inputs(self, other: "ActorCritic") -> None:
+        """Take ``other``'s weights, trained on the first ``other.obs_size`` of this network's inputs (a
+        feature appended since): its outputs stay exactly as they were, the new inputs' first-layer weights
+        start at zero and their normaliser at mean 0, variance 1."""
+        k = other.obs_size
+        if k > self.obs_size or (other.act_size, other.hidden) != (self.act_size, self.hidden):
+            raise ValueError(f"cannot load a {k}-input network into a {self.obs_size}-input one")
+        state = self.state_dict()
+        for name, value in other.state_dict().items():
+            if name in ("norm.mean", "norm.var") or name.endswith(".0.weight"):
+                state[name] = state[name].clone()
+                state[name][..., :k] = value
+                if name.endswith(".0.weight"):
+                    state[name][:, k:] = 0.0
+            else:
+                state[name] = value
+        self.load_state_dict(state)
 
 
 class HybridActorCritic(ActorCritic):

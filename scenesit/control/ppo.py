@@ -149,6 +149,8 @@ def train(args: Args, *, progress: bool = True, evaluate: Callable[[ActorCritic]
         start = load_net(args.init_from)
         if getattr(start, "n_choices", 0) and start.n_choices < net.n_choices:  # a meta net from before a new subtask
             net.load_fewer_choices(start)
+        elif start.obs_size < net.obs_size:  # a subtask net from before its goal feature (``tasks.turn``)
+            net.load_fewer_inputs(start)
         else:
             net.load_state_dict(start.state_dict())
         if args.learn_std:  # a fine-tuning run that learns its spread starts from its own action_std

@@ -8,12 +8,12 @@ import numpy as np
 from scenesit.control.approach import front_point
 from scenesit.control.hierarchy import ScriptedHierarchy, SubtaskDriver
 from scenesit.control.policy import ActorCritic, Policy
-from scenesit.control.tasks import Sit, Walk
+from scenesit.control.tasks import LeftTurn, RightTurn, Sit, Walk
 from scenesit.control.vec_env import VecEnv
 from scenesit.control.worlds import seat_world
 from scenesit.schema import Seat
 
-_SIZES = {"walk": 52, "left-turn": 50, "right-turn": 50, "sit": 57, "stop": 50, "step-back": 50}
+_SIZES = {"walk": 52, "left-turn": 54, "right-turn": 54, "sit": 60, "stop": 50, "step-back": 50}
 
 
 def _policy(name: str) -> Policy:
@@ -43,6 +43,24 @@ def test_driver_observation_matches_training() -> None:
     obs = SubtaskDriver(_policy("walk")).observe(w.model, walk.batch.datas[0], w.idx, target_xy=walk.task.target[0])
     np.testing.assert_allclose(obs, walk.observe()[0], atol=1e-12)
     walk.close()
+
+
+def test_turn_driver_sees_the_turn_still_to_go_as_training_does() -> None:
+    """From the clip's first frame (the hierarchy's turns start their clock at 0), several steps on."""
+    for task in (LeftTurn, RightTurn):
+        env = VecEnv(task, 1, config=task.with_overrides(rsi=0.0), seed=5)
+        env.reset()
+        w, d = env.batch.world(0), env.batch.datas[0]
+        driver = SubtaskDriver(_policy(task.name))
+        np.testing.assert_allclose(driver.observe(w.model, d, w.idx), env.observe()[0], atol=1e-12)
+        rng = np.random.default_rng(1)
+        for _ in range(40):
+            driver.t += 1
+            env.step(rng.normal(0, 0.1, (1, 21)))
+        obs = driver.observe(w.model, d, w.idx)
+        np.testing.assert_allclose(obs, env.observe()[0], atol=1e-12)
+        assert 0 < obs[53] < 1
+        env.close()
 
 
 def test_driver_targets_are_reference_plus_residual() -> None:

@@ -2,6 +2,7 @@
 refused with a clear error."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from scenesit.control.policy import POLICIES_DIR, load_policy, load_policy_file
@@ -33,3 +34,24 @@ def test_bad_subtasks_and_files_are_clear_errors(tmp_path):
     junk.write_text("not a network\n")
     with pytest.raises(InputError, match="is not a scenesit policy"):
         load_policy_file("walk", junk)
+
+
+def test_a_net_from_before_an_appended_feature_loads_unchanged_and_reads_wider_observations():
+    import torch
+
+    from scenesit.control.policy import ActorCritic
+    torch.manual_seed(0)
+    old, new = ActorCritic(50, 21, (16, 16)), ActorCritic(54, 21, (16, 16))
+    old.norm.update(np.random.default_rng(0).normal(2.0, 3.0, size=(64, 50)))
+    new.load_fewer_inputs(old)
+    obs = np.random.default_rng(1).normal(size=(8, 54))
+    np.testing.assert_allclose(new.act(obs), old.act(obs[:, :50]), atol=1e-6)
+    np.testing.assert_allclose(old.act(obs), old.act(obs[:, :50]))   # a 50-input net reads the first 50
+    with torch.no_grad():
+        torch.testing.assert_close(new.value(torch.as_tensor(obs, dtype=torch.float32)),
+                                   old.value(torch.as_tensor(obs[:, :50], dtype=torch.float32)))
+    assert float(new.actor[0].weight[:, 50:].detach().abs().max()) == 0.0
+    obs[:, 50:] += 5.0                                                # the new inputs do not move it yet
+    np.testing.assert_allclose(new.act(obs), old.act(obs[:, :50]), atol=1e-6)
+    with pytest.raises(ValueError):
+        old.load_fewer_inputs(new)

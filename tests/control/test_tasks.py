@@ -15,7 +15,7 @@ from scenesit.control.vec_env import VecEnv
 from scenesit.control.worlds import floor_world
 
 
-@pytest.mark.parametrize("name, obs_size", [("walk", 52), ("left-turn", 50), ("right-turn", 50), ("step-back", 50)])
+@pytest.mark.parametrize("name, obs_size", [("walk", 52), ("left-turn", 54), ("right-turn", 54), ("step-back", 50)])
 def test_reset_step_shapes(name: str, obs_size: int) -> None:
     env = VecEnv(TASKS[name], 3, seed=0)
     obs = env.reset()
@@ -97,6 +97,25 @@ def test_turn_goal_term_by_hand() -> None:
     assert task.goal_terms(sim)["root_rotation"][0] == pytest.approx(0.1 * math.exp(-10 * 0.04), rel=1e-6)
     task.config.extra["rotation_weight"] = 0.5      # beyond the paper: the heading weighed 5x
     assert task.goal_terms(sim)["root_rotation"][0] == pytest.approx(0.5 * math.exp(-10 * 0.04), rel=1e-6)
+    env.close()
+
+
+def test_turn_observes_the_turn_still_to_go_and_the_clip_phase() -> None:
+    env, task = _at_reference(LeftTurn, 100)
+    sim = env.batch.sim
+    task.heading0[0], task.offset[0] = task.ref.root_ypr[0, 0], 0   # began at the clip's first row
+    rows = task.ref_rows()
+    left = task.ref.root_ypr[-1, 0] - task.ref.root_ypr[rows[0], 0]  # what the clip still turns from row 100
+    obs = env.observe()[0]
+    assert obs.shape == (54,)
+    assert math.atan2(obs[50], obs[51]) == pytest.approx(left, abs=1e-9) and left > 0.2
+    # the yaw rate: the clip's own, the slope of its heading at that row
+    slope = (task.ref.root_ypr[101, 0] - task.ref.root_ypr[99, 0]) * 30.0
+    assert obs[52] == pytest.approx(slope, rel=0.05) and obs[52] > 0.2
+    assert obs[53] == pytest.approx(rows[0] / (task.ref.n_steps - 1))
+    task.heading0[0] += 0.3                          # the same body, a turn begun 0.3 rad further left
+    obs = env.observe()[0]
+    assert math.atan2(obs[50], obs[51]) == pytest.approx(left + 0.3, abs=1e-9)
     env.close()
 
 
@@ -211,6 +230,20 @@ def test_holistic_starts_at_a_zone1_spawn_facing_the_seat() -> None:
         assert abs(angle_diff(yaw, toward)) < math.radians(15.0 + 6.0)   # + the clip's gait sway at frame 0
     obs, reward, *_ = env.step(np.zeros((6, 21)))
     assert obs.shape == (6, 57) and np.all(np.isfinite(reward))
+    env.close()
+
+
+def test_sit_observes_the_seat_shape_of_its_world() -> None:
+    """[57:60]: the place's width and depth and whether it has a backrest, per world (stools have none)."""
+    from scenesit.control.worlds import procedural_chair_worlds
+    worlds = procedural_chair_worlds(4, seed=0, styles=("plain", "stool_round"))
+    env = VecEnv(TASKS["sit"], 4, worlds=worlds, seed=1)
+    obs = env.reset()
+    assert obs.shape == (4, 60)
+    for i in range(4):
+        w = env.batch.world(i)
+        np.testing.assert_allclose(obs[i, 57:59], w.seat_size)
+        assert obs[i, 59] == float(w.seat_backrest) == float(w.name == "plain")
     env.close()
 
 
