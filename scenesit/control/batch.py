@@ -40,7 +40,6 @@ class World:
         seat_forward: (2,) unit horizontal facing direction of the seat.
         seat_size: (2,) width, depth of the place, metres.
         name: what this variant is (e.g. the chair style), for logs.
-        seat_backrest: whether the seat has a backrest (``Seat.has_backrest``).
     """
 
     model: mujoco.MjModel
@@ -51,7 +50,6 @@ class World:
     seat_forward: np.ndarray
     seat_size: np.ndarray
     name: str = ""
-    seat_backrest: bool = False
 
 
 @dataclass

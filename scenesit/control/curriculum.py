@@ -192,11 +192,10 @@ STAGES: tuple[Stage, ...] = (
     Stage("left-turn-goal", "left-turn", 6_000_000, "left-turn-goal", init_from="left-turn-stage3",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
           args={**_FINE, "critic_warmup": 50}, select=({"from_subtask": "walk"},)),
-    # sit from its clip once more, now seeing the seat's width, depth and whether it has a back (the 60-d state,
-    # ``tasks.sit``; its 57-d start gets zero weights on them): sit-stage1 lost 8 of 16 on one backless bench,
-    # sliding off its back edge; new chairs (seed 7)
-    Stage("sit-shape", "sit", 4_000_000, "sit-shape", init_from="sit-stage1", args=_FINE,
-          overrides={"extra": {"chairs": 64, "chair_seed": 7}}, select=({},)),
+    # (Sit from its clip fine-tuned from sit-stage1 on 64 new chairs, seed 7, seeing also the seat's width, depth
+    # and backrest (a 60-d state, its 57-d start with zero weights on them): selection 73.4 -> 81.3 % at 1.3M samples,
+    # then 54.7 % at 2.5M; its 1.3M weights seated 90.5 % of the 200 benchmark trials, sit-stage1 92.5 %: dropped,
+    # with the feature.)
     Stage("right-turn-goal", "right-turn", 6_000_000, "right-turn-goal", init_from="right-turn-stage2",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
           args={**_FINE, "critic_warmup": 50}, select=({"from_subtask": "walk"},)),

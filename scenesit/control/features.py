@@ -29,10 +29,6 @@ Chair feature (7-d), ``chair_feature``: [0:3] the vector from the pelvis origin 
 Walk goal feature (2-d), ``walk_goal_feature``: [sin psi, cos psi], psi the azimuth of the target in
 the heading frame (0 straight ahead, > 0 to the left).
 
-Seat shape feature (3-d, beyond the paper), ``seat_shape_batch``: the seat's width and depth (m) and
-whether it has a backrest {0, 1}. The paper's chair feature gives where the seat is and how it is turned,
-not how big it is: sits on small backless stools slid off their back edge.
-
 Turn goal feature (4-d, beyond the paper), ``turn_goal_batch``: [sin delta, cos delta, yaw rate, phase],
 delta the turn still to go (the turn's final heading minus the heading, > 0 to the left), the root's
 angular velocity about world +Z (rad/s, > 0 turning left) and phase the reference clock's place in the
@@ -55,7 +51,6 @@ PROPRIOCEPTION_SIZE = 2 * N_JOINTS + 8
 CHAIR_FEATURE_SIZE = 7
 WALK_GOAL_SIZE = 2
 TURN_GOAL_SIZE = 4
-SEAT_SHAPE_SIZE = 3
 
 OBSERVATION_STRUCTURE: dict[str, slice] = {
     "joint_angles": slice(0, N_JOINTS),
@@ -259,10 +254,3 @@ def turn_goal_batch(qpos: np.ndarray, qvel: np.ndarray, final_yaw: np.ndarray, p
     rate = (2 * (x * z - w * y) * qvel[:, 3] + 2 * (y * z + w * x) * qvel[:, 4]
             + (1 - 2 * (x * x + y * y)) * qvel[:, 5])
     return np.stack([np.sin(delta), np.cos(delta), rate, np.asarray(phase, dtype=np.float64)], axis=1)
-
-
-def seat_shape_batch(seat_size: np.ndarray, backrest: np.ndarray) -> np.ndarray:
-    """The seat shape feature for many humanoids: (n, 2) seat width, depth (m), (n,) has a backrest ->
-    (n, 3) [width, depth, backrest {0, 1}]."""
-    return np.concatenate([np.asarray(seat_size, dtype=np.float64).reshape(-1, 2),
-                           np.asarray(backrest, dtype=np.float64).reshape(-1, 1)], axis=1)

@@ -6,7 +6,7 @@ id                            obs        task
 ``scenesit/Walk-v0``          (52,)      walk (``stage=1`` velocity imitation, ``2`` targets)
 ``scenesit/LeftTurn-v0``      (54,)      90-degree left turn in place
 ``scenesit/RightTurn-v0``     (54,)      90-degree right turn in place
-``scenesit/Sit-v0``           (60,)      sit down on a procedural chair behind
+``scenesit/Sit-v0``           (57,)      sit down on a procedural chair behind
 ``scenesit/Stop-v0``          (50,)      walk to a standstill (beyond the paper)
 ``scenesit/StepBack-v0``      (50,)      step 0.3 m back from standing (beyond the paper)
 ============================  =========  ================================================

@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 
 from scenesit.control.approach import ScriptedRules, advance, seat_offset
-from scenesit.control.features import chair_feature, proprioception, seat_shape_batch, walk_goal_feature
+from scenesit.control.features import chair_feature, proprioception, walk_goal_feature
 from scenesit.control.meta import DECISION_STEPS, plan_feature
 from scenesit.control.meta import SUBTASKS as META_SUBTASKS
 from scenesit.control.policy import Policy, load_policy
@@ -69,8 +69,7 @@ class SubtaskDriver:
             obs = np.concatenate([obs, walk_goal_feature(model, data, idx, np.asarray(target_xy, dtype=np.float64))])
         elif self.name == "sit":
             yaw = math.atan2(seat.forward[1], seat.forward[0])
-            obs = np.concatenate([obs, chair_feature(model, data, idx, seat.center, yaw),
-                                  seat_shape_batch(seat.size, seat.has_backrest)[0]])
+            obs = np.concatenate([obs, chair_feature(model, data, idx, seat.center, yaw)])
         return obs
 
     def act(self, model: mujoco.MjModel, data: mujoco.MjData, idx: HumanoidIndex, **goal) -> np.ndarray:

@@ -29,7 +29,7 @@ import numpy as np
 
 from scenesit.control import approach
 from scenesit.control.batch import BatchEnv, SimBatch, World
-from scenesit.control.features import chair_feature_batch, proprioception_batch, seat_shape_batch, walk_goal_batch
+from scenesit.control.features import chair_feature_batch, proprioception_batch, walk_goal_batch
 from scenesit.control.policy import ActorCritic
 from scenesit.control.sequencing import policy_name, shipped_policy
 from scenesit.control.tasks import turn
@@ -145,8 +145,6 @@ class MetaEnv:
         fwd = np.array([self.batch.world(i).seat_forward for i in range(n)])
         self.seat_yaw = np.arctan2(fwd[:, 1], fwd[:, 0])
         self.seat_forward = fwd[:, :2]
-        self.seat_shape = np.concatenate([seat_shape_batch(self.batch.world(i).seat_size, self.batch.world(i).seat_backrest)
-                                          for i in range(n)])
         half, back = footprints(self.batch.worlds)
         self.half_width, self.back = half[self.batch.world_of], back[self.batch.world_of]
         self.legs: list[list[np.ndarray]] = [[] for _ in range(n)]
@@ -235,8 +233,8 @@ class MetaEnv:
         if name == "walk":
             obs = np.concatenate([obs, walk_goal_batch(sim.qpos[ids], self.target[ids])], axis=1)
         elif name == "sit":
-            obs = np.concatenate([obs, chair_feature_batch(sim.qpos[ids], self.seat_center[ids], self.seat_yaw[ids]),
-                                  self.seat_shape[ids]], axis=1)
+            obs = np.concatenate([obs, chair_feature_batch(sim.qpos[ids], self.seat_center[ids], self.seat_yaw[ids])],
+                                 axis=1)
         ref = self.refs[name]
         if name in ("left-turn", "right-turn"):
             obs = np.concatenate([obs, turn.goal_feature(ref, sim.qpos[ids], sim.qvel[ids], self.heading0[ids],

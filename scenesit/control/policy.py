@@ -229,18 +229,21 @@ def load_policy(name: str, directory: str | Path | None = None) -> Policy:
 
 def load_policy_file(subtask: str, path: str | Path) -> Policy:
     """A subtask policy from a weights file, to run in place of the shipped one (``scenesit train``'s
-    ``policy.pt`` or ``best.pt``, or a shipped ``.pt``). Its sizes are checked against the shipped policy's,
-    so a network of another subtask is refused here rather than failing mid-simulation.
+    ``policy.pt`` or ``best.pt``, or a shipped ``.pt``). Its sizes are checked against the subtask's (the
+    shipped policy's, or the task's whole state where that has grown since), so a network of another
+    subtask is refused here rather than failing mid-simulation.
 
     Raises:
         InputError: unknown subtask, missing or unreadable file, or sizes other than the subtask's.
     """
     from scenesit.control.meta import SUBTASKS
+    from scenesit.control.tasks import TASKS
 
     if subtask not in SUBTASKS:
         raise InputError(f"unknown subtask {subtask!r}: expected one of {', '.join(SUBTASKS)}")
     net, shipped = load_net(path), load_policy(subtask).net
-    if (net.obs_size, net.act_size) != (shipped.obs_size, shipped.act_size):
+    sizes = sorted({shipped.obs_size, TASKS[subtask].obs_size})
+    if net.obs_size not in sizes or net.act_size != shipped.act_size:
         raise InputError(f"{path} is not a {subtask} policy: it reads {net.obs_size} numbers and gives "
-                         f"{net.act_size}, a {subtask} policy {shipped.obs_size} and {shipped.act_size}")
+                         f"{net.act_size}, a {subtask} policy {' or '.join(map(str, sizes))} and {shipped.act_size}")
     return Policy(name=subtask, net=net, metadata={"subtask": subtask, "file": str(path)})

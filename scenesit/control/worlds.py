@@ -47,7 +47,7 @@ def seat_world(hulls: list[np.ndarray], seat: Seat, *, kind: str = "chair", name
                  floor_geom=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor"),
                  seat_geoms=seat_geoms.astype(np.int64), seat_center=np.asarray(seat.center, dtype=np.float64),
                  seat_forward=forward / np.linalg.norm(forward), seat_size=np.asarray(seat.size, dtype=np.float64),
-                 name=name or kind, seat_backrest=bool(seat.has_backrest))
+                 name=name or kind)
 
 
 def procedural_chair_worlds(n: int, *, seed: int = 0, styles: tuple[str, ...] = TRAIN_STYLES) -> list[World]:

@@ -13,7 +13,7 @@ from scenesit.control.vec_env import VecEnv
 from scenesit.control.worlds import seat_world
 from scenesit.schema import Seat
 
-_SIZES = {"walk": 52, "left-turn": 54, "right-turn": 54, "sit": 60, "stop": 50, "step-back": 50}
+_SIZES = {"walk": 52, "left-turn": 54, "right-turn": 54, "sit": 57, "stop": 50, "step-back": 50}
 
 
 def _policy(name: str) -> Policy:

@@ -17,6 +17,18 @@ def test_a_weights_file_loads_as_its_subtask():
     assert policy.metadata["file"].endswith("sit-stage1.pt")
 
 
+def test_a_network_on_the_tasks_grown_state_loads_and_other_sizes_do_not(tmp_path):
+    """A turn net on the paper's 50 numbers or the task's 54 (``tasks.turn``) is a turn policy; 52 is not."""
+    from scenesit.control.policy import ActorCritic, save_net
+    for size, ok in ((50, True), (54, True), (52, False)):
+        save_net(ActorCritic(size, 21, (8,)), tmp_path / f"turn{size}.pt", name="left-turn")
+        if ok:
+            assert load_policy_file("left-turn", tmp_path / f"turn{size}.pt").net.obs_size == size
+        else:
+            with pytest.raises(InputError, match="reads 52 numbers and gives 21, a left-turn policy 50 or 54"):
+                load_policy_file("left-turn", tmp_path / f"turn{size}.pt")
+
+
 def test_another_subtasks_network_is_refused():
     with pytest.raises(InputError, match=r"walk\.pt is not a sit policy: it reads 52 numbers and gives 21, "
                                          r"a sit policy 57 and 21"):

@@ -89,7 +89,7 @@ def test_gymnasium_sit_checker() -> None:
 
     import scenesit.control  # noqa: F401
     env = gymnasium.make("scenesit/Sit-v0", chairs=1)
-    assert env.observation_space.shape == (60,)
+    assert env.observation_space.shape == (57,)
     check_env(env.unwrapped, skip_render_check=True)
     env.close()
 

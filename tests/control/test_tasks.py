@@ -233,20 +233,6 @@ def test_holistic_starts_at_a_zone1_spawn_facing_the_seat() -> None:
     env.close()
 
 
-def test_sit_observes_the_seat_shape_of_its_world() -> None:
-    """[57:60]: the place's width and depth and whether it has a backrest, per world (stools have none)."""
-    from scenesit.control.worlds import procedural_chair_worlds
-    worlds = procedural_chair_worlds(4, seed=0, styles=("plain", "stool_round"))
-    env = VecEnv(TASKS["sit"], 4, worlds=worlds, seed=1)
-    obs = env.reset()
-    assert obs.shape == (4, 60)
-    for i in range(4):
-        w = env.batch.world(i)
-        np.testing.assert_allclose(obs[i, 57:59], w.seat_size)
-        assert obs[i, 59] == float(w.seat_backrest) == float(w.name == "plain")
-    env.close()
-
-
 def test_sit_seated_term_pays_only_on_the_seat() -> None:
     """``seated_reward`` pays its weight on the steps the pelvis is on the seat, and is absent by default."""
     from scenesit.sim.humanoid import sitting_qpos

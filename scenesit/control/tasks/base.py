@@ -8,8 +8,7 @@ Action (21-d, radians): a residual added to the reference pose. The PD target of
 step t is ``clip(ref_joints[t + 1, j] + a_j, range_j)``, with ``a`` clipped to ``[-1, 1]``; the
 reference advances on the controller's own clock (steps since the subtask started). The state is the
 paper's, and where the paper's leaves the goal unobservable a task appends what is missing (the turns'
-goal, the seat's shape: ``tasks.turn``, ``tasks.sit``); a network trained on the paper's state reads its
-first part.
+goal, ``tasks.turn``); a network trained on the paper's state reads its first part.
 
 Similarity reward (paper eqs. 2-3): ``rS = w_p rp + w_v rv``, ``rp = exp(-alpha_p sum_j d(q_j, q^_j)^2)``,
 ``rv = exp(-alpha_v sum_j (dq_j - dq^_j)^2)`` with w_p = 0.5, w_v = 0.05, alpha_p = 1, alpha_v = 10.

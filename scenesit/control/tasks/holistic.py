@@ -25,7 +25,6 @@ class Holistic(Sit):
 
     name = "holistic"
     clip = "holistic"
-    obs_size = 57   # the paper's state: no seat shape
 
     @classmethod
     def default_config(cls) -> TaskConfig:

@@ -1,8 +1,7 @@
 """Sit: lower onto the seat behind (paper eq. 7), on varied procedural chairs.
 
-State (60-d): proprioception (50) + chair feature (7: pelvis -> seat centre in the heading frame, the
-seat's rotation relative to the heading), then (beyond the paper) the seat shape (3: width, depth,
-backrest, ``features.seat_shape_batch``). A network trained on the paper's 57-d state reads the first 57. Goal reward ``0.5 (-V_sit)``, ``V_sit = (D_{t+1} - D_t) / dt``
+State (57-d): proprioception (50) + chair feature (7: pelvis -> seat centre in the heading frame, the
+seat's rotation relative to the heading). Goal reward ``0.5 (-V_sit)``, ``V_sit = (D_{t+1} - D_t) / dt``
 the rate of change of the 3-D distance from the pelvis (root) to the seat centre.
 
 Starts: the clip's start placed so that its seat lands on the world's seat (+- 5 cm, +- 8.6 degrees),
@@ -29,7 +28,7 @@ import math
 import numpy as np
 
 from scenesit.control.batch import SimBatch, World
-from scenesit.control.features import chair_feature_batch, proprioception_batch, seat_shape_batch
+from scenesit.control.features import chair_feature_batch, proprioception_batch
 from scenesit.control.reference import yaw_pitch_roll
 from scenesit.control.tasks.base import Task, TaskConfig
 from scenesit.conventions import CONTROL_HZ, CTRL_DT
@@ -60,13 +59,12 @@ class Sit(Task):
 
     name = "sit"
     clip = "sit"
-    obs_size = 60
+    obs_size = 57
 
     def __init__(self, n: int, config: TaskConfig | None = None) -> None:
         super().__init__(n, config)
         self.seat_center = np.zeros((n, 3))
         self.seat_yaw = np.zeros(n)
-        self.seat_shape = np.zeros((n, 3))
         self.dist = np.zeros(n)
         self.seated = np.zeros(n, dtype=np.int64)    # consecutive control steps on the seat
         self.done_sitting = np.zeros(n, dtype=bool)
@@ -112,7 +110,6 @@ class Sit(Task):
         del rng  # Unused.
         self.seat_center[i] = world.seat_center
         self.seat_yaw[i] = math.atan2(world.seat_forward[1], world.seat_forward[0])
-        self.seat_shape[i] = seat_shape_batch(world.seat_size, world.seat_backrest)[0]
         self.dist[i] = np.linalg.norm(sim.qpos[i, :3] - self.seat_center[i])
         self.seated[i] = 0
         self.done_sitting[i] = False
@@ -120,8 +117,7 @@ class Sit(Task):
     def observe(self, sim: SimBatch, worlds: list[World], world_of: np.ndarray) -> np.ndarray:
         del worlds, world_of  # Unused.
         return np.concatenate([proprioception_batch(sim.qpos, sim.qvel, sim.feet),          # [0:50]
-                               chair_feature_batch(sim.qpos, self.seat_center, self.seat_yaw),  # [50:57]
-                               self.seat_shape], axis=1)[:, :self.obs_size]                     # [57:60]
+                               chair_feature_batch(sim.qpos, self.seat_center, self.seat_yaw)], axis=1)  # [50:57]
 
     def goal_terms(self, sim: SimBatch) -> dict[str, np.ndarray]:
         dist = np.linalg.norm(sim.qpos[:, :3] - self.seat_center, axis=1)
