@@ -7,7 +7,9 @@ voxel grid (``voxel`` metres) and the pieces are grown and merged again:
 
 1. *Seeds*: connected groups of "flat" voxels (most of their points have up-facing normals)
    of at least ``min_seed_area``: seat boards, cushions, table tops, shelf boards, the tops
-   of backs and armrests.
+   of backs and armrests. A chair-height seed that is two chairs' seats meeting through a neck
+   (two chairs pushed under a table's corner, seats touching corner to corner) is cut there
+   (``_split_necks``); a sofa's cushions, which meet along their depth, are not.
 2. *Merge seeds* that belong to one object: boards stacked over the same footprint
    (similar areas, overlapping by ``stack_iou``: a shelf, a table's lower board); boards just
    under or over such a stack, within its footprint, whatever their seen area (the boards of a
@@ -85,6 +87,10 @@ class SplitParams:
     arm_gap: float = 0.12  # ... this close beside it is a broad armrest's top ...
     arm_max_width: float = 0.35  # ... at most this wide (short side; a side table's top is wider)
     seat_band: tuple[float, float] = (0.25, 0.9)  # heights of seat-height seeds
+    neck: float = 0.12  # a chair-height seed whose parts (each a chair's seat) meet through less is two ...
+    neck_part: tuple[float, float] = (0.3, 0.65)  # ... a chair's seat: between these squares ...
+    neck_max_z: float = 0.6  # ... at most this high (not a table's top) ...
+    neck_contact: float = 0.2  # ... that border each other along less than this (a sofa's cushions meet along their depth)
     max_rise: float = 0.85  # a seat-height object keeps nothing higher above its seed (below surfaces.max_rise_above_seat)
     min_object_points: int = 80  # a smaller object joins its neighbour
 
@@ -115,6 +121,8 @@ def split_instance(points: np.ndarray, normals: np.ndarray, p: SplitParams = Spl
     grid_flat[tuple(ijk[share >= p.flat_share].T)] = True
     seeds, n_seeds = ndimage.label(grid_flat, structure=np.ones((3, 3, 3)))
     vox_seed = seeds[tuple(ijk.T)]
+    vox_seed, apart = _split_necks(vox_seed, ijk, points[:, 2], inverse, n_seeds, p)
+    n_seeds = int(vox_seed.max())
     area = np.bincount(vox_seed, minlength=n_seeds + 1) * p.voxel ** 2
     big = np.flatnonzero(area >= p.min_seed_area)
     big = big[big > 0]
@@ -125,7 +133,7 @@ def split_instance(points: np.ndarray, normals: np.ndarray, p: SplitParams = Spl
     if len(big) < 2:
         return np.zeros(n, dtype=np.int64)
     xy_of = {int(s): ijk[vox_seed == s, :2] for s in big}
-    group = _merge_seeds([int(s) for s in big], z_of, xy_of, p)
+    group = _merge_seeds([int(s) for s in big], z_of, xy_of, p, apart)
     if len(set(group.values())) < 2:
         return np.zeros(n, dtype=np.int64)
     source_group = np.full(len(vox), -1, dtype=np.int64)
@@ -152,9 +160,70 @@ def split_instance(points: np.ndarray, normals: np.ndarray, p: SplitParams = Spl
     return order[inv].astype(np.int64)
 
 
+def _split_necks(vox_seed: np.ndarray, ijk: np.ndarray, z: np.ndarray, inverse: np.ndarray, n_seeds: int,
+                 p: SplitParams) -> tuple[np.ndarray, set[frozenset[int]]]:
+    """Seed per voxel, with each seat-height seed that is two seats meeting through a neck (two chairs
+    pushed under a table's corner, their seats touching corner to corner) cut in two or more; and the
+    pairs of seeds so cut apart (``_merge_seeds`` does not join them again as one surface).
+
+    A seed at most ``neck_max_z`` high has its footprint (its voxels' columns) opened by a square ``neck``
+    wide, which loses what joins its parts through less than that; when two or more parts are left, each
+    of them between the ``neck_part`` squares, each of the seed's voxels goes to its nearest part (new
+    seed numbers after ``n_seeds``), unless two of the parts then border each other along more than
+    ``neck_contact`` (the cushions of a sofa, seen apart at their seams).
+    """
+    out, apart = vox_seed.copy(), set()
+    size = int(np.ceil(p.neck / p.voxel))
+    part_cells = (p.neck_part[0] / p.voxel) ** 2
+    vox_z = np.bincount(inverse, weights=z, minlength=len(vox_seed)) / np.bincount(inverse, minlength=len(vox_seed))
+    counts = np.bincount(vox_seed, minlength=n_seeds + 1)
+    for s in np.flatnonzero(counts >= 2 * part_cells):
+        if s == 0:
+            continue
+        mine = np.flatnonzero(vox_seed == s)
+        if not p.seat_band[0] <= float(np.median(vox_z[mine])) <= p.neck_max_z:
+            continue
+        xy = ijk[mine, :2] - ijk[mine, :2].min(axis=0) + size
+        img = np.zeros(xy.max(axis=0) + size + 1, dtype=bool)
+        img[xy[:, 0], xy[:, 1]] = True
+        opened, n = ndimage.label(ndimage.binary_opening(img, structure=np.ones((size, size))))
+        area = np.bincount(opened.ravel(), minlength=n + 1)
+        big = [m for m in range(1, n + 1) if area[m] >= part_cells]
+        if len(big) < 2 or area[big].max() > (p.neck_part[1] / p.voxel) ** 2:
+            continue
+        _, idx = ndimage.distance_transform_edt(~np.isin(opened, big), return_indices=True)
+        part_img = np.zeros(img.shape, dtype=np.int64)
+        part_img[xy[:, 0], xy[:, 1]] = opened[idx[0], idx[1]][xy[:, 0], xy[:, 1]]
+        if _longest_border(part_img) * p.voxel > p.neck_contact:
+            continue
+        nearest = part_img[xy[:, 0], xy[:, 1]]
+        parts = [int(s)]
+        for m in big[1:]:
+            parts.append(int(out.max()) + 1)
+            out[mine[nearest == m]] = parts[-1]
+        apart |= {frozenset((a, b)) for a in parts for b in parts if a < b}
+    return out, apart
+
+
+def _longest_border(part_img: np.ndarray, reach: int = 2) -> int:
+    """Cells along the longest border between two parts of a labelled image (0: background): over each
+    pair, the longer side of the box round the cells of one part within ``reach`` cells of the other (a
+    seam between two cushions is a border along its whole length, though few of its cells were seen)."""
+    best = 0
+    labels = [k for k in np.unique(part_img) if k > 0]
+    for a in labels:
+        near = ndimage.binary_dilation(part_img == a, structure=np.ones((2 * reach + 1, 2 * reach + 1)))
+        for b in labels:
+            ij = np.argwhere(near & (part_img == b)) if b != a else np.zeros((0, 2))
+            if len(ij):
+                best = max(best, int((ij.max(axis=0) - ij.min(axis=0)).max()) + 1)
+    return best
+
+
 def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.ndarray],
-                 p: SplitParams) -> dict[int, int]:
-    """Seed -> group: stacked boards and narrow tops beside a seat join one group."""
+                 p: SplitParams, apart: set[frozenset[int]] = frozenset()) -> dict[int, int]:
+    """Seed -> group: stacked boards and narrow tops beside a seat join one group (seeds cut ``apart``
+    at a neck are not one surface seen in pieces)."""
     parent = {s: s for s in seeds}
 
     def find(s: int) -> int:
@@ -176,7 +245,8 @@ def _merge_seeds(seeds: list[int], z_of: dict[int, float], xy_of: dict[int, np.n
     width = {s: min(_sides(xy_of[s])[0], _thickness(xy_of[s])) * p.voxel for s in seeds}
     for a in seeds:  # one surface seen in pieces (a gap of non-flat voxels across a table top)
         for b in seeds:
-            if a < b and abs(z_of[a] - z_of[b]) <= p.same_level and _gap(xy_of[a], xy_of[b]) <= 1.0:
+            if a < b and abs(z_of[a] - z_of[b]) <= p.same_level and _gap(xy_of[a], xy_of[b]) <= 1.0 \
+                    and frozenset((a, b)) not in apart:
                 parent[find(b)] = find(a)
     _join_boards_of_stacks(seeds, z_of, cells, grown, parent, find, p)
     stacked_top = {}

@@ -61,6 +61,9 @@ class Stage:
     clone_of: str | None = None
     """A rule-timed ``evaluate`` controller whose decisions this (meta) stage learns by behaviour cloning
     (``clone.clone_rules``, three DAgger rounds of ``samples // 3`` decisions) instead of PPO."""
+    mirror_of: str | None = None
+    """A run whose policy, reflected left <-> right (``ActorCritic.mirrored``, ``features.mirror_map``), is this
+    stage's policy, with no training of its own (the body and the turn clips are exact mirrors)."""
     select: tuple[dict, ...] = ()
     """``evaluate_subtask`` settings that score each checkpoint (mean success over them, ``SELECT_TRIALS``
     seeded trials each); the best-scoring weights ship. Empty: the last weights ship. A setting with a
@@ -115,7 +118,7 @@ STAGES: tuple[Stage, ...] = (
     Stage("left-turn-stage2", "left-turn", 6_000_000, "left-turn-stage2", init_from="left-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE,
           select=({"from_subtask": "walk"},)),
-    Stage("right-turn-stage2", "right-turn", 6_000_000, "right-turn", init_from="right-turn-stage1",
+    Stage("right-turn-stage2", "right-turn", 6_000_000, "right-turn-stage2", init_from="right-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE,
           select=({"from_subtask": "walk"},)),
     Stage("sit-stage2", "sit", 10_000_000, "sit-stage2", init_from="sit-stage1",
@@ -129,8 +132,9 @@ STAGES: tuple[Stage, ...] = (
           select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"})),
     # the chain's hand-overs: turns 36-42 % after the bank walk, sits outside stage 2's seat placements.
     # The left turn's 3M samples never beat its start on the chain (21.9 % -> 18.0 / 20.3 %), so the
-    # right turn keeps its stage-2 weights (a right-turn-stage3 would mirror this one).
-    Stage("left-turn-stage3", "left-turn", 3_000_000, "left-turn", init_from="left-turn-stage2",
+    # right turn keeps its stage-2 weights (a right-turn-stage3 would mirror this one). It shipped as left-turn
+    # until left-turn-goal (below) replaced it (its file not re-shipped as left-turn-stage3).
+    Stage("left-turn-stage3", "left-turn", 3_000_000, "left-turn-stage3", init_from="left-turn-stage2",
           handover_from=("scripted-nostop",), args=_FINE, overrides={"bank_prob": 0.8}, select=_CHAIN),
     # sit after either chain's turn (after a walk, or after stop): both chains' hand-overs, both scored
     # stopped at 3.9M: its chain score fell 21.9 -> 16.4 % and its own success stayed 25-35 %
@@ -188,17 +192,19 @@ STAGES: tuple[Stage, ...] = (
     # 54-d state, ``tasks.turn``; the 50-d weights they start from get zero weights on the new inputs), the heading
     # weighed 5x and the critic fitted to that first: from a walk the paper's state cannot tell how far the body
     # has turned or how fast it turns (the shipped left turn ended 40 degrees past to 58 short, 10-90 %). Without
-    # the warm-up and the yaw rate its selection score fell 37.5 -> 23.4 % in 1.8M samples
-    Stage("left-turn-goal", "left-turn", 6_000_000, "left-turn-goal", init_from="left-turn-stage3",
+    # the warm-up and the yaw rate its selection score fell 37.5 -> 23.4 % in 1.8M samples. With them:
+    # 37.5 -> 32.8 / 42.2 / 73.4 (4.65M) / 64.1 / 57.8 %; its 4.65M weights ship as left-turn
+    Stage("left-turn-goal", "left-turn", 6_000_000, "left-turn", init_from="left-turn-stage3",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
           args={**_FINE, "critic_warmup": 50}, select=({"from_subtask": "walk"},)),
     # (Sit from its clip fine-tuned from sit-stage1 on 64 new chairs, seed 7, seeing also the seat's width, depth
     # and backrest (a 60-d state, its 57-d start with zero weights on them): selection 73.4 -> 81.3 % at 1.3M samples,
     # then 54.7 % at 2.5M; its 1.3M weights seated 90.5 % of the 200 benchmark trials, sit-stage1 92.5 %: dropped,
     # with the feature.)
-    Stage("right-turn-goal", "right-turn", 6_000_000, "right-turn-goal", init_from="right-turn-stage2",
-          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
-          args={**_FINE, "critic_warmup": 50}, select=({"from_subtask": "walk"},)),
+    # the right turn after a walk: the left one's mirror. Trained as the left one was from right-turn-stage2 (6M
+    # samples), its selection score went 54.7 -> 56.3 / 23.4 / 21.9 / 29.7 %; the mirrored left-turn-goal turned 74.0 %
+    # of the 200 benchmark trials (the trained run's start, the shipped right turn then: 42 %)
+    Stage("right-turn-mirror", "right-turn", 0, "right-turn", mirror_of="left-turn-goal"),
 )
 """Every subtask stage, in training order."""
 
@@ -306,6 +312,16 @@ def _make_bank(root: Path, stage: Stage, threads: int) -> str:
     return str(path)
 
 
+def _mirror(root: Path, stage: Stage) -> None:
+    """Write a mirror stage's ``policy.pt``: its source run's weights reflected left <-> right (no samples of
+    its own; ``ship`` counts the source's)."""
+    from scenesit.control.features import mirror_map
+    net = load_net(weights_of(root / stage.mirror_of))
+    (root / stage.run).mkdir(parents=True, exist_ok=True)
+    save_net(net.mirrored(mirror_map(net.obs_size), mirror_map(net.act_size)), root / stage.run / "policy.pt",
+             name=stage.task, extra={"samples": 0, "wall_s": 0.0})
+
+
 def weights_of(run_dir: Path) -> Path:
     """The weights a run hands on (to ``ship``, fine-tuning and start banks): the best-scoring
     checkpoint when the run selects, else its latest."""
@@ -323,7 +339,7 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR, stages: tuple
     stages = stages or STAGES + META_STAGES
     from scenesit.atomic import atomic_path
     run_dir = root / stage.run
-    log = (run_dir / "log.csv").read_text().splitlines()
+    log = (root / (stage.mirror_of or stage.run) / "log.csv").read_text().splitlines()
     last = dict(zip(log[0].split(","), log[-1].split(",")))
     chain, wall, samples = [], 0.0, 0
     s: Stage | None = stage
@@ -332,7 +348,7 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR, stages: tuple
         chain.append(s.run)
         wall += float(ck["wall_s"])
         samples += int(ck["samples"])
-        s = next((p for p in stages if p.run == s.init_from), None)
+        s = next((p for p in stages if p.run == (s.mirror_of or s.init_from)), None)
     meta = {"name": stage.policy, "subtask": stage.task, "clip": stage.task, "stages": chain[::-1],
             "samples": samples, "wall_s": round(wall, 1), "cpu_hours": round(wall / 3600, 3),
             "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count() or 1} cores".strip(),
@@ -340,6 +356,8 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR, stages: tuple
             "final_training_log": last, "figures": {}}
     weights = weights_of(run_dir)
     payload = torch.load(weights, map_location="cpu", weights_only=False)
+    if stage.mirror_of:
+        meta["mirror_of"] = stage.mirror_of
     if "score" in payload:
         meta["selected"] = {"samples": int(payload["samples"]), "score": payload["score"],
                             "by": [dict(s) for s in stage.select], "trials": SELECT_TRIALS, "seed": SELECT_SEED}
@@ -361,6 +379,11 @@ def run_curriculum(root: str | Path = "training", *, only: tuple[str, ...] = (),
         if only and stage.run not in only:
             continue
         run_dir = root / stage.run
+        if stage.mirror_of:
+            if not (run_dir / "policy.pt").is_file():
+                _mirror(root, stage)
+            ship(root, stage, policies_dir, stages)
+            continue
         if _samples_done(run_dir) >= stage.samples:
             continue
         if stage.clone_of:

@@ -254,3 +254,22 @@ def turn_goal_batch(qpos: np.ndarray, qvel: np.ndarray, final_yaw: np.ndarray, p
     rate = (2 * (x * z - w * y) * qvel[:, 3] + 2 * (y * z + w * x) * qvel[:, 4]
             + (1 - 2 * (x * x + y * y)) * qvel[:, 5])
     return np.stack([np.sin(delta), np.cos(delta), rate, np.asarray(phase, dtype=np.float64)], axis=1)
+
+
+def mirror_map(size: int) -> tuple[np.ndarray, np.ndarray]:
+    """The left <-> right reflection (y -> -y, ``MotionClip.mirror``) of a feature vector: (perm, sign),
+    each (size,), with ``mirrored[perm] = sign * v``. ``size`` 50: proprioception; 54: with the turn goal
+    feature after it; 21 (``N_JOINTS``): a vector of joints (a residual action)."""
+    from scenesit.sim.humanoid_constants import JOINT_NAMES, MIRROR
+    joints = np.array([JOINT_NAMES.index(MIRROR[n][0]) for n in JOINT_NAMES])
+    joint_sign = np.array([MIRROR[n][1] for n in JOINT_NAMES])
+    if size == N_JOINTS:
+        return joints, joint_sign
+    if size not in (PROPRIOCEPTION_SIZE, PROPRIOCEPTION_SIZE + TURN_GOAL_SIZE):
+        raise ValueError(f"`size` should be {N_JOINTS}, {PROPRIOCEPTION_SIZE} or "
+                         f"{PROPRIOCEPTION_SIZE + TURN_GOAL_SIZE}: got {size}")
+    perm = np.concatenate([joints, N_JOINTS + joints, np.arange(42, 48), [49, 48], np.arange(50, size)])
+    # root height, heading-frame velocity (x, y, z), pitch, roll; then sin, cos of the turn left, yaw rate, phase
+    sign = np.concatenate([joint_sign, joint_sign, [1.0, 1.0, -1.0, 1.0, 1.0, -1.0], [1.0, 1.0],
+                           [-1.0, 1.0, -1.0, 1.0][:size - PROPRIOCEPTION_SIZE]])
+    return perm, sign

@@ -106,6 +106,29 @@ class ActorCritic(nn.Module):
         d = self.distribution(torch.as_tensor(np.asarray(obs)[..., :self.obs_size], dtype=torch.float32))
         return (d.mode if deterministic else d.sample()).numpy().astype(np.float64)
 
+    def mirrored(self, obs_map: tuple[np.ndarray, np.ndarray], act_map: tuple[np.ndarray, np.ndarray]) -> "ActorCritic":
+        """The same network for the mirror world: ``mirrored.act(o) == M_a(self.act(M_o(o)))`` exactly, with
+        ``M_o``, ``M_a`` the signed permutations ``(perm, sign)``: ``M(v)[perm] = sign * v``
+        (``features.mirror_map``; each its own inverse). A left turn's network becomes the right turn's."""
+        (po, so), (pa, sa) = obs_map, act_map
+        out = ActorCritic(self.obs_size, self.act_size, self.hidden)
+        state = {k: v.clone() for k, v in self.state_dict().items()}
+        # norm(M_o o) = M_o norm'(o) with mean'[perm] = sign * mean, var'[perm] = var: so W' = W M_o
+        state["norm.mean"][po] = torch.as_tensor(so) * self.norm.mean
+        state["norm.var"][po] = self.norm.var.clone()
+        m_o = torch.zeros(self.obs_size, self.obs_size)
+        m_o[po, np.arange(self.obs_size)] = torch.as_tensor(so, dtype=torch.float32)
+        m_a = torch.zeros(self.act_size, self.act_size)
+        m_a[pa, np.arange(self.act_size)] = torch.as_tensor(sa, dtype=torch.float32)
+        for net in ("actor", "critic"):
+            state[f"{net}.0.weight"] = state[f"{net}.0.weight"] @ m_o
+        last = f"actor.{len(self.actor) - 1}"
+        state[f"{last}.weight"] = m_a @ state[f"{last}.weight"]
+        state[f"{last}.bias"] = m_a @ state[f"{last}.bias"]
+        state["log_std"] = state["log_std"][np.argsort(pa)] if "log_std" in state else None
+        out.load_state_dict({k: v for k, v in state.items() if v is not None})
+        return out
+
     def load_fewer_inputs(self, other: "ActorCritic") -> None:
         """Take ``other``'s weights, trained on the first ``other.obs_size`` of this network's inputs (a
         feature appended since): its outputs stay exactly as they were, the new inputs' first-layer weights
@@ -229,9 +252,9 @@ def load_policy(name: str, directory: str | Path | None = None) -> Policy:
 
 def load_policy_file(subtask: str, path: str | Path) -> Policy:
     """A subtask policy from a weights file, to run in place of the shipped one (``scenesit train``'s
-    ``policy.pt`` or ``best.pt``, or a shipped ``.pt``). Its sizes are checked against the subtask's (the
-    shipped policy's, or the task's whole state where that has grown since), so a network of another
-    subtask is refused here rather than failing mid-simulation.
+    ``policy.pt`` or ``best.pt``, or a shipped ``.pt``). Its sizes are checked against the subtask's (its
+    task's state, or the paper's state that one appends to), so a network of another subtask is refused
+    here rather than failing mid-simulation.
 
     Raises:
         InputError: unknown subtask, missing or unreadable file, or sizes other than the subtask's.
@@ -242,7 +265,8 @@ def load_policy_file(subtask: str, path: str | Path) -> Policy:
     if subtask not in SUBTASKS:
         raise InputError(f"unknown subtask {subtask!r}: expected one of {', '.join(SUBTASKS)}")
     net, shipped = load_net(path), load_policy(subtask).net
-    sizes = sorted({shipped.obs_size, TASKS[subtask].obs_size})
+    task = TASKS[subtask]
+    sizes = sorted({task.obs_size, task.paper_obs_size or task.obs_size})
     if net.obs_size not in sizes or net.act_size != shipped.act_size:
         raise InputError(f"{path} is not a {subtask} policy: it reads {net.obs_size} numbers and gives "
                          f"{net.act_size}, a {subtask} policy {' or '.join(map(str, sizes))} and {shipped.act_size}")

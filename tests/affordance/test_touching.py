@@ -423,3 +423,23 @@ def test_cushion_on_the_backrest_beside_an_arm_leaves_the_places_where_they_are(
     result = match_seats(detection.seats, sofa.seats, {o.id: sofa.id for o in detection.objects},
                          max_center_m=0.05)
     assert result.n_matched == 3, [(s.kind, s.center.round(2), s.size.round(2)) for s in detection.seats]
+
+
+def test_two_chairs_at_a_tables_corner_seats_touching_corner_to_corner_are_two_chairs(make_world, make_floor):
+    """Their seats make one flat patch joined through a neck; it is cut there (``split._split_necks``)."""
+    a = make_chair("plain", np.random.default_rng(3))                                 # faces +X
+    b = make_chair("plain", np.random.default_rng(3)).moved((0.0, 0.0), np.pi / 2)   # the same chair, facing +Y
+    sa, sb = a.seats[0], b.seats[0]
+    w, d = sb.size
+    # b's seat corner (-x, +y) onto a's seat corner (+x, -y)
+    corner_a = sa.center[:2] + [0.5 * sa.size[1], -0.5 * sa.size[0]]
+    b = b.moved(corner_a - (sb.center[:2] + [-0.5 * w, 0.5 * d]) + [-0.01, 0.01], 0.0, piece_id=1)
+    world, _ = _scan([a.mesh, b.mesh], make_world, make_floor, n=100_000)
+    detection = detect(world)
+    found = [(s.kind, s.center.round(2), s.forward.round(2)) for s in detection.seats]
+    assert len(detection.seats) == 2 and all(s.kind == "chair" for s in detection.seats), found
+    for truth in (sa, b.seats[0]):
+        best = min(detection.seats, key=lambda s: np.linalg.norm(s.center - truth.center))
+        assert np.linalg.norm(best.center - truth.center) < 0.1, found
+        assert best.forward @ truth.forward > np.cos(np.radians(15)), found
+    assert len({s.object_id for s in detection.seats}) == 2

@@ -93,6 +93,8 @@ class Task:
     name = "task"
     clip = "walk"
     obs_size = 50
+    paper_obs_size: int | None = None
+    """The paper's state size where ``obs_size`` appends to it (a network trained on it reads the first part)."""
 
     def __init__(self, n: int, config: TaskConfig | None = None) -> None:
         self.config = config if config is not None else self.default_config()

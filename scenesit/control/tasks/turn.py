@@ -46,6 +46,7 @@ class LeftTurn(Task):
     name = "left-turn"
     clip = "left-turn"
     obs_size = PROPRIOCEPTION_SIZE + TURN_GOAL_SIZE
+    paper_obs_size = PROPRIOCEPTION_SIZE
 
     def __init__(self, n: int, config: TaskConfig | None = None) -> None:
         super().__init__(n, config)
