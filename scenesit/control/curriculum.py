@@ -118,7 +118,7 @@ STAGES: tuple[Stage, ...] = (
     Stage("left-turn-stage2", "left-turn", 6_000_000, "left-turn-stage2", init_from="left-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE,
           select=({"from_subtask": "walk"},)),
-    Stage("right-turn-stage2", "right-turn", 6_000_000, "right-turn-stage2", init_from="right-turn-stage1",
+    Stage("right-turn-stage2", "right-turn", 6_000_000, "right-turn", init_from="right-turn-stage1",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8}, args=_FINE,
           select=({"from_subtask": "walk"},)),
     Stage("sit-stage2", "sit", 10_000_000, "sit-stage2", init_from="sit-stage1",
@@ -132,9 +132,8 @@ STAGES: tuple[Stage, ...] = (
           select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"})),
     # the chain's hand-overs: turns 36-42 % after the bank walk, sits outside stage 2's seat placements.
     # The left turn's 3M samples never beat its start on the chain (21.9 % -> 18.0 / 20.3 %), so the
-    # right turn keeps its stage-2 weights (a right-turn-stage3 would mirror this one). It shipped as left-turn
-    # until left-turn-goal (below) replaced it (its file not re-shipped as left-turn-stage3).
-    Stage("left-turn-stage3", "left-turn", 3_000_000, "left-turn-stage3", init_from="left-turn-stage2",
+    # right turn keeps its stage-2 weights (a right-turn-stage3 would mirror this one).
+    Stage("left-turn-stage3", "left-turn", 3_000_000, "left-turn", init_from="left-turn-stage2",
           handover_from=("scripted-nostop",), args=_FINE, overrides={"bank_prob": 0.8}, select=_CHAIN),
     # sit after either chain's turn (after a walk, or after stop): both chains' hand-overs, both scored
     # stopped at 3.9M: its chain score fell 21.9 -> 16.4 % and its own success stayed 25-35 %
@@ -193,8 +192,12 @@ STAGES: tuple[Stage, ...] = (
     # weighed 5x and the critic fitted to that first: from a walk the paper's state cannot tell how far the body
     # has turned or how fast it turns (the shipped left turn ended 40 degrees past to 58 short, 10-90 %). Without
     # the warm-up and the yaw rate its selection score fell 37.5 -> 23.4 % in 1.8M samples. With them:
-    # 37.5 -> 32.8 / 42.2 / 73.4 (4.65M) / 64.1 / 57.8 %; its 4.65M weights ship as left-turn
-    Stage("left-turn-goal", "left-turn", 6_000_000, "left-turn", init_from="left-turn-stage3",
+    # 37.5 -> 32.8 / 42.2 / 73.4 (4.65M) / 64.1 / 57.8 %; its 4.65M weights ship as left-turn-goal. Not yet in the
+    # chain: the shipped sit was fine-tuned on the 50-d turns' end states, and after these turns it seats 73.0 /
+    # 80.0 % (left / right; 86.0 / 86.5 % after the 50-d turns), and with both in place of the 50-d turns
+    # meta-planned seated 29 of 93 people in the populate benchmark's easy rooms against 42. Next: the sit
+    # fine-tuned from these turns' end states, then all three shipped together.
+    Stage("left-turn-goal", "left-turn", 6_000_000, "left-turn-goal", init_from="left-turn-stage3",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
           args={**_FINE, "critic_warmup": 50}, select=({"from_subtask": "walk"},)),
     # (Sit from its clip fine-tuned from sit-stage1 on 64 new chairs, seed 7, seeing also the seat's width, depth
@@ -204,7 +207,14 @@ STAGES: tuple[Stage, ...] = (
     # the right turn after a walk: the left one's mirror. Trained as the left one was from right-turn-stage2 (6M
     # samples), its selection score went 54.7 -> 56.3 / 23.4 / 21.9 / 29.7 %; the mirrored left-turn-goal turned 74.0 %
     # of the 200 benchmark trials (the trained run's start, the shipped right turn then: 42 %)
-    Stage("right-turn-mirror", "right-turn", 0, "right-turn", mirror_of="left-turn-goal"),
+    Stage("right-turn-mirror", "right-turn", 0, "right-turn-goal", mirror_of="left-turn-goal"),
+    # the sit after the goal turns (from their end states), sit stage 4's recipe, scored after them: with it the
+    # three can replace the chain's turns and sit together
+    Stage("sit-goal", "sit", 8_000_000, "sit-goal", init_from="sit-stage5",
+          bank_from=("left-turn-goal", "right-turn-mirror"), args=_SEATED,
+          overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 7, "seated_reward": 0.5}},
+          select=({"from_subtask": "left-turn", "from_policy": "left-turn-goal"},
+                  {"from_subtask": "right-turn", "from_policy": "right-turn-goal"})),
 )
 """Every subtask stage, in training order."""
 

@@ -79,7 +79,7 @@ def _config(subtask: str, mode: str, bank: str | None, standing: bool = False):
 def evaluate_subtask(subtask: str, *, trials: int = 200, seed: int = 1000, from_subtask: str | None = None,
                      net: ActorCritic | None = None, chairs: str = "train", chair_mesh: str | None = None,
                      mode: str = "target", standing: bool = False, threads: int = 2,
-                     progress: bool = False) -> SubtaskReport:
+                     progress: bool = False, from_policy: str | None = None) -> SubtaskReport:
     """Evaluate a subtask policy (the shipped one by default).
 
     Args:
@@ -94,6 +94,8 @@ def evaluate_subtask(subtask: str, *, trials: int = 200, seed: int = 1000, from_
         standing: start from the standing pose at rest instead of the clip's first frame.
         threads: stepping threads.
         progress: show a progress bar.
+        from_policy: with ``from_subtask``, the shipped policy that runs it first, when not the subtask's own
+            (``left-turn-goal`` before a sit).
 
     Raises:
         InputError: unknown subtask, predecessor or chair option, or ``standing`` with ``from_subtask``.
@@ -111,7 +113,7 @@ def evaluate_subtask(subtask: str, *, trials: int = 200, seed: int = 1000, from_
     net = net if net is not None else load_policy(subtask).net
     bank = None
     if from_subtask is not None:
-        bank = _bank_file(from_subtask, trials, seed, threads)
+        bank = _bank_file(from_subtask, trials, seed, threads, from_policy)
     worlds = None
     if subtask == "sit":
         from scenesit.control.worlds import HELDOUT_STYLES, TRAIN_STYLES, chair_world_from_mesh, procedural_chair_worlds
@@ -130,14 +132,15 @@ def evaluate_subtask(subtask: str, *, trials: int = 200, seed: int = 1000, from_
                          standing=standing)
 
 
-def _bank_file(from_subtask: str, trials: int, seed: int, threads: int) -> str:
-    """End states of the shipped ``from_subtask`` policy in a temporary npz (removed at exit)."""
+def _bank_file(from_subtask: str, trials: int, seed: int, threads: int, policy: str | None = None) -> str:
+    """End states of the shipped ``from_subtask`` policy (or the shipped ``policy`` running it) in a temporary
+    npz (removed at exit)."""
     import atexit
     import os
     import tempfile
 
     from scenesit.control.banks import collect_bank, save_bank
-    qpos, qvel = collect_bank(load_policy(from_subtask).net, from_subtask, max(64, trials), seed=seed + 7,
+    qpos, qvel = collect_bank(load_policy(policy or from_subtask).net, from_subtask, max(64, trials), seed=seed + 7,
                               threads=threads)
     fd, path = tempfile.mkstemp(suffix=".npz", prefix="scenesit-bank-")
     os.close(fd)

@@ -12,7 +12,7 @@ from scenesit.populate.controller import meta_policy_names
 def test_stages_grow_from_earlier_ones_and_ship_distinct_names() -> None:
     seen: set[str] = set()
     for stage in STAGES + META_STAGES:
-        for parent in (stage.init_from, *stage.bank_from):
+        for parent in (stage.init_from, stage.mirror_of, *stage.bank_from):
             assert parent is None or parent in seen, (stage.run, parent)
         # rule-timed chains, or shipped meta policies
         assert set(stage.handover_from) <= {c for c in CONTROLLERS if c.startswith("scripted")} | set(meta_policy_names())

@@ -187,3 +187,29 @@ def test_root_velocity_matches_finite_differences_while_falling(world):
                 velocity_world[2]]
     assert np.linalg.norm(expected) > 0.1  # it does move
     np.testing.assert_allclose(obs[S["root_linear_velocity"]], expected, atol=0.05 * np.linalg.norm(expected))
+
+
+def test_the_mirror_map_takes_the_left_turns_features_to_the_right_turns():
+    """The right-turn clip is the left one reflected (``MotionClip.mirror``): frame by frame its
+    proprioception and turn goal are the left one's under ``mirror_map``, which is its own inverse."""
+    from scenesit.control.features import mirror_map, proprioception_batch
+    from scenesit.control.reference import Reference
+    from scenesit.control.tasks.turn import goal_feature
+    left, right = Reference.load("left-turn"), Reference.load("right-turn")
+    rows = np.arange(0, left.n_steps, 7)
+    feet = np.tile([1.0, 0.0], (len(rows), 1))
+    obs = {}
+    for name, ref, f in (("left", left, feet), ("right", right, feet[:, ::-1])):
+        q, v = ref.qpos[rows], ref.qvel[rows]
+        obs[name] = np.concatenate([proprioception_batch(q, v, f),
+                                    goal_feature(ref, q, v, np.full(len(rows), ref.root_ypr[0, 0]), rows)], axis=1)
+    perm, sign = mirror_map(54)
+    mirrored = np.empty_like(obs["left"])
+    mirrored[:, perm] = sign * obs["left"]
+    np.testing.assert_allclose(mirrored, obs["right"], atol=1e-9)
+    assert np.abs(obs["left"][:, 50]).max() > 0.5 and np.abs(obs["left"][:, 43 + 1]).max() > 0.01  # not all zero
+    twice = np.empty_like(mirrored)
+    twice[:, perm] = sign * mirrored
+    np.testing.assert_allclose(twice, obs["left"])
+    with pytest.raises(ValueError, match="`size` should be"):
+        mirror_map(57)

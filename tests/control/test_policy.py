@@ -67,3 +67,27 @@ def test_a_net_from_before_an_appended_feature_loads_unchanged_and_reads_wider_o
     np.testing.assert_allclose(new.act(obs), old.act(obs[:, :50]), atol=1e-6)
     with pytest.raises(ValueError):
         old.load_fewer_inputs(new)
+
+
+def test_a_mirrored_network_acts_as_the_original_on_the_mirrored_observation():
+    import torch
+
+    from scenesit.control.features import mirror_map
+    from scenesit.control.policy import ActorCritic
+    torch.manual_seed(1)
+    net = ActorCritic(54, 21, (16, 16))
+    net.norm.update(np.random.default_rng(2).normal(1.0, 2.0, size=(64, 54)))
+    with torch.no_grad():
+        net.actor[-1].weight.normal_()   # not the near-zero start: every output moves
+    (po, so), (pa, sa) = mirror_map(54), mirror_map(21)
+    obs = np.random.default_rng(3).normal(size=(6, 54))
+    flipped = np.empty_like(obs)
+    flipped[:, po] = so * obs
+    want = np.empty((6, 21))
+    want[:, pa] = sa * net.act(flipped)
+    mirrored = net.mirrored((po, so), (pa, sa))
+    np.testing.assert_allclose(mirrored.act(obs), want, atol=1e-5)
+    with torch.no_grad():
+        torch.testing.assert_close(mirrored.value(torch.as_tensor(obs, dtype=torch.float32)),
+                                   net.value(torch.as_tensor(flipped, dtype=torch.float32)))
+    np.testing.assert_allclose(mirrored.mirrored((po, so), (pa, sa)).act(obs), net.act(obs), atol=1e-5)

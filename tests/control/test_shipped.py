@@ -46,6 +46,17 @@ def test_shipped_turns_turn(turn: str) -> None:
     assert r.success_rate >= 0.5, r
 
 
+@pytest.mark.parametrize("turn", ["left-turn-goal", "right-turn-goal"])
+def test_shipped_goal_turns_after_a_walk_end_on_their_heading(turn: str) -> None:
+    """The turns on the 54-d state (the right one the left one's mirror) from walk end states; the 50-d
+    turns after walk (``left-turn``, ``right-turn``) turned 8 of these 24 each."""
+    if turn not in _SHIPPED:
+        pytest.skip(f"policy {turn} not shipped yet")
+    r = evaluate_subtask(turn.removesuffix("-goal"), trials=24, seed=79, from_subtask="walk",
+                         net=load_net(POLICIES_DIR / f"{turn}.pt"), threads=1)
+    assert r.success_rate >= 0.6, r
+
+
 def test_cli_train_and_evaluate_subtask(tmp_path) -> None:
     """`scenesit train` with a tiny budget writes a run folder; `evaluate-subtask --policy` reads it."""
     run = tmp_path / "turn"
@@ -95,3 +106,16 @@ def test_shipped_meta_seats_the_humanoid_from_easy_spawns() -> None:
     r = evaluate("easy", "meta", trials=12, seed=79)
     assert r.success_rate >= 0.25, r
     assert np.asarray(r.transitions)[0, SUBTASKS.index("walk")] == 12
+
+
+def test_a_sit_trial_can_start_from_the_end_states_of_another_turn_policy() -> None:
+    """``from_policy``: the goal turn runs before the sit instead of the shipped ``left-turn``; its end
+    states are another bank."""
+    from scenesit.control.evaluate_subtask import _bank_file
+    if "left-turn-goal" not in _SHIPPED:
+        pytest.skip("policy left-turn-goal not shipped yet")
+    own, goal = (np.load(_bank_file("left-turn", 4, 81, 1, policy)) for policy in (None, "left-turn-goal"))
+    assert own["qpos"].shape == goal["qpos"].shape == (64, 28)
+    assert not np.allclose(own["qpos"], goal["qpos"])
+    r = evaluate_subtask("sit", trials=2, seed=81, from_subtask="left-turn", from_policy="left-turn-goal", threads=1)
+    assert r.trials == 2 and r.from_subtask == "left-turn"
