@@ -172,7 +172,7 @@ def _split_necks(vox_seed: np.ndarray, ijk: np.ndarray, z: np.ndarray, inverse: 
     seed numbers after ``n_seeds``), unless two of the parts then border each other along more than
     ``neck_contact`` (the cushions of a sofa, seen apart at their seams).
     """
-    out, apart = vox_seed.copy(), set()
+    out, apart, next_seed = vox_seed.copy(), set(), n_seeds + 1
     size = int(np.ceil(p.neck / p.voxel))
     part_cells = (p.neck_part[0] / p.voxel) ** 2
     vox_z = np.bincount(inverse, weights=z, minlength=len(vox_seed)) / np.bincount(inverse, minlength=len(vox_seed))
@@ -199,8 +199,9 @@ def _split_necks(vox_seed: np.ndarray, ijk: np.ndarray, z: np.ndarray, inverse: 
         nearest = part_img[xy[:, 0], xy[:, 1]]
         parts = [int(s)]
         for m in big[1:]:
-            parts.append(int(out.max()) + 1)
-            out[mine[nearest == m]] = parts[-1]
+            parts.append(next_seed)
+            out[mine[nearest == m]] = next_seed
+            next_seed += 1
         apart |= {frozenset((a, b)) for a in parts for b in parts if a < b}
     return out, apart
 
@@ -214,8 +215,8 @@ def _longest_border(part_img: np.ndarray, reach: int = 2) -> int:
     for a in labels:
         near = ndimage.binary_dilation(part_img == a, structure=np.ones((2 * reach + 1, 2 * reach + 1)))
         for b in labels:
-            ij = np.argwhere(near & (part_img == b)) if b != a else np.zeros((0, 2))
-            if len(ij):
+            ij = np.argwhere(near & (part_img == b))
+            if b != a and len(ij):
                 best = max(best, int((ij.max(axis=0) - ij.min(axis=0)).max()) + 1)
     return best
 

@@ -48,7 +48,7 @@ class SubtaskDriver:
         self.name = policy.metadata.get("subtask", policy.name.removesuffix("-stage1"))
         self.ref = Reference.load(self.name)
         self.t = 0
-        self.heading0 = 0.0   # the heading where this subtask episode began (a turn's goal)
+        self.heading0 = 0.0   # a turn's: the heading where this turn began (its goal)
 
     def restart(self) -> None:
         """Start the subtask's reference clock from 0 (a new subtask episode)."""
@@ -58,9 +58,9 @@ class SubtaskDriver:
                 seat: Seat | None = None, target_xy: np.ndarray | None = None) -> np.ndarray:
         """The policy's observation for this humanoid now (sizes as in ``tasks``)."""
         obs = proprioception(model, data, idx)
-        if self.t == 0:
-            self.heading0 = float(heading(data.qpos[idx.root_qpos + 3:idx.root_qpos + 7]))
         if self.name in ("left-turn", "right-turn"):
+            if self.t == 0:
+                self.heading0 = float(heading(data.qpos[idx.root_qpos + 3:idx.root_qpos + 7]))
             qpos = data.qpos[idx.root_qpos:idx.root_qpos + 7][None]
             qvel = data.qvel[idx.root_dof:idx.root_dof + 6][None]
             obs = np.concatenate([obs, turn.goal_feature(self.ref, qpos, qvel, np.array([self.heading0]),

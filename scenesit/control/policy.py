@@ -125,8 +125,8 @@ class ActorCritic(nn.Module):
         last = f"actor.{len(self.actor) - 1}"
         state[f"{last}.weight"] = m_a @ state[f"{last}.weight"]
         state[f"{last}.bias"] = m_a @ state[f"{last}.bias"]
-        state["log_std"] = state["log_std"][np.argsort(pa)] if "log_std" in state else None
-        out.load_state_dict({k: v for k, v in state.items() if v is not None})
+        state["log_std"] = state["log_std"][pa]   # std'[perm] = std; the permutation is its own inverse
+        out.load_state_dict(state)
         return out
 
     def load_fewer_inputs(self, other: "ActorCritic") -> None:
