@@ -55,13 +55,14 @@ def score_scene0451(seats, labelled: np.ndarray) -> dict:
     """Chairs found, sofa places found and seats on the table for scene0451_01.
 
     Args:
-        seats: detected ``Seat`` list (world frame = the file's frame).
+        seats: detected ``Seat`` list; their ``center_input`` (the file's frame, where the labels are) is
+            scored, not ``center`` (the pipeline's world frame puts the floor at z = 0, this file's at 0.06 m).
         labelled: (n, 8) the labelled array (xyz, rgb, semantic id, instance id).
     """
     from scipy.spatial import cKDTree
 
     xyz, inst = labelled[:, :3].astype(np.float64), labelled[:, 7].astype(np.int64)
-    centers = np.array([s.center for s in seats]).reshape(-1, 3)
+    centers = np.array([s.center_input for s in seats]).reshape(-1, 3)
     chairs = {}
     for c in _CHAIRS:
         truth = labelled_seat_center(xyz[inst == c])
