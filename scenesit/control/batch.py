@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+import math
 
 import mujoco
 import numpy as np
@@ -88,9 +89,12 @@ SEAT_HEIGHT_TOL = 0.10
 """Contact point within this of the seat height, metres (DESIGN.md)."""
 
 
-_LEFT, _RIGHT, _BODY, _FLOOR = 1, 2, 4, 8
-"""Contact codes of a humanoid's left foot, right foot, other geoms, and the floor (bits: a contact's two
-codes OR-ed; the feet are not ``_BODY``, so a foot on the floor is not a fall)."""
+_LEFT, _RIGHT, _BODY, _FLOOR, _PELVIS, _SEAT = 1, 2, 4, 8, 16, 32
+"""Contact codes of a humanoid's left foot, right foot, other geoms, the floor, and (as extra bits) the
+pelvis geoms and the seat's (bits: a contact's two codes OR-ed; the feet are not ``_BODY``, so a foot on
+the floor is not a fall; no geom is both pelvis and seat, so both bits mean a pelvis-seat contact)."""
+_FELL = _BODY | _FLOOR
+_SAT = _PELVIS | _SEAT
 
 
 def geom_mask(model: mujoco.MjModel, geoms: np.ndarray) -> np.ndarray:
@@ -115,11 +119,21 @@ def pelvis_seat_points(model: mujoco.MjModel, data: mujoco.MjData, pelvis_mask: 
         hit = (pelvis_mask[a] & seat_mask[b]) | (pelvis_mask[b] & seat_mask[a])
         if hit.any():
             return data.contact.pos[:n][hit]
+    return _touch_points(model, data, np.flatnonzero(pelvis_mask).tolist(), np.flatnonzero(seat_mask).tolist())
+
+
+def _touch_points(model: mujoco.MjModel, data: mujoco.MjData, pelvis: list[int], seat: list[int]) -> np.ndarray:
+    """(k, 3) nearest points of the ``seat`` geoms to a ``pelvis`` geom within ``SEAT_TOUCH``, metres; pairs whose
+    bounding spheres lie further apart than that are not measured (in Python: a handful of geoms)."""
     points = []
     fromto = np.zeros(6)
-    for p in np.flatnonzero(pelvis_mask):
-        for g in np.flatnonzero(seat_mask):
-            if mujoco.mj_geomDistance(model, data, int(p), int(g), SEAT_TOUCH, fromto) < SEAT_TOUCH:
+    xpos, rbound = data.geom_xpos.tolist(), model.geom_rbound
+    for p in pelvis:
+        (px, py, pz), reach = xpos[p], float(rbound[p]) + SEAT_TOUCH
+        for g in seat:
+            gx, gy, gz = xpos[g]
+            if (math.sqrt((gx - px) ** 2 + (gy - py) ** 2 + (gz - pz) ** 2) - float(rbound[g]) < reach
+                    and mujoco.mj_geomDistance(model, data, p, g, SEAT_TOUCH, fromto) < SEAT_TOUCH):
                 points.append(fromto[3:].copy())
     return np.array(points).reshape(-1, 3)
 
@@ -140,16 +154,21 @@ def pelvis_on_seat(model: mujoco.MjModel, data: mujoco.MjData, pelvis_mask: np.n
         True when some touch point (``pelvis_seat_points``) lies within the (width, depth) rectangle
         grown by ``SEAT_MARGIN`` and within ``SEAT_HEIGHT_TOL`` of the seat height.
     """
-    pos = pelvis_seat_points(model, data, pelvis_mask, seat_mask)
-    if not len(pos):
-        return False
+    return _in_seat(pelvis_seat_points(model, data, pelvis_mask, seat_mask), seat_center, seat_forward, seat_size)
+
+
+def _in_seat(pos: np.ndarray, seat_center: np.ndarray, seat_forward: np.ndarray, seat_size: np.ndarray) -> bool:
+    """Whether some of the (k, 3) world points ``pos`` lies in the seat's success footprint (``pelvis_on_seat``);
+    point by point in Python, as k is a handful."""
     fx, fy = float(seat_forward[0]), float(seat_forward[1])
-    d = pos[:, :2] - seat_center[:2]
-    along = d[:, 0] * fx + d[:, 1] * fy          # depth axis
-    across = -d[:, 0] * fy + d[:, 1] * fx        # width axis
-    ok = ((np.abs(along) <= seat_size[1] / 2 + SEAT_MARGIN) & (np.abs(across) <= seat_size[0] / 2 + SEAT_MARGIN)
-          & (np.abs(pos[:, 2] - seat_center[2]) <= SEAT_HEIGHT_TOL))
-    return bool(ok.any())
+    cx, cy, cz = (float(v) for v in seat_center[:3])
+    half_width, half_depth = float(seat_size[0]) / 2 + SEAT_MARGIN, float(seat_size[1]) / 2 + SEAT_MARGIN
+    for x, y, z in pos.tolist():
+        dx, dy = x - cx, y - cy
+        if (abs(dx * fx + dy * fy) <= half_depth and abs(-dx * fy + dy * fx) <= half_width   # depth, width axes
+                and abs(z - cz) <= SEAT_HEIGHT_TOL):
+            return True
+    return False
 
 
 def _pelvis_reach(model: mujoco.MjModel, pelvis_geoms: np.ndarray) -> float:
@@ -180,6 +199,7 @@ class BatchEnv:
         self.n = n
         self.world_of = np.arange(n) % len(worlds)
         self.datas = [mujoco.MjData(worlds[k].model) for k in self.world_of]
+        self._world_list = [worlds[k] for k in self.world_of]   # world i's variant, without numpy indexing
         self.ctrl = np.zeros((n, len(worlds[0].idx.actuators)))
         self.sim = SimBatch.empty(n)
         self._lo, self._hi = worlds[0].model.actuator_ctrlrange[worlds[0].idx.actuators].T.copy()
@@ -187,22 +207,23 @@ class BatchEnv:
         self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
         bounds = np.linspace(0, n, self.threads + 1).astype(int)
         self._chunks = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
-        head = [mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, w.idx.prefix + "head") for w in worlds]
-        self._head = np.array(head)
-        # Per world: a contact code per geom (``_LEFT``, ``_RIGHT``, ``_BODY``, ``_FLOOR`` bits; OR-ed over
-        # a contact's two geoms, one array lookup tells every fact ``_gather`` needs), geom masks of the
-        # pelvis and the seat, and how far above the seat the root may be while the pelvis could still touch
-        # it (its geoms' reach below the root, plus the touch and height tolerances; higher, the seat
-        # contact check is skipped).
+        # Per world: a contact code per geom (``_LEFT`` ... ``_SEAT`` bits; OR-ed over a contact's two geoms,
+        # one lookup tells every fact ``_gather`` needs; a Python list, as a dozen contacts are read faster
+        # one by one than through numpy), the pelvis and seat geoms, and how far above the seat the root may
+        # be while the pelvis could still touch it (its geoms' reach below the root, plus the touch and height
+        # tolerances; higher, the seat contact check is skipped), and the head's body id.
         self._masks = []
         for w in worlds:
             code = np.zeros(w.model.ngeom, dtype=np.int64)
             code[np.asarray(w.idx.geoms, dtype=np.int64)] = _BODY
             code[int(w.idx.foot_geoms[0])], code[int(w.idx.foot_geoms[1])] = _LEFT, _RIGHT
+            code[np.asarray(w.idx.pelvis_geoms, dtype=np.int64)] |= _PELVIS
+            code[np.asarray(w.seat_geoms, dtype=np.int64)] |= _SEAT
             code[w.floor_geom] = _FLOOR
             reach = _pelvis_reach(w.model, w.idx.pelvis_geoms) + SEAT_TOUCH + SEAT_HEIGHT_TOL + 0.01
-            self._masks.append((code, geom_mask(w.model, w.idx.pelvis_geoms), geom_mask(w.model, w.seat_geoms),
-                                reach))
+            head = mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, w.idx.prefix + "head")
+            self._masks.append((code.tolist(), [int(g) for g in w.idx.pelvis_geoms],
+                                [int(g) for g in w.seat_geoms], reach, head))
 
     def close(self) -> None:
         """Stop the thread pool."""
@@ -236,33 +257,36 @@ class BatchEnv:
 
     def _step_chunk(self, lo: int, hi: int) -> None:
         for i in range(lo, hi):
-            w, d = self.worlds[self.world_of[i]], self.datas[i]
+            w, d = self._world_list[i], self.datas[i]
             d.ctrl[w.idx.actuators] = self.ctrl[i]
             mujoco.mj_step(w.model, d, nstep=SUBSTEPS)
             self._gather(i)
 
     def _gather(self, i: int) -> None:
         """Copy world ``i``'s state and contact facts into row ``i`` of ``sim``."""
-        k = self.world_of[i]
-        w, d, s = self.worlds[k], self.datas[i], self.sim
+        w, d, s = self._world_list[i], self.datas[i], self.sim
+        code, pelvis, seat, reach, head = self._masks[self.world_of[i]]
         s.qpos[i] = d.qpos
         s.qvel[i] = d.qvel
-        s.head_z[i] = d.xpos[self._head[k], 2]
+        s.head_z[i] = d.xpos[head, 2]
         s.up_z[i] = d.xmat[w.idx.torso_body, 8]
-        code, pelvis, seat, reach = self._masks[k]
+        seen, fell, sat = 0, False, []
         n = d.ncon
         if n:
-            c = code[d.contact.geom[:n]]
-            c = c[:, 0] | c[:, 1]                        # per contact: which kinds of geom it joins
-            seen = int(np.bitwise_or.reduce(c))
-            s.feet[i, 0] = float(bool(seen & _LEFT))
-            s.feet[i, 1] = float(bool(seen & _RIGHT))
-            s.body_on_floor[i] = bool(seen & _BODY) and bool((c == (_BODY | _FLOOR)).any())
-        else:
-            s.feet[i] = 0.0
-            s.body_on_floor[i] = False
-        q, c = d.qpos, w.seat_center
-        near = (bool(w.seat_geoms.size) and q[2] - c[2] < reach
-                and (q[0] - c[0]) ** 2 + (q[1] - c[1]) ** 2 + (q[2] - c[2]) ** 2 < 0.16)  # root within 0.4 m
-        s.on_seat[i] = near and pelvis_on_seat(w.model, d, pelvis, seat, w.seat_center, w.seat_forward,
-                                               w.seat_size)
+            for j, (a, b) in enumerate(d.contact.geom[:n].tolist()):
+                c = code[a] | code[b]                     # which kinds of geom this contact joins
+                seen |= c
+                fell = fell or c & _FELL == _FELL
+                if c & _SAT == _SAT:
+                    sat.append(j)
+        s.feet[i, 0] = float(bool(seen & _LEFT))
+        s.feet[i, 1] = float(bool(seen & _RIGHT))
+        s.body_on_floor[i] = fell
+        near = False
+        if seat:
+            (x, y, z), (cx, cy, cz) = d.qpos[:3].tolist(), w.seat_center[:3].tolist()
+            near = z - cz < reach and (x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2 < 0.16   # root within 0.4 m
+        if near:   # the listed pelvis-seat contacts, else the seat's points within touch (``pelvis_seat_points``)
+            pos = d.contact.pos[sat] if sat else _touch_points(w.model, d, pelvis, seat)
+            near = _in_seat(pos, w.seat_center, w.seat_forward, w.seat_size)
+        s.on_seat[i] = near

@@ -166,6 +166,38 @@ def test_pelvis_on_seat_footprint() -> None:
     env.close()
 
 
+def test_pelvis_touches_seat_without_a_listed_contact() -> None:
+    """A pelvis resting just clear of the seat (no contact listed) still touches it within ``SEAT_TOUCH``, in
+    ``BatchEnv`` and in ``pelvis_on_seat`` alike; a few centimetres higher it does not."""
+    from scenesit.control.worlds import seat_world
+    from scenesit.conventions import SEAT_TOUCH
+    from scenesit.schema import Seat
+    from scenesit.sim.humanoid import sitting_qpos
+    box = np.array([[x, y, z] for x in (-0.25, 0.25) for y in (-0.25, 0.25) for z in (0.0, 0.45)])
+    seat = Seat(id=0, object_id=0, kind="stool", center=np.array([0.0, 0.0, 0.45]), forward=np.array([1.0, 0.0, 0.0]),
+                size=np.array([0.5, 0.5]), height=0.45, has_backrest=False)
+    world = seat_world([box], seat, kind="stool")
+    env = BatchEnv([world], 1)
+    masks = (geom_mask(world.model, world.idx.pelvis_geoms), geom_mask(world.model, world.seat_geoms))
+    args = (world.seat_center, world.seat_forward, world.seat_size)
+    resting = sitting_qpos(seat.center, 0.0)
+    env.set_state(0, resting, np.zeros(27))
+    gap = min(mujoco.mj_geomDistance(world.model, env.datas[0], int(p), int(g), 1.0, None)
+              for p in world.idx.pelvis_geoms for g in world.seat_geoms)
+    found = []
+    for lift in (-gap + 0.4 * SEAT_TOUCH, -gap + 0.03):   # just clear of the seat, then 3 cm clear
+        q = resting.copy()
+        q[2] += lift
+        env.set_state(0, q, np.zeros(27))
+        d = env.datas[0]
+        listed = any(int(a) in world.idx.pelvis_geoms and int(b) in world.seat_geoms or
+                     int(b) in world.idx.pelvis_geoms and int(a) in world.seat_geoms for a, b in d.contact.geom[:d.ncon])
+        assert not listed
+        found.append((bool(env.sim.on_seat[0]), pelvis_on_seat(world.model, d, *masks, *args)))
+    assert found == [(True, True), (False, False)]
+    env.close()
+
+
 def test_contact_facts_feet_body_on_floor_and_seat() -> None:
     """What ``BatchEnv`` reads from the contacts: both feet down and no fall when standing; a body on the floor
     when lying; nothing in the air; on the seat when seated, not when standing above it."""
