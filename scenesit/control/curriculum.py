@@ -208,8 +208,13 @@ STAGES: tuple[Stage, ...] = (
     # samples), its selection score went 54.7 -> 56.3 / 23.4 / 21.9 / 29.7 %; the mirrored left-turn-goal turned 74.0 %
     # of the 200 benchmark trials (the trained run's start, the shipped right turn then: 42 %)
     Stage("right-turn-mirror", "right-turn", 0, "right-turn-goal", mirror_of="left-turn-goal"),
-    # the sit after the goal turns (from their end states), sit stage 4's recipe, scored after them: with it the
-    # three can replace the chain's turns and sit together
+    # the sit after the goal turns (from their end states), sit stage 4's recipe, scored after them: selection
+    # 75.8 -> 75.8 / 74.2 / 78.9 / 76.6 / 82.0 / 82.8 (7.2M) / 80.5 % in 8M samples. Not shipped: with meta-planned
+    # over 200 Easy trials (seed 2000) its 7.2M weights seated 40.0 % in place of the shipped sit (50.5 %), the goal
+    # turns alone 45.5 %, and the three together 17.0 %; in the populate benchmark the three seated 14 of 93 people
+    # (easy) and 11 of 79 (hard) against 42 and 18, 26 and 20 of them falling in the sit. Its bank holds the turns'
+    # end states from their clips' first frame (``collect_bank``), where the seat lies as the sit clip expects;
+    # the meta controller hands over elsewhere
     Stage("sit-goal", "sit", 8_000_000, "sit-goal", init_from="sit-stage5",
           bank_from=("left-turn-goal", "right-turn-mirror"), args=_SEATED,
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 7, "seated_reward": 0.5}},
