@@ -54,6 +54,9 @@ class Stage:
     name gives that policy's hand-overs."""
     handover_zones: tuple[int, ...] = (1, 2, 3)
     """Spawn zones of the hand-over trials (``meta.ZONES``)."""
+    with_policies: tuple[tuple[str, str], ...] = ()
+    """(policy name, shipped policy) pairs that stand in for the chain's own in the hand-over trials and in the
+    ``controller`` selection trials (``meta.MetaEnv`` policies, e.g. ``("left-turn", "left-turn-goal")``)."""
     overrides: dict = field(default_factory=dict)
     """``TaskConfig`` fields to replace."""
     args: dict = field(default_factory=dict)
@@ -220,6 +223,15 @@ STAGES: tuple[Stage, ...] = (
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 7, "seated_reward": 0.5}},
           select=({"from_subtask": "left-turn", "from_policy": "left-turn-goal"},
                   {"from_subtask": "right-turn", "from_policy": "right-turn-goal"})),
+    # the sit where meta-planned hands over to it with the goal turns in the chain (zones 1-4), from sit-goal's
+    # weights (which know those turns' end states), scored under meta-planned with the goal turns: sit-goal and the
+    # goal turns together seated 17.0 % of 200 Easy trials there (the shipped chain 50.5 %), as the meta controller
+    # hands over where the turns' banks never put the seat. If its score passes the shipped chain's, the three ship
+    # together
+    Stage("sit-meta-goal", "sit", 8_000_000, "sit-meta-goal", init_from="sit-goal", handover_from=("meta-planned",),
+          handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
+          args=_SEATED, overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 8, "seated_reward": 0.5}},
+          select=_META_CHAIN),
 )
 """Every subtask stage, in training order."""
 
@@ -288,7 +300,7 @@ def _evaluator(stage: Stage, threads: int):
         if stage.task == "meta":
             return evaluate(controller="meta", net=net, **spec)
         if "controller" in spec:
-            return evaluate(policies={stage.task: net}, **spec)
+            return evaluate(policies={**_stand_ins(stage), stage.task: net}, **spec)
         return evaluate_subtask(stage.task, net=net, **spec)
 
     def score(net) -> float:
@@ -318,13 +330,20 @@ def _make_bank(root: Path, stage: Stage, threads: int) -> str:
     if not path.is_file():
         if stage.handover_from:
             parts = [collect_handover_bank(_BANK_STATES // len(stage.handover_from), stage.task, controller=c,
-                                           zones=stage.handover_zones, seed=13 + k, threads=threads)
+                                           zones=stage.handover_zones, seed=13 + k, threads=threads,
+                                           policies=_stand_ins(stage) or None)
                      for k, c in enumerate(stage.handover_from)]
         else:
             parts = [collect_bank(load_net(weights_of(root / r)), _task_of(r), _BANK_STATES // len(stage.bank_from),
                                   seed=11 + k, threads=threads) for k, r in enumerate(stage.bank_from)]
         save_bank(path, *(np.concatenate([p[j] for p in parts]) for j in range(len(parts[0]))))
     return str(path)
+
+
+def _stand_ins(stage: Stage) -> dict:
+    """Policy name -> network of the stage's ``with_policies``."""
+    from scenesit.control.policy import load_policy
+    return {name: load_policy(shipped).net for name, shipped in stage.with_policies}
 
 
 def _mirror(root: Path, stage: Stage) -> None:

@@ -26,3 +26,18 @@ def test_every_policy_the_hierarchy_runs_is_a_stage() -> None:
     for subtask in SUBTASKS:
         for previous in (None, *SUBTASKS):
             assert policy_name(subtask, previous) in shipped, (subtask, previous)
+
+
+def test_stand_in_policies_are_shipped_and_replace_policies_the_chain_runs() -> None:
+    """``with_policies``: each pair names a policy the hierarchy runs and a shipped stage's policy of the same
+    subtask, loaded as its network for the hand-over and selection trials."""
+    from scenesit.control.curriculum import _stand_ins
+    runs = {policy_name(s, p) for s in SUBTASKS for p in (None, *SUBTASKS)}
+    by_policy = {s.policy: s for s in STAGES}
+    staged = [s for s in STAGES if s.with_policies]
+    assert staged
+    for stage in staged:
+        nets = _stand_ins(stage)
+        for name, shipped in stage.with_policies:
+            assert name in runs and by_policy[shipped].task == by_policy[name].task, (name, shipped)
+            assert nets[name].act_size == 21
