@@ -212,7 +212,7 @@ class BatchEnv:
         # one by one than through numpy), the pelvis and seat geoms, and how far above the seat the root may
         # be while the pelvis could still touch it (its geoms' reach below the root, plus the touch and height
         # tolerances; higher, the seat contact check is skipped), and the head's body id.
-        self._masks = []
+        self._contact_keys = []
         for w in worlds:
             code = np.zeros(w.model.ngeom, dtype=np.int64)
             code[np.asarray(w.idx.geoms, dtype=np.int64)] = _BODY
@@ -222,7 +222,7 @@ class BatchEnv:
             code[w.floor_geom] = _FLOOR
             reach = _pelvis_reach(w.model, w.idx.pelvis_geoms) + SEAT_TOUCH + SEAT_HEIGHT_TOL + 0.01
             head = mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, w.idx.prefix + "head")
-            self._masks.append((code.tolist(), [int(g) for g in w.idx.pelvis_geoms],
+            self._contact_keys.append((code.tolist(), [int(g) for g in w.idx.pelvis_geoms],
                                 [int(g) for g in w.seat_geoms], reach, head))
 
     def close(self) -> None:
@@ -233,7 +233,7 @@ class BatchEnv:
 
     def world(self, i: int) -> World:
         """The scene variant of batch world ``i``."""
-        return self.worlds[self.world_of[i]]
+        return self._world_list[i]
 
     def set_state(self, i: int, qpos: np.ndarray, qvel: np.ndarray) -> None:
         """Put world ``i`` in a state, aim the PD targets at its joint angles, refresh its row of ``sim``."""
@@ -257,15 +257,15 @@ class BatchEnv:
 
     def _step_chunk(self, lo: int, hi: int) -> None:
         for i in range(lo, hi):
-            w, d = self._world_list[i], self.datas[i]
+            w, d = self.world(i), self.datas[i]
             d.ctrl[w.idx.actuators] = self.ctrl[i]
             mujoco.mj_step(w.model, d, nstep=SUBSTEPS)
             self._gather(i)
 
     def _gather(self, i: int) -> None:
         """Copy world ``i``'s state and contact facts into row ``i`` of ``sim``."""
-        w, d, s = self._world_list[i], self.datas[i], self.sim
-        code, pelvis, seat, reach, head = self._masks[self.world_of[i]]
+        w, d, s = self.world(i), self.datas[i], self.sim
+        code, pelvis, seat, reach, head = self._contact_keys[self.world_of[i]]
         s.qpos[i] = d.qpos
         s.qvel[i] = d.qvel
         s.head_z[i] = d.xpos[head, 2]

@@ -296,11 +296,13 @@ def _evaluator(stage: Stage, threads: int):
     from scenesit.control.evaluate import evaluate
     from scenesit.control.evaluate_subtask import evaluate_subtask
 
+    stand_ins = _stand_ins(stage)   # loaded once, not at every checkpoint
+
     def run(net, spec: dict):
         if stage.task == "meta":
             return evaluate(controller="meta", net=net, **spec)
         if "controller" in spec:
-            return evaluate(policies={**_stand_ins(stage), stage.task: net}, **spec)
+            return evaluate(policies={**stand_ins, stage.task: net}, **spec)
         return evaluate_subtask(stage.task, net=net, **spec)
 
     def score(net) -> float:
