@@ -8,6 +8,8 @@ over it; a low stool: a top over it, a chair tucked under a table whose back wen
 stool the center of the room's floor rectangle; a backless bench faces the side of its long
 axis toward the table it stands at, else the side that points more toward the room's centre.
 An object that is only a chair's back at a table's edge gives a guessed chair (``hidden.py``).
+A top standing by the arm of a lower seat with a backrest (at most 0.3 m higher) is that seat's side
+table, not a stool, whichever object its top went to.
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from scenesit.affordance.hidden import HiddenSeatParams, seat_behind_back
 from scenesit.affordance.segment import ObjectSegment, SegmentParams, segment_and_analyze
-from scenesit.affordance.surfaces import SeatRegion, _rectangle
+from scenesit.affordance.surfaces import SeatRegion, _rectangle, lower_seats_beside
 from scenesit.conventions import apply_transform
 from scenesit.errors import InputError
 from scenesit.schema import SceneObject, Seat, SeatsDocument
@@ -32,6 +34,9 @@ _TOP_MIN_AREA = 0.15  # a backless seat faces a counter or table top (at least t
 _TOP_RISE = (0.15, 0.55)  # ... this much higher than the seat (metres) ...
 _TOP_REACH = (0.35, 0.35)  # ... the seat's centre at most this far outside / inside its edge
 _UNDER_SEAT = (0.1, 0.8)  # metres: a seat this far under another seat's surface is none
+_SIDE_TABLE_RISE = 0.3  # metres: a backless top this much higher than a seat with a back beside it is a side table
+_BACK_DEPTH = 0.25  # metres: ... standing by its arm, at most this far behind its seat (a backrest's depth) ...
+_BACK_TOWARD = np.cos(np.radians(45.0))  # ... or its backrest this close to the direction toward that seat
 _SAME_PLACE = 0.15  # metres: two regions' centres this close at one height are one place
 
 
@@ -92,7 +97,7 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
     regions = [r for analysis in seg.analyses for r in analysis.seats]
     for segment, analysis in zip(seg.segments, seg.analyses):
         for region in analysis.seats:
-            if _under_a_seat(region, regions) or _seen_better(region, regions):
+            if _under_a_seat(region, regions) or _seen_better(region, regions) or _side_table(region, regions):
                 continue
             facing = None
             if region.kind == "bench" or (region.kind == "stool" and region.center[2] > _HIGH_SEAT):
@@ -196,6 +201,20 @@ def _under_a_seat(region: SeatRegion, regions: list[SeatRegion]) -> bool:
         if o is region or not _UNDER_SEAT[0] < o.center[2] - c[2] < _UNDER_SEAT[1]:
             continue
         if np.all(np.abs(o.surface.local(c[None, :2])[0]) <= o.surface.half):
+            return True
+    return False
+
+
+def _side_table(region: SeatRegion, regions: list[SeatRegion]) -> bool:
+    """Whether a top stands by the arm of a lower seat with a backrest, at most ``_SIDE_TABLE_RISE`` above
+    it (``surfaces.lower_seats_beside``): beyond that seat's end along its width, not behind its back;
+    backless, or with its "backrest" toward that seat (the arm read as one). That is a side table by a
+    sofa's arm, split from it or joined to the arm's object rather than the sofa's, whatever small thing
+    lies on it. (An armchair backed against a sofa's back stays a chair.)"""
+    for o in lower_seats_beside(region, regions, max_rise=_SIDE_TABLE_RISE, backed_only=True):
+        rel = region.center[:2] - o.center[:2]
+        by_arm = abs(rel @ o.width_axis) > 0.5 * o.width and rel @ o.backrest_dir < 0.5 * o.depth + _BACK_DEPTH
+        if by_arm and (region.backrest_dir is None or region.backrest_dir @ -rel > _BACK_TOWARD * np.linalg.norm(rel)):
             return True
     return False
 

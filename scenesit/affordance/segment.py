@@ -3,7 +3,8 @@
 Floor: points below a thin band above z = 0 (the band grows with the floor's noise).
 Walls and ceiling: large vertical planes found by RANSAC on a voxel-downsampled cloud (and
 a dense wide layer above head height); only points within a few centimetres of such a plane, inside its
-extent, are removed, so a sofa standing against a wall keeps its front and seat.
+extent, are removed, so a sofa standing against a wall keeps its front and seat. An interior wall is
+seen from both sides: each of its faces is a plane of its own.
 Furniture: 3-D connected components of a voxel occupancy grid of what is left (furniture
 stands on the floor and is separated from its neighbours by air); small fragments (leg
 tips, sparse edges) are attached to the nearest instance, and so are parts that do not
@@ -203,16 +204,7 @@ def _wall_patches(points: np.ndarray, normals: np.ndarray, p: SegmentParams) -> 
         if len(pool) < 40:
             break
         normal, offset = _hough_plane(pool[:, :2], theta, p)
-        inl = np.zeros(0, dtype=np.int64)
-        for band in (3.0 * p.patch_offset, 1.5 * p.patch_offset, p.patch_offset):  # refit, narrowing
-            dang = np.abs(np.mod(theta - np.arctan2(normal[1], normal[0]) + np.pi / 2, np.pi) - np.pi / 2)
-            inl = np.flatnonzero((dang < tol) & (np.abs(pool[:, :2] @ normal[:2] + offset) < band))
-            if len(inl) < 40:
-                break
-            mean = pool[inl, :2].mean(axis=0)
-            _, _, vt = np.linalg.svd(pool[inl, :2] - mean, full_matrices=False)
-            normal = np.array([-vt[0, 1], vt[0, 0], 0.0])
-            offset = float(-normal[:2] @ mean)
+        normal, offset, inl = _refit_face(pool[:, :2], theta, normal, offset, tol, p)
         if len(inl) < 40:
             break
         for member in _plane_patches(pool[inl], normal, p):
@@ -221,6 +213,39 @@ def _wall_patches(points: np.ndarray, normals: np.ndarray, p: SegmentParams) -> 
         keep[inl] = False
         pool, theta = pool[keep], theta[keep]
     return mask
+
+
+def _refit_face(xy: np.ndarray, theta: np.ndarray, normal: np.ndarray, offset: float, tol: float,
+                p: SegmentParams) -> tuple[np.ndarray, float, np.ndarray]:
+    """Refit a voted vertical plane to one face of a wall, narrowing its band.
+
+    Each round takes the points whose normal azimuths (``theta`` (k,), radians, sign free) lie
+    within ``tol`` of the plane's and whose xy ((k, 2), metres) lie within the band of it; the
+    plane's azimuth becomes their normals' mean and its offset the densest 2 cm of their
+    distances. An interior wall is seen from both sides, its two faces a wall's thickness
+    apart: a line fitted through the points of both (a least-squares fit) runs slanted across
+    the wall when the faces were seen over different stretches, and so would remove neither
+    whole; the normals and the densest offset keep to one face.
+
+    Returns:
+        normal (3,) unit horizontal, offset (the plane is ``x . normal + offset = 0``), and (m,)
+        int64 indices of the inliers within the last band (``patch_offset``).
+    """
+    inl = np.zeros(0, dtype=np.int64)
+    for band in (3.0 * p.patch_offset, 1.5 * p.patch_offset, p.patch_offset):
+        az = np.arctan2(normal[1], normal[0])
+        dang = np.mod(theta - az + np.pi / 2, np.pi) - np.pi / 2  # signed, in [-pi/2, pi/2)
+        inl = np.flatnonzero((np.abs(dang) < tol) & (np.abs(xy @ normal[:2] + offset) < band))
+        if len(inl) < 40:
+            break
+        az += float(np.mean(dang[inl]))
+        normal = np.array([np.cos(az), np.sin(az), 0.0])
+        d = xy[inl] @ normal[:2]
+        d_sorted = np.sort(d)
+        ends = np.searchsorted(d_sorted, d_sorted + 0.02)  # per point: how many lie within 2 cm beyond it
+        i = int(np.argmax(ends - np.arange(len(d_sorted))))
+        offset = -float(np.median(d_sorted[i:ends[i]]))
+    return normal, offset, inl
 
 
 def _first_per_voxel(points: np.ndarray, voxel: float) -> np.ndarray:

@@ -166,7 +166,7 @@ def _split_necks(vox_seed: np.ndarray, ijk: np.ndarray, z: np.ndarray, inverse: 
     pushed under a table's corner, their seats touching corner to corner) cut in two or more; and the
     pairs of seeds so cut apart (``_merge_seeds`` does not join them again as one surface).
 
-    A seed at most ``neck_max_z`` high has its footprint (its voxels' columns) opened by a square ``neck``
+    A seed at most ``neck_max_z`` high has its footprint (its voxels' columns, holes filled) opened by a square ``neck``
     wide, which loses what joins its parts through less than that; when two or more parts are left, each
     of them between the ``neck_part`` squares, each of the seed's voxels goes to its nearest part (new
     seed numbers after ``n_seeds``), unless two of the parts then border each other along more than
@@ -186,7 +186,8 @@ def _split_necks(vox_seed: np.ndarray, ijk: np.ndarray, z: np.ndarray, inverse: 
         xy = ijk[mine, :2] - ijk[mine, :2].min(axis=0) + size
         img = np.zeros(xy.max(axis=0) + size + 1, dtype=bool)
         img[xy[:, 0], xy[:, 1]] = True
-        opened, n = ndimage.label(ndimage.binary_opening(img, structure=np.ones((size, size))))
+        # Holes first: a seat seen sparsely is full of them, and the opening would eat it away with the neck.
+        opened, n = ndimage.label(ndimage.binary_opening(ndimage.binary_fill_holes(img), structure=np.ones((size, size))))
         area = np.bincount(opened.ravel(), minlength=n + 1)
         big = [m for m in range(1, n + 1) if area[m] >= part_cells]
         if len(big) < 2 or area[big].max() > (p.neck_part[1] / p.voxel) ** 2:

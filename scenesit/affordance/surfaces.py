@@ -21,9 +21,9 @@ board, its upper boards unseen).
 Failure cases: which straight part an L's corner square belongs to is a convention (the
 cut that holds whole places, by ``_MODULE_MARGIN``; else the larger part first), and a part
 seen short of its end (cushions, occlusion) may take the other cut; a side table with
-nothing on it, or only a book, is a stool (as a backless top it is one); a side table or
-nightstand whose neighbour's arm or headboard fell into its object along its whole side gets
-that as a backrest and reads as a chair; a partly seen seat is guessed 0.40 m deep in front
+nothing on it, or only a book, is a stool (as a backless top it is one) unless it stands by a
+sofa's or armchair's arm (``seats._side_table``); a nightstand whose neighbour's headboard fell
+into its object along its whole side gets that as a backrest and reads as a chair; a partly seen seat is guessed 0.40 m deep in front
 of its back, so a chair pushed far under a table may lie more than 10 cm off; a bar stool
 whose seat shows only as a strip (the rest under a counter's overhang) is not found; a seat
 seen by fewer than ``min_peak_points`` up-facing points (far from the scan path) is not found.
@@ -913,19 +913,22 @@ def _clip_to_neighbours(regions: list[SeatRegion], level: float = 0.05) -> list[
     return out
 
 
-def _drop_armrest_tops(regions: list[SeatRegion], reach: float = 0.35) -> list[SeatRegion]:
-    """Drop regions that sit well above another region of the object close beside them: armrest
-    tops, and a side table's top against a sofa's arm (within ``reach`` metres of the seat's
-    rectangle, an arm's width and a table's edge: the object's seat does not end in a higher seat)."""
-    keep = []
-    for r in regions:
-        higher = any(o is not r and r.center[2] - o.center[2] > 0.08
-                     and (np.linalg.norm(r.center[:2] - o.center[:2]) < 0.5 * (o.width + r.width) + 0.1
-                          or _rect_gap(r, o) < reach)
-                     for o in regions)
-        if not higher:
-            keep.append(r)
-    return keep
+def lower_seats_beside(r: SeatRegion, regions: list[SeatRegion], *, reach: float = 0.35,
+                       max_rise: float = np.inf, backed_only: bool = False) -> list[SeatRegion]:
+    """The regions of ``regions`` that region ``r`` sits well above (0.08 to ``max_rise`` metres) close
+    beside: within ``reach`` metres of their rectangle (an arm's width and a table's edge) or overlapping
+    it. ``r`` is then an armrest's top, or a side table's top against a sofa's arm: a seat does not end
+    in a higher seat. ``backed_only``: only seats with a backrest count as the lower one."""
+    return [o for o in regions
+            if o is not r and 0.08 < r.center[2] - o.center[2] < max_rise
+            and (o.backrest_dir is not None or not backed_only)
+            and (np.linalg.norm(r.center[:2] - o.center[:2]) < 0.5 * (o.width + r.width) + 0.1
+                 or _rect_gap(r, o) < reach)]
+
+
+def _drop_armrest_tops(regions: list[SeatRegion]) -> list[SeatRegion]:
+    """The regions of one object less those beside a lower one (``lower_seats_beside``)."""
+    return [r for r in regions if not lower_seats_beside(r, regions)]
 
 
 def _rect_gap(r: SeatRegion, o: SeatRegion) -> float:

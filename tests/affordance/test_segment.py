@@ -136,3 +136,20 @@ def test_sparse_wall_remnant_is_not_furniture(rng):
     box = np.column_stack([rng.uniform(-1.5, -1.0, 300), rng.uniform(-0.3, 0.3, 300), rng.uniform(0.0, 0.5, 300)])
     assert not _like_furniture(slab, p) and not _like_furniture(low_slab, p) and not _like_furniture(board, p)
     assert _like_furniture(box, p)
+
+
+def test_wall_patch_refit_keeps_to_one_face_of_a_thin_wall(rng):
+    """An interior wall 0.1 m thick, one face seen along y 0-3 m, the other along y -3 to -1.5 m: the
+    voted plane between them is refitted onto the face seen more, square to it (a line fitted through
+    both faces runs slanted across the wall and removes neither whole)."""
+    from scenesit.affordance.segment import SegmentParams, _refit_face
+
+    a = np.column_stack([np.zeros(600), rng.uniform(0.0, 3.0, 600)])
+    b = np.column_stack([np.full(300, 0.1), rng.uniform(-3.0, -1.5, 300)])
+    xy = np.vstack([a, b]) + rng.normal(0.0, 0.003, (900, 2))
+    theta = np.mod(rng.normal(0.0, 0.02, 900), np.pi)  # normals along x, sign free
+    normal, offset, inliers = _refit_face(xy, theta, np.array([1.0, 0.0, 0.0]), -0.05, np.radians(20.0),
+                                          SegmentParams())
+    assert abs(normal[1]) < 0.01 and abs(normal[0]) > 0.999
+    assert abs(offset) < 0.005  # on the face x = 0
+    assert np.all(inliers < 600) and len(inliers) >= 590

@@ -443,3 +443,55 @@ def test_two_chairs_at_a_tables_corner_seats_touching_corner_to_corner_are_two_c
         assert np.linalg.norm(best.center - truth.center) < 0.1, found
         assert best.forward @ truth.forward > np.cos(np.radians(15)), found
     assert len({s.object_id for s in detection.seats}) == 2
+
+
+def _hard_room_detection(seed: int):
+    """(room, detection, object id -> piece id) of hard dev room ``seed`` scanned as the benchmark does."""
+    from benchmarks.bench_seats import _world
+    from scenesit.affordance import object_labels
+    from scenesit.synth import generate_room, scan_room
+
+    room = generate_room(seed, "hard")
+    scan = scan_room(room, np.random.default_rng([seed, 1]), n_points=200_000)
+    detection = detect(_world(scan.points))
+    return room, detection, object_labels({s.id: s.point_indices for s in detection.segments}, scan.labels)
+
+
+def test_two_chairs_at_a_tables_corner_seen_sparsely_are_two_chairs():
+    """Hard dev room 534: two chairs at a table's corner, 2 cm apart, their seats seen by few points (holes
+    in their flat voxels) make one seed; ``split._split_necks`` fills its holes before it opens it, so
+    the neck between them is found and each chair is found on its own (they were one "bench")."""
+    room, detection, labels = _hard_room_detection(534)
+    chairs = [t for t in room.seats if t.object_id in (3, 4)]
+    result = match_seats(detection.seats, chairs, labels)
+    assert result.n_matched == 2, [(s.kind, s.center.round(2), s.forward.round(2)) for s in detection.seats]
+
+
+def test_sectional_against_an_interior_wall_seen_from_both_sides_is_found():
+    """Hard dev room 537: a sectional stands against a 0.1 m interior wall whose two faces were seen over
+    different stretches; the wall patches keep to one face each (``segment._refit_face``), so the wall
+    goes and the sectional is an object of its own with all its places (it was one "shelf" with the wall)."""
+    room, detection, labels = _hard_room_detection(537)
+    sofa = [t for t in room.seats if t.object_id == 0]
+    result = match_seats(detection.seats, sofa, labels)
+    assert len(sofa) == 5 and result.n_matched == 5, \
+        [(s.kind, s.center.round(2), s.forward.round(2)) for s in detection.seats]
+
+
+def test_side_table_against_a_sofas_arm_with_a_book_on_it_is_no_seat(make_world, make_floor):
+    """A book lies too low to tell a side table from a stool; standing against a sofa's arm, higher than
+    its seat, it is the sofa's side table (``seats._side_table``), whichever object its top joined."""
+    from scenesit.synth import household
+
+    sofa = make_piece("sofa", np.random.default_rng(6), places=2)  # faces +X, along Y
+    table = household.make_side_table(np.random.default_rng(1))
+    lo, hi = sofa.footprint
+    table = table.moved((lo[0] - table.footprint[0, 0] + 0.002, hi[1] - table.footprint[0, 1] + 0.03), 0.0)
+    top = table.mesh.bounds[1, 2]
+    book = household.make_clutter("book", np.random.default_rng(2), z0=top + 0.002)
+    book = book.moved(table.mesh.bounds.mean(axis=0)[:2], 0.0)
+    world, _ = _scan([sofa.mesh, table.mesh, book.mesh], make_world, make_floor, n=100_000)
+    detection = detect(world)
+    found = [(s.kind, s.center.round(2), s.forward.round(2)) for s in detection.seats]
+    result = match_seats(detection.seats, sofa.seats, {o.id: sofa.id for o in detection.objects})
+    assert result.n_matched == 2 == len(detection.seats), found
