@@ -115,6 +115,9 @@ def collect_handover_bank(n_states: int, subtask: str = "sit", *, controller: st
     from scenesit.control.evaluate import CONTROLLERS, _controller, drive_step
     from scenesit.control.meta import SUBTASKS, MetaEnv
     from scenesit.control.worlds import TRAIN_STYLES, procedural_chair_worlds
+    if controller not in CONTROLLERS:  # a shipped meta policy runs the subtask policies it was trained over
+        from scenesit.control.policy import with_stand_in_nets
+        policies = with_stand_in_nets(controller, policies)
     env = MetaEnv(n_envs, zones=zones, policies=policies, threads=threads, seed=seed,
                   worlds=procedural_chair_worlds(12, seed=seed, styles=TRAIN_STYLES))
     k = SUBTASKS.index(subtask)

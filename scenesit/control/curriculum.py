@@ -56,7 +56,8 @@ class Stage:
     """Spawn zones of the hand-over trials (``meta.ZONES``)."""
     with_policies: tuple[tuple[str, str], ...] = ()
     """(policy name, shipped policy) pairs that stand in for the chain's own in the hand-over trials and in the
-    ``controller`` selection trials (``meta.MetaEnv`` policies, e.g. ``("left-turn", "left-turn-goal")``)."""
+    ``controller`` selection trials (``meta.MetaEnv`` policies, e.g. ``("left-turn", "left-turn-goal")``); for a
+    meta stage, the subtask policies it trains and is scored over (recorded in its metadata, ``policies``)."""
     overrides: dict = field(default_factory=dict)
     """``TaskConfig`` fields to replace."""
     args: dict = field(default_factory=dict)
@@ -226,8 +227,10 @@ STAGES: tuple[Stage, ...] = (
     # the sit where meta-planned hands over to it with the goal turns in the chain (zones 1-4), from sit-goal's
     # weights (which know those turns' end states), scored under meta-planned with the goal turns: sit-goal and the
     # goal turns together seated 17.0 % of 200 Easy trials there (the shipped chain 50.5 %), as the meta controller
-    # hands over where the turns' banks never put the seat. If its score passes the shipped chain's, the three ship
-    # together
+    # hands over where the turns' banks never put the seat. Selection 20.3 -> 40.6 / 48.4 / 50.8 / 64.1 % (7.9M) /
+    # 60.9 % in 8M samples (the chain's 62.5 %), but over 200 Easy trials (seed 2000) with meta-planned and the goal
+    # turns it seated 46.5 % (the shipped chain 50.5 %; with the chain's turns 46.0 %), under meta 42.0 % (58.5 %):
+    # shipped as sit-meta-goal for meta-goal, not as sit
     Stage("sit-meta-goal", "sit", 8_000_000, "sit-meta-goal", init_from="sit-goal", handover_from=("meta-planned",),
           handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
           args=_SEATED, overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 8, "seated_reward": 0.5}},
@@ -271,6 +274,12 @@ META_STAGES: tuple[Stage, ...] = (
     # approaches are; in 20 generated rooms people with paths over 4 m sat 11 of 45 times, under 2.5 m 15 of 26
     Stage("meta-room", "meta", 600_000, "meta-room", init_from="meta-planned3", overrides={"zones": [1, 2, 3, 4, 4, 4]},
           args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"}, {"setting": "far"})),
+    # the full model over the goal turns and the sit trained where meta-planned hands over to them: each of the
+    # three, better alone (turns after the walk 74.5 / 74.0 % against 36 / 42 %), seats fewer under a meta
+    # controller tuned to the chain's own (Easy 200 trials: meta 58.5 -> 42.0 %), so the meta learns them
+    Stage("meta-goal", "meta", 600_000, "meta-goal", init_from="meta-planned3",
+          with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta-goal")),
+          overrides={"zones": [1, 1, 1, 2, 3]}, args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
 )
 """The meta controller's curriculum: the paper's (Fig. 4: spawns in Zone 1, then Zones 1-2, then all three,
 each stage fine-tuned from the one before), from the paper's 57-d state; then ours: the rules cloned from
@@ -300,7 +309,7 @@ def _evaluator(stage: Stage, threads: int):
 
     def run(net, spec: dict):
         if stage.task == "meta":
-            return evaluate(controller="meta", net=net, **spec)
+            return evaluate(controller="meta", net=net, policies=stand_ins or None, **spec)
         if "controller" in spec:
             return evaluate(policies={**stand_ins, stage.task: net}, **spec)
         return evaluate_subtask(stage.task, net=net, **spec)
@@ -394,6 +403,8 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR, stages: tuple
     payload = torch.load(weights, map_location="cpu", weights_only=False)
     if stage.mirror_of:
         meta["mirror_of"] = stage.mirror_of
+    if stage.task == "meta" and stage.with_policies:
+        meta["policies"] = dict(stage.with_policies)
     if "score" in payload:
         meta["selected"] = {"samples": int(payload["samples"]), "score": payload["score"],
                             "by": [dict(s) for s in stage.select], "trials": SELECT_TRIALS, "seed": SELECT_SEED}
@@ -429,6 +440,8 @@ def run_curriculum(root: str | Path = "training", *, only: tuple[str, ...] = (),
             ship(root, stage, policies_dir, stages)
             continue
         overrides = dict(stage.overrides)
+        if stage.task == "meta" and stage.with_policies:
+            overrides["policies"] = dict(stage.with_policies)
         if stage.bank_from or stage.handover_from:
             overrides["start_bank"] = _make_bank(root, stage, threads)
         args = Args(task=stage.task, out=str(run_dir), samples=stage.samples, resume=True,

@@ -164,6 +164,9 @@ def run_waves(waves: list[int], *, setting: str, controller: str, trials: int, s
     """Run the given waves (``_wave_size`` trials each) and return one dict per trial (``net``: the meta
     network; ``policies``: subtask networks replacing the shipped ones, ``meta.MetaEnv``)."""
     worlds = _worlds(chairs, chair_mesh, seed)
+    if controller == "meta" and (net is None or isinstance(net, str)):  # a shipped meta runs its stand-ins
+        from scenesit.control.policy import with_stand_in_nets
+        policies = with_stand_in_nets(net or "meta", policies)
     if controller in HOLISTIC:
         given = (policies or {}).get("holistic")
         return _holistic_trials(waves, controller, trials, seed, worlds, threads, on_wave, given)

@@ -26,7 +26,7 @@ from scenesit.control.approach import ScriptedRules, advance, seat_offset
 from scenesit.control.features import chair_feature, proprioception, walk_goal_feature
 from scenesit.control.meta import DECISION_STEPS, plan_feature
 from scenesit.control.meta import SUBTASKS as META_SUBTASKS
-from scenesit.control.policy import Policy, load_policy
+from scenesit.control.policy import Policy, load_policy, meta_stand_ins
 from scenesit.control.reference import Reference, angle_diff, to_heading
 from scenesit.control.sequencing import policy_name, shipped_policy
 from scenesit.control.tasks import turn
@@ -126,7 +126,8 @@ class HierarchicalController:
         self.sit_facing_tol, self.sit_reach = sit_facing_tol, sit_reach
         self._meta = None if meta == "scripted" else (load_policy(meta) if isinstance(meta, str) else meta)
         self._stop, self._step_back = stop, step_back
-        self._given = dict(policies or {})
+        # a meta policy trained over stand-in subtask policies runs them (policies given here still win)
+        self._given = {**(meta_stand_ins(self._meta) if self._meta is not None else {}), **dict(policies or {})}
         self._drivers: dict[str, SubtaskDriver] = {}
         self._subtask = ""
         self._target: np.ndarray | None = None

@@ -250,6 +250,23 @@ def load_policy(name: str, directory: str | Path | None = None) -> Policy:
     return Policy(name=name, net=load_net(path), metadata=metadata)
 
 
+def meta_stand_ins(meta: str | Policy) -> dict[str, Policy]:
+    """Subtask name -> the shipped policy a meta policy was trained over in place of that subtask's own (its
+    metadata's ``policies``, e.g. ``{"sit": "sit-meta-goal"}``; empty for one trained over the shipped
+    subtasks). Whatever runs that meta policy runs these with it: its choices are tuned to them.
+
+    Args:
+        meta: a shipped meta policy's name, or the loaded policy.
+    """
+    policy = load_policy(meta) if isinstance(meta, str) else meta
+    return {subtask: load_policy(shipped) for subtask, shipped in policy.metadata.get("policies", {}).items()}
+
+
+def with_stand_in_nets(meta: str, given: dict[str, ActorCritic] | None) -> dict[str, ActorCritic] | None:
+    """``given`` (subtask name -> network, they win) over the networks of ``meta_stand_ins(meta)``; None when empty."""
+    return {**{k: p.net for k, p in meta_stand_ins(meta).items()}, **(given or {})} or None
+
+
 def load_policy_file(subtask: str, path: str | Path) -> Policy:
     """A subtask policy from a weights file, to run in place of the shipped one (``scenesit train``'s
     ``policy.pt`` or ``best.pt``, or a shipped ``.pt``). Its sizes are checked against the subtask's (its

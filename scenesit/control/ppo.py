@@ -36,7 +36,8 @@ class Args:
 
     task: str = "walk"
     """Subtask: walk, left-turn, right-turn, sit; or meta (``task_overrides={"zones": [1, 2], "chairs": 12}``,
-    ``"plan": False`` for the paper's 57-d state)."""
+    ``"plan": False`` for the paper's 57-d state, ``"policies": {"sit": "sit-meta-goal"}`` for shipped policies
+    that stand in for the subtasks' own)."""
     out: str = "training/walk"
     """Run folder."""
     samples: int = 2_000_000
@@ -91,9 +92,12 @@ def _make_env_and_net(args: Args):
         from scenesit.control.meta import SUBTASKS, MetaEnv
         from scenesit.control.policy import HybridActorCritic
         from scenesit.control.worlds import procedural_chair_worlds
+        from scenesit.control.policy import load_policy
         worlds = procedural_chair_worlds(int(args.task_overrides.get("chairs", 12)))
+        policies = {k: load_policy(v).net for k, v in args.task_overrides.get("policies", {}).items()}
         env = MetaEnv(args.n_envs, zones=tuple(args.task_overrides.get("zones", (1,))), worlds=worlds,
-                      threads=args.threads, seed=args.seed, plan=bool(args.task_overrides.get("plan", True)))
+                      policies=policies or None, threads=args.threads, seed=args.seed,
+                      plan=bool(args.task_overrides.get("plan", True)))
         return env, HybridActorCritic(env.obs_size, len(SUBTASKS), args.hidden, args.action_std, args.learn_std)
     env = VecEnv(TASKS[args.task], args.n_envs, config=_task_config(args), threads=args.threads, seed=args.seed)
     return env, ActorCritic(env.obs_size, env.act_size, args.hidden, args.action_std, args.learn_std)

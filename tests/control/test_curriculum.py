@@ -30,12 +30,12 @@ def test_every_policy_the_hierarchy_runs_is_a_stage() -> None:
 
 def test_stand_in_policies_are_shipped_and_replace_policies_the_chain_runs() -> None:
     """``with_policies``: each pair names a policy the hierarchy runs and a shipped stage's policy of the same
-    subtask, loaded as its network for the hand-over and selection trials."""
+    subtask, loaded as its network for the hand-over and selection trials (a meta stage: also for training)."""
     from scenesit.control.curriculum import _stand_ins
     runs = {policy_name(s, p) for s in SUBTASKS for p in (None, *SUBTASKS)}
     by_policy = {s.policy: s for s in STAGES}
-    staged = [s for s in STAGES if s.with_policies]
-    assert staged
+    staged = [s for s in STAGES + META_STAGES if s.with_policies]
+    assert staged and any(s.task == "meta" for s in staged)
     for stage in staged:
         nets = _stand_ins(stage)
         for name, shipped in stage.with_policies:

@@ -219,3 +219,19 @@ def test_a_sit_chosen_short_of_the_seat_becomes_a_step_back() -> None:
         ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
         assert ctrl.subtask == want, x
     env.close()
+
+
+def test_a_meta_policy_trained_over_stand_ins_runs_them() -> None:
+    """A meta policy's metadata ``policies`` names the shipped subtask policies it was trained over (``meta-goal``):
+    the hierarchy runs those for it, and a policy given by the caller still wins."""
+    from scenesit.control.hierarchy import HierarchicalController
+    from scenesit.control.policy import meta_stand_ins, with_stand_in_nets
+
+    meta = _meta_policy(3, (0.0, 0.0))
+    meta.metadata["policies"] = {"sit": "sit-meta-goal"}
+    assert {k: p.name for k, p in meta_stand_ins(meta).items()} == {"sit": "sit-meta-goal"}
+    assert HierarchicalController(meta)._driver("sit").policy.name == "sit-meta-goal"
+    assert HierarchicalController(meta)._driver("walk").policy.name == "walk"   # not named: the shipped one
+    own = _policy("sit")
+    assert HierarchicalController(meta, {"sit": own})._driver("sit").policy is own
+    assert with_stand_in_nets("meta", None) is None   # the shipped meta runs the shipped subtasks
