@@ -102,6 +102,12 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
             facing = None
             if region.kind == "bench" or (region.kind == "stool" and region.center[2] > _HIGH_SEAT):
                 facing = _facing_top(region, tops)
+            elif region.center[2] > _HIGH_SEAT and region.places == 1:
+                # a bar stool with a low back faces the counter's edge, square to it: a back seen over a
+                # seat's strip gives its direction only roughly
+                facing = _facing_top(region, tops)
+                if facing is not None and facing @ -region.backrest_dir < _BACK_TOWARD:
+                    facing = None
             elif region.kind == "stool":  # a low stool faces a table only tucked under it (a chair whose back went unseen)
                 facing = _facing_top(region, tops, reach_out=_TUCKED_REACH)
             for center, forward, size in _places(region, room_xy, facing):
@@ -260,7 +266,7 @@ def _places(region: SeatRegion, room_xy: np.ndarray, facing: np.ndarray | None =
     """(center (3,), forward (3,), size (2,)) of each place of a seat region (``facing``: see ``_facing_top``)."""
     c = region.center
     if region.backrest_dir is not None:
-        fwd = -region.backrest_dir
+        fwd = -region.backrest_dir if facing is None else facing
     elif facing is not None and region.kind == "stool":
         fwd = facing
     elif region.kind == "stool":

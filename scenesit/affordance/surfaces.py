@@ -72,6 +72,8 @@ class SurfaceParams:
     partial_width: tuple[float, float] = (0.35, 0.65)  # ... this wide, with a backrest behind it, ...
     partial_depth: float = 0.40  # ... is a seat this deep, guessed ...
     partial_confidence: float = 0.35  # ... with this confidence
+    high_partial: tuple[float, float] = (0.15, 0.25)  # a high strip (a bar stool's) this deep and this wide at least ...
+    high_partial_depth: float = 0.3  # ... with a backrest behind it is a seat this deep, guessed
     clear_above: tuple[float, float] = (0.07, 0.25)  # above the seat, this band must be empty
     clear_core: float = 0.6  # fraction of each side of the seat that must be clear (central part)
     max_blocked: float = 0.3  # largest fraction of blocked central columns
@@ -552,8 +554,12 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
     shallow = 2 * s.half.min() < p.min_side  # only a strip seen (the rest hidden, e.g. under a table)
     if not p.seat_z[0] <= s.height <= p.seat_z[1] or 2 * s.half.min() < p.partial_min_side:
         return None
-    if shallow and (not p.partial_width[0] <= 2 * s.half.max() <= p.partial_width[1] or s.height > p.low_seat_top):
-        return None  # a guessed seat is a chair's, tucked under a table (a strip that high is a shelf's board)
+    high = s.height > p.low_seat_top
+    if shallow and not high and not p.partial_width[0] <= 2 * s.half.max() <= p.partial_width[1]:
+        return None  # a guessed seat is a chair's, tucked under a table ...
+    if shallow and high and not (2 * s.half.min() >= p.high_partial[0]
+                                 and p.high_partial[1] <= 2 * s.half.max() <= p.high_seat_max_side):
+        return None  # ... or a bar stool's, its own low back or a counter hiding the rest (a thinner high strip is a board)
     if s.height > p.low_seat_top and 2 * s.half.max() > p.high_seat_max_side:
         return None  # a counter or table top
     if np.count_nonzero(points[:, 2] < s.height - p.support_below) < 5 and not _support_seen(s, occ, p):
@@ -589,7 +595,7 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
         l_lo = l_lo if arm_lo is None else arm_lo
         l_hi = l_hi if arm_hi is None else arm_hi
         if shallow:  # guess the hidden front part: a usual seat depth in front of the backrest
-            d_lo = min(d_lo, d_hi - p.partial_depth)
+            d_lo = min(d_lo, d_hi - (p.high_partial_depth if high else p.partial_depth))
     width, depth = l_hi - l_lo, d_hi - d_lo
     if min(width, depth) < p.min_side:
         return None

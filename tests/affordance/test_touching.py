@@ -495,3 +495,14 @@ def test_side_table_against_a_sofas_arm_with_a_book_on_it_is_no_seat(make_world,
     found = [(s.kind, s.center.round(2), s.forward.round(2)) for s in detection.seats]
     result = match_seats(detection.seats, sofa.seats, {o.id: sofa.id for o in detection.objects})
     assert result.n_matched == 2 == len(detection.seats), found
+
+
+def test_bar_stool_with_a_low_back_seen_as_a_strip_faces_its_counter():
+    """Hard dev room 539: a bar stool with a low back at a counter shows only a strip of its seat (0.2 m
+    deep); a high strip with a back behind it is a seat guessed 0.3 m deep (``SurfaceParams.high_partial``),
+    facing the counter's edge square to it (the back seen over a strip gave it 23 degrees off)."""
+    room, detection, labels = _hard_room_detection(539)
+    stool = [t for t in room.seats if t.object_id == 5]
+    assert "bar_stool" in stool[0].tags
+    result = match_seats(detection.seats, stool, labels)
+    assert result.n_matched == 1, [(s.kind, s.center.round(2), s.forward.round(2)) for s in detection.seats]
