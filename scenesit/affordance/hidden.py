@@ -5,8 +5,9 @@ above the table's edge: its seat, and often its legs, stay hidden under the top 
 chair standing just outside the table, behind the table's edge). Such an
 object has no horizontal surface to sit on (``surfaces.py`` finds no seat region, not even
 a strip) and is left as ``other``. Its points form a thin vertical plate, as wide as a
-chair's back, reaching 0.7-1.15 m, standing within 0.35 m of a table top, facing it, and
-rising above it.
+chair's back, reaching 0.7-1.25 m, standing within 0.35 m of a table top, facing it, and
+rising above it. (``seats.detect`` drops a guess where a seat was found already: a back split off
+its chair's seat.)
 The guessed seat lies in front of the plate (toward the table), a usual seat depth from it,
 a usual seat height under the table's top, facing the table, with a low confidence.
 
@@ -32,7 +33,7 @@ class HiddenSeatParams:
     min_points: int = 30  # a plate seen by fewer points is no evidence
     max_thickness: float = 0.12  # a chair's back is at most this thick ...
     width: tuple[float, float] = (0.3, 0.65)  # ... this wide ...
-    top: tuple[float, float] = (0.7, 1.15)  # ... and its top this high
+    top: tuple[float, float] = (0.7, 1.25)  # ... and its top this high (high backs reach 1.2 m)
     above_table: float = 0.05  # it rises at least this far above the table's top ...
     table_z: tuple[float, float] = (0.6, 0.85)  # ... a top this high (a table, a desk) ...
     reach: float = 0.35  # ... whose rectangle lies at most this far from the plate ...

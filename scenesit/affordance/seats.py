@@ -37,6 +37,7 @@ _UNDER_SEAT = (0.1, 0.8)  # metres: a seat this far under another seat's surface
 _SIDE_TABLE_RISE = 0.3  # metres: a backless top this much higher than a seat with a back beside it is a side table
 _BACK_DEPTH = 0.25  # metres: ... standing by its arm, at most this far behind its seat (a backrest's depth) ...
 _BACK_TOWARD = np.cos(np.radians(45.0))  # ... or its backrest this close to the direction toward that seat
+_GUESS_TAKEN = 0.3  # metres: a seat guessed from a back alone this close to a found seat is that seat
 _SAME_PLACE = 0.15  # metres: two regions' centres this close at one height are one place
 
 
@@ -120,6 +121,8 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
         if segment.kind != "other" or analysis.seats:
             continue
         guess = seat_behind_back(points[segment.point_indices], tops)
+        if guess is not None and any(np.linalg.norm(s.center[:2] - guess[0][:2]) < _GUESS_TAKEN for s in seats):
+            guess = None  # the back of a chair whose seat was found, split off its object
         if guess is not None:  # a chair pushed under a table, only its back seen
             center, forward = guess
             segment.kind = "chair"

@@ -506,3 +506,16 @@ def test_bar_stool_with_a_low_back_seen_as_a_strip_faces_its_counter():
     assert "bar_stool" in stool[0].tags
     result = match_seats(detection.seats, stool, labels)
     assert result.n_matched == 1, [(s.kind, s.center.round(2), s.forward.round(2)) for s in detection.seats]
+
+
+def test_high_backed_chair_pushed_under_a_table_is_guessed_from_its_back():
+    """Hard dev room 539: a high-backed slatted chair (back to 1.16 m) pushed under a table shows only its
+    back; the back-only guess takes backs up to 1.25 m (``HiddenSeatParams.top``), and a guess where a
+    seat was found already is dropped (the back of a chair split off its seat's object)."""
+    room, detection, labels = _hard_room_detection(539)
+    chair = [t for t in room.seats if t.object_id == 7]
+    result = match_seats(detection.seats, chair, labels)
+    assert result.n_matched == 1, [(s.kind, s.center.round(2), s.forward.round(2)) for s in detection.seats]
+    centers = np.array([s.center[:2] for s in detection.seats])
+    gaps = np.linalg.norm(centers[:, None] - centers[None], axis=-1) + 9 * np.eye(len(centers))
+    assert gaps.min() > 0.3  # no seat twice
