@@ -258,8 +258,12 @@ def meta_stand_ins(meta: str | Policy) -> dict[str, Policy]:
     Args:
         meta: a shipped meta policy's name, or the loaded policy.
     """
-    policy = load_policy(meta) if isinstance(meta, str) else meta
-    return {subtask: load_policy(shipped) for subtask, shipped in policy.metadata.get("policies", {}).items()}
+    if isinstance(meta, str):  # its metadata alone: the caller loads the meta network itself
+        path = POLICIES_DIR / f"{meta}.json"
+        metadata = json.loads(path.read_text()) if path.is_file() else {}
+    else:
+        metadata = meta.metadata
+    return {subtask: load_policy(shipped) for subtask, shipped in metadata.get("policies", {}).items()}
 
 
 def with_stand_in_nets(meta: str, given: dict[str, ActorCritic] | None) -> dict[str, ActorCritic] | None:
