@@ -235,6 +235,14 @@ STAGES: tuple[Stage, ...] = (
           handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
           args=_SEATED, overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 8, "seated_reward": 0.5}},
           select=_META_CHAIN),
+    # round two, after the meta controller learned the goal chain (meta-goal, shipped as meta): the sit where that
+    # meta hands over, scored under it. There sit-meta-goal seated 74 % of 256 hand-overs (seed 4242; armchairs
+    # 56 %), the seat a median 0.42 m further behind than the clip's start, 0.13 m aside, 0.3 rad off; of the
+    # meta's Easy failures (1,000 trials) most are falls in the sit. Needs the meta META_STAGES train.
+    Stage("sit-meta2", "sit", 8_000_000, "sit-meta2", init_from="sit-meta-goal", handover_from=("meta",),
+          handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
+          args=_SEATED, overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 9, "seated_reward": 0.5}},
+          select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"})),
 )
 """Every subtask stage, in training order."""
 
@@ -268,7 +276,7 @@ META_STAGES: tuple[Stage, ...] = (
     # weights on fresh trials (seed 9100, 200 + 200: Easy / Hard 66.0 / 75.5 % against 71.0 / 74.5 %), so the
     # pick is kept as pick-308k.pt and the last weights hand on (seed 9300, 400 + 400: 62.3 / 72.2 %;
     # meta-planned2's pick 59.0 / 60.2 %)
-    Stage("meta-planned3", "meta", 600_000, "meta", init_from="meta-planned2", overrides={"zones": [1, 1, 1, 2, 3]},
+    Stage("meta-planned3", "meta", 600_000, "meta-planned3", init_from="meta-planned2", overrides={"zones": [1, 1, 1, 2, 3]},
           args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
     # on for rooms: half the episodes from zone 4 (any side, 2.25-5 m out, beyond the paper), as a room's
     # approaches are; in 20 generated rooms people with paths over 4 m sat 11 of 45 times, under 2.5 m 15 of 26
@@ -277,7 +285,7 @@ META_STAGES: tuple[Stage, ...] = (
     # the full model over the goal turns and the sit trained where meta-planned hands over to them: each of the
     # three, better alone (turns after the walk 74.5 / 74.0 % against 36 / 42 %), seats fewer under a meta
     # controller tuned to the chain's own (Easy 200 trials: meta 58.5 -> 42.0 %), so the meta learns them
-    Stage("meta-goal", "meta", 600_000, "meta-goal", init_from="meta-planned3",
+    Stage("meta-goal", "meta", 600_000, "meta", init_from="meta-planned3",
           with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta-goal")),
           overrides={"zones": [1, 1, 1, 2, 3]}, args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
 )

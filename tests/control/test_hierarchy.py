@@ -7,7 +7,7 @@ import numpy as np
 
 from scenesit.control.approach import front_point
 from scenesit.control.hierarchy import ScriptedHierarchy, SubtaskDriver
-from scenesit.control.policy import ActorCritic, Policy
+from scenesit.control.policy import ActorCritic, Policy, load_policy
 from scenesit.control.tasks import LeftTurn, RightTurn, Sit, Walk
 from scenesit.control.vec_env import VecEnv
 from scenesit.control.worlds import seat_world
@@ -222,7 +222,7 @@ def test_a_sit_chosen_short_of_the_seat_becomes_a_step_back() -> None:
 
 
 def test_a_meta_policy_trained_over_stand_ins_runs_them() -> None:
-    """A meta policy's metadata ``policies`` names the shipped subtask policies it was trained over (``meta-goal``):
+    """A meta policy's metadata ``policies`` names the shipped subtask policies it was trained over (the shipped ``meta``):
     the hierarchy runs those for it, and a policy given by the caller still wins."""
     from scenesit.control.hierarchy import HierarchicalController
     from scenesit.control.policy import meta_stand_ins, with_stand_in_nets
@@ -234,4 +234,5 @@ def test_a_meta_policy_trained_over_stand_ins_runs_them() -> None:
     assert HierarchicalController(meta)._driver("walk").policy.name == "walk"   # not named: the shipped one
     own = _policy("sit")
     assert HierarchicalController(meta, {"sit": own})._driver("sit").policy is own
-    assert with_stand_in_nets("meta", None) is None   # the shipped meta runs the shipped subtasks
+    assert with_stand_in_nets("meta-planned", None) is None   # trained over the shipped subtasks: runs them
+    assert set(with_stand_in_nets("meta", None)) == set(load_policy("meta").metadata["policies"])
