@@ -119,20 +119,34 @@ def pelvis_seat_points(model: mujoco.MjModel, data: mujoco.MjData, pelvis_mask: 
         hit = (pelvis_mask[a] & seat_mask[b]) | (pelvis_mask[b] & seat_mask[a])
         if hit.any():
             return data.contact.pos[:n][hit]
-    return _touch_points(model, data, np.flatnonzero(pelvis_mask).tolist(), np.flatnonzero(seat_mask).tolist())
+    return _touch_points(model, data, np.flatnonzero(pelvis_mask).tolist(),
+                         geom_boxes(model, data, np.flatnonzero(seat_mask).tolist()))
 
 
-def _touch_points(model: mujoco.MjModel, data: mujoco.MjData, pelvis: list[int], seat: list[int]) -> np.ndarray:
-    """(k, 3) nearest points of the ``seat`` geoms to a ``pelvis`` geom within ``SEAT_TOUCH``, metres; pairs whose
-    bounding spheres lie further apart than that are not measured (in Python: a handful of geoms)."""
+def geom_boxes(model: mujoco.MjModel, data: mujoco.MjData, geoms: list[int]) -> list[tuple[int, tuple, tuple]]:
+    """``(geom, (3,) low, (3,) high)`` world-axis bounding box of each of ``geoms``, metres, where they are in
+    ``data`` (after ``mj_forward``); for static furniture, computed once."""
+    boxes = []
+    for g in geoms:
+        center, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        rot = data.geom_xmat[g].reshape(3, 3)
+        mid, ext = data.geom_xpos[g] + rot @ center, np.abs(rot) @ half
+        boxes.append((int(g), tuple((mid - ext).tolist()), tuple((mid + ext).tolist())))
+    return boxes
+
+
+def _touch_points(model: mujoco.MjModel, data: mujoco.MjData, pelvis: list[int],
+                  seat: list[tuple[int, tuple, tuple]]) -> np.ndarray:
+    """(k, 3) nearest points of the seat geoms (``seat``: ``geom_boxes``) to a ``pelvis`` geom within
+    ``SEAT_TOUCH``, metres; a seat geom whose box lies further than that from the pelvis geom's bounding
+    sphere is not measured (in Python: a handful of geoms; ``mj_geomDistance`` is the cost)."""
     points = []
     fromto = np.zeros(6)
-    xpos, rbound = data.geom_xpos.tolist(), model.geom_rbound
     for p in pelvis:
-        (px, py, pz), reach = xpos[p], float(rbound[p]) + SEAT_TOUCH
-        for g in seat:
-            gx, gy, gz = xpos[g]
-            if (math.sqrt((gx - px) ** 2 + (gy - py) ** 2 + (gz - pz) ** 2) - float(rbound[g]) < reach
+        (px, py, pz), reach = data.geom_xpos[p].tolist(), float(model.geom_rbound[p]) + SEAT_TOUCH
+        for g, (lx, ly, lz), (hx, hy, hz) in seat:
+            dx, dy, dz = max(lx - px, 0.0, px - hx), max(ly - py, 0.0, py - hy), max(lz - pz, 0.0, pz - hz)
+            if (dx * dx + dy * dy + dz * dz < reach * reach
                     and mujoco.mj_geomDistance(model, data, p, g, SEAT_TOUCH, fromto) < SEAT_TOUCH):
                 points.append(fromto[3:].copy())
     return np.array(points).reshape(-1, 3)
@@ -154,15 +168,20 @@ def pelvis_on_seat(model: mujoco.MjModel, data: mujoco.MjData, pelvis_mask: np.n
         True when some touch point (``pelvis_seat_points``) lies within the (width, depth) rectangle
         grown by ``SEAT_MARGIN`` and within ``SEAT_HEIGHT_TOL`` of the seat height.
     """
-    return _in_seat(pelvis_seat_points(model, data, pelvis_mask, seat_mask), seat_center, seat_forward, seat_size)
+    return _in_seat(pelvis_seat_points(model, data, pelvis_mask, seat_mask),
+                    _footprint(seat_center, seat_forward, seat_size))
 
 
-def _in_seat(pos: np.ndarray, seat_center: np.ndarray, seat_forward: np.ndarray, seat_size: np.ndarray) -> bool:
-    """Whether some of the (k, 3) world points ``pos`` lies in the seat's success footprint (``pelvis_on_seat``);
-    point by point in Python, as k is a handful."""
-    fx, fy = float(seat_forward[0]), float(seat_forward[1])
-    cx, cy, cz = (float(v) for v in seat_center[:3])
-    half_width, half_depth = float(seat_size[0]) / 2 + SEAT_MARGIN, float(seat_size[1]) / 2 + SEAT_MARGIN
+def _footprint(seat_center: np.ndarray, seat_forward: np.ndarray, seat_size: np.ndarray) -> tuple[float, ...]:
+    """The seat's success footprint as plain floats: centre x, y, z, forward x, y, half width, half depth."""
+    return (*(float(v) for v in seat_center[:3]), float(seat_forward[0]), float(seat_forward[1]),
+            float(seat_size[0]) / 2 + SEAT_MARGIN, float(seat_size[1]) / 2 + SEAT_MARGIN)
+
+
+def _in_seat(pos: np.ndarray, footprint: tuple[float, ...]) -> bool:
+    """Whether some of the (k, 3) world points ``pos`` lies in the seat's success footprint (``pelvis_on_seat``,
+    ``_footprint``); point by point in Python, as k is a handful."""
+    cx, cy, cz, fx, fy, half_width, half_depth = footprint
     for x, y, z in pos.tolist():
         dx, dy = x - cx, y - cy
         if (abs(dx * fx + dy * fy) <= half_depth and abs(-dx * fy + dy * fx) <= half_width   # depth, width axes
@@ -209,7 +228,7 @@ class BatchEnv:
         self._chunks = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
         # Per world: a contact code per geom (``_LEFT`` ... ``_SEAT`` bits; OR-ed over a contact's two geoms,
         # one lookup tells every fact ``_gather`` needs; a Python list, as a dozen contacts are read faster
-        # one by one than through numpy), the pelvis and seat geoms, and how far above the seat the root may
+        # one by one than through numpy), the pelvis geoms and the seat geoms' boxes, and how far above the seat the root may
         # be while the pelvis could still touch it (its geoms' reach below the root, plus the touch and height
         # tolerances; higher, the seat contact check is skipped), and the head's body id.
         self._contact_keys = []
@@ -222,8 +241,14 @@ class BatchEnv:
             code[w.floor_geom] = _FLOOR
             reach = _pelvis_reach(w.model, w.idx.pelvis_geoms) + SEAT_TOUCH + SEAT_HEIGHT_TOL + 0.01
             head = mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, w.idx.prefix + "head")
+            posed = mujoco.MjData(w.model)
+            mujoco.mj_forward(w.model, posed)   # where the static seat geoms stand, for good
             self._contact_keys.append((code.tolist(), [int(g) for g in w.idx.pelvis_geoms],
-                                [int(g) for g in w.seat_geoms], reach, head))
+                                       geom_boxes(w.model, posed, [int(g) for g in w.seat_geoms]), reach, head,
+                                       _footprint(w.seat_center, w.seat_forward, w.seat_size)))
+        # Each world's state arrays, fetched once: the views stay valid as long as the MjData lives, and a
+        # property read per step costs more than the copy it feeds.
+        self._views = [(d.qpos, d.qvel, d.xpos, d.xmat) for d in self.datas]
 
     def close(self) -> None:
         """Stop the thread pool."""
@@ -265,15 +290,16 @@ class BatchEnv:
     def _gather(self, i: int) -> None:
         """Copy world ``i``'s state and contact facts into row ``i`` of ``sim``."""
         w, d, s = self.world(i), self.datas[i], self.sim
-        code, pelvis, seat, reach, head = self._contact_keys[self.world_of[i]]
-        s.qpos[i] = d.qpos
-        s.qvel[i] = d.qvel
-        s.head_z[i] = d.xpos[head, 2]
-        s.up_z[i] = d.xmat[w.idx.torso_body, 8]
+        code, pelvis, seat, reach, head, footprint = self._contact_keys[self.world_of[i]]
+        qpos, qvel, xpos, xmat = self._views[i]
+        s.qpos[i] = qpos
+        s.qvel[i] = qvel
+        s.head_z[i] = xpos[head, 2]
+        s.up_z[i] = xmat[w.idx.torso_body, 8]
         seen, fell, sat = 0, False, []
-        n = d.ncon
-        if n:
-            for j, (a, b) in enumerate(d.contact.geom[:n].tolist()):
+        contact = d.contact if d.ncon else None
+        if contact is not None:
+            for j, (a, b) in enumerate(contact.geom.tolist()):
                 c = code[a] | code[b]                     # which kinds of geom this contact joins
                 seen |= c
                 fell = fell or c & _FELL == _FELL
@@ -284,9 +310,9 @@ class BatchEnv:
         s.body_on_floor[i] = fell
         near = False
         if seat:
-            (x, y, z), (cx, cy, cz) = d.qpos[:3].tolist(), w.seat_center[:3].tolist()
+            (x, y, z), (cx, cy, cz) = qpos[:3].tolist(), footprint[:3]
             near = z - cz < reach and (x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2 < 0.16   # root within 0.4 m
         if near:   # the listed pelvis-seat contacts, else the seat's points within touch (``pelvis_seat_points``)
-            pos = d.contact.pos[sat] if sat else _touch_points(w.model, d, pelvis, seat)
-            near = _in_seat(pos, w.seat_center, w.seat_forward, w.seat_size)
+            pos = contact.pos[sat] if sat else _touch_points(w.model, d, pelvis, seat)
+            near = _in_seat(pos, footprint)
         s.on_seat[i] = near

@@ -301,3 +301,37 @@ def test_step_back_succeeds_only_standing_still_behind_its_start() -> None:
         np.testing.assert_allclose(task.travelled_back(env.batch.sim), [dist], atol=1e-9)
         assert bool(task.success(env.batch.sim)[0]) is ok, (dist, speed)
     env.close()
+
+
+def test_seat_geom_boxes_hold_their_geoms_and_keep_every_touch() -> None:
+    """``geom_boxes`` bounds each seat hull (its mesh vertices in the world); the touch points found through
+    them equal those of measuring every seat geom, with the pelvis swept over and around a chair."""
+    import mujoco
+    from scenesit.control.batch import _touch_points, geom_boxes
+    from scenesit.control.worlds import procedural_chair_worlds
+    from scenesit.conventions import SEAT_TOUCH
+    from scenesit.sim.humanoid import sitting_qpos
+    world = procedural_chair_worlds(1, seed=3, styles=("armchair",))[0]
+    m, d = world.model, mujoco.MjData(world.model)
+    mujoco.mj_forward(m, d)
+    seat = [int(g) for g in world.seat_geoms]
+    boxes = geom_boxes(m, d, seat)
+    for g, lo, hi in boxes:
+        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+            k = m.geom_dataid[g]
+            verts = m.mesh_vert[m.mesh_vertadr[k]:m.mesh_vertadr[k] + m.mesh_vertnum[k]]
+            world_verts = d.geom_xpos[g] + verts @ d.geom_xmat[g].reshape(3, 3).T
+            assert np.all(world_verts >= np.array(lo) - 1e-9) and np.all(world_verts <= np.array(hi) + 1e-9)
+    pelvis = [int(g) for g in world.idx.pelvis_geoms]
+    fromto, touched = np.zeros(6), 0
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        center = world.seat_center + rng.uniform([-0.4, -0.4, -0.05], [0.4, 0.4, 0.25])
+        d.qpos[:28] = sitting_qpos(center, float(rng.uniform(-np.pi, np.pi)))
+        mujoco.mj_forward(m, d)
+        every = [fromto[3:].copy() for p in pelvis for g in seat
+                 if mujoco.mj_geomDistance(m, d, p, g, SEAT_TOUCH, fromto) < SEAT_TOUCH]
+        found = _touch_points(m, d, pelvis, boxes)
+        np.testing.assert_allclose(found, np.array(every).reshape(-1, 3))
+        touched += len(found) > 0
+    assert touched >= 5   # the sweep does touch the chair
