@@ -29,7 +29,8 @@ _CONTROLLERS = (  # (controller, meta policy, label, paper Easy success / min di
     ("meta", "meta-zone3", "learned meta, the paper's 57-d state and zone curriculum (PPO from scratch)",
      "31.61 % / 0.330 m"),
     ("meta", "meta-clone", "learned meta, planned state, the rules cloned (no PPO)", "-"),
-    ("meta", "meta", "full model: learned meta, planned state, cloned then PPO", "31.61 % / 0.330 m"),
+    ("meta", "meta", "full model: learned meta, planned state, cloned then PPO, over the goal turns and its own sit",
+     "31.61 % / 0.330 m"),
 )
 _SETTINGS = (("easy", "train"), ("zone2", "train"), ("zone3", "train"), ("easy", "heldout"))
 

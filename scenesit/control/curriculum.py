@@ -235,14 +235,11 @@ STAGES: tuple[Stage, ...] = (
           handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
           args=_SEATED, overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 8, "seated_reward": 0.5}},
           select=_META_CHAIN),
-    # round two, after the meta controller learned the goal chain (meta-goal, shipped as meta): the sit where that
-    # meta hands over, scored under it. There sit-meta-goal seated 74 % of 256 hand-overs (seed 4242; armchairs
-    # 56 %), the seat a median 0.42 m further behind than the clip's start, 0.13 m aside, 0.3 rad off; of the
-    # meta's Easy failures (1,000 trials) most are falls in the sit. Needs the meta META_STAGES train.
-    Stage("sit-meta2", "sit", 8_000_000, "sit-meta2", init_from="sit-meta-goal", handover_from=("meta",),
-          handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
-          args=_SEATED, overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 9, "seated_reward": 0.5}},
-          select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"})),
+    # (A round two, sit-meta-goal fine-tuned where meta-goal, shipped as meta, hands over to it, scored under it, was
+    # dropped: there sit-meta-goal seated 74 % of 256 hand-overs (seed 4242; armchairs 56 %), the seat a median 0.42 m
+    # further behind than the clip's start, 0.13 m aside, 0.3 rad off; with this stage's recipe (chair seed 9,
+    # hand-overs of zones 1-4, sit-meta-goal's recipe) its selection score went 72.7 -> 68.8 / 63.3 / 46.1 % in 4.1M samples, its own success
+    # flat at 0.74; training/sit-meta2/ keeps its log and curve.)
 )
 """Every subtask stage, in training order."""
 
