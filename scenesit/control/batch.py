@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-import math
 
 import mujoco
 import numpy as np
@@ -228,9 +227,10 @@ class BatchEnv:
         self._chunks = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
         # Per world: a contact code per geom (``_LEFT`` ... ``_SEAT`` bits; OR-ed over a contact's two geoms,
         # one lookup tells every fact ``_gather`` needs; a Python list, as a dozen contacts are read faster
-        # one by one than through numpy), the pelvis geoms and the seat geoms' boxes, and how far above the seat the root may
-        # be while the pelvis could still touch it (its geoms' reach below the root, plus the touch and height
-        # tolerances; higher, the seat contact check is skipped), and the head's body id.
+        # one by one than through numpy), the pelvis geoms and the seat geoms' boxes, and how far above the
+        # seat the root may be while the pelvis could still touch it (its geoms' reach below the root, plus the
+        # touch and height tolerances; higher, the seat contact check is skipped), the head's body id, and the
+        # seat's footprint.
         self._contact_keys = []
         for w in worlds:
             code = np.zeros(w.model.ngeom, dtype=np.int64)

@@ -212,6 +212,13 @@ STAGES: tuple[Stage, ...] = (
     # samples), its selection score went 54.7 -> 56.3 / 23.4 / 21.9 / 29.7 %; the mirrored left-turn-goal turned 74.0 %
     # of the 200 benchmark trials (the trained run's start, the shipped right turn then: 42 %)
     Stage("right-turn-mirror", "right-turn", 0, "right-turn-goal", mirror_of="left-turn-goal"),
+    # the goal turn after a walk on with a quarter of the noise: PPO scores the sampled actions, the hierarchy runs
+    # the mean ones, and the two part ways: on its own bank of walk end states (256 trials) left-turn-goal's last
+    # weights (6M) turned 84 % sampled and 64 % with the mean, its 4.65M pick 62 and 78.5 % (falls 11-19 %; the
+    # mean's final headings 10.7 degrees short in the median, the pick's 2 degrees)
+    Stage("left-turn-goal2", "left-turn", 6_000_000, "left-turn-goal2", init_from="left-turn-goal",
+          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
+          args={**_FINE, "critic_warmup": 20, "action_std": 0.025}, select=({"from_subtask": "walk"},)),
     # the sit after the goal turns (from their end states), sit stage 4's recipe, scored after them: selection
     # 75.8 -> 75.8 / 74.2 / 78.9 / 76.6 / 82.0 / 82.8 (7.2M) / 80.5 % in 8M samples. Not shipped: with meta-planned
     # over 200 Easy trials (seed 2000) its 7.2M weights seated 40.0 % in place of the shipped sit (50.5 %), the goal
@@ -235,11 +242,11 @@ STAGES: tuple[Stage, ...] = (
           handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
           args=_SEATED, overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 8, "seated_reward": 0.5}},
           select=_META_CHAIN),
-    # (A round two, sit-meta-goal fine-tuned where meta-goal, shipped as meta, hands over to it, scored under it, was
-    # dropped: there sit-meta-goal seated 74 % of 256 hand-overs (seed 4242; armchairs 56 %), the seat a median 0.42 m
-    # further behind than the clip's start, 0.13 m aside, 0.3 rad off; with this stage's recipe (chair seed 9,
-    # hand-overs of zones 1-4, sit-meta-goal's recipe) its selection score went 72.7 -> 68.8 / 63.3 / 46.1 % in 4.1M samples, its own success
-    # flat at 0.74; training/sit-meta2/ keeps its log and curve.)
+    # (A round two, sit-meta-goal fine-tuned where meta-goal, shipped as meta, hands over to it, scored under it,
+    # was dropped: there sit-meta-goal seated 74 % of 256 hand-overs (seed 4242; armchairs 56 %), the seat a median
+    # 0.42 m further behind than the clip's start, 0.13 m aside, 0.3 rad off; on them, with sit-meta-goal's recipe
+    # (chair seed 9, hand-overs of zones 1-4), its selection score went 72.7 -> 68.8 / 63.3 / 46.1 % in 4.1M
+    # samples and its own success 0.84 -> 0.59; training/sit-meta2/ keeps its log and curve.)
 )
 """Every subtask stage, in training order."""
 

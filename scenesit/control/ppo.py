@@ -157,9 +157,8 @@ def train(args: Args, *, progress: bool = True, evaluate: Callable[[ActorCritic]
             net.load_fewer_inputs(start)
         else:
             net.load_state_dict(start.state_dict())
-        if args.learn_std:  # a fine-tuning run that learns its spread starts from its own action_std
-            with torch.no_grad():
-                net.log_std.fill_(float(np.log(args.action_std)))
+        with torch.no_grad():  # a fine-tuning run starts from its own action_std (learned or fixed)
+            net.log_std.fill_(float(np.log(args.action_std)))
     opt = torch.optim.Adam(net.parameters(), lr=args.lr, eps=1e-5)
     samples, iteration, wall_before, best_score = 0, 0, 0.0, -np.inf
     if args.resume and ckpt_path.is_file():

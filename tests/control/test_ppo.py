@@ -119,8 +119,8 @@ def test_checkpoint_selection_keeps_the_best_scoring_weights(tmp_path) -> None:
 
 
 def test_critic_warmup_holds_the_actor_and_learned_std_starts_at_action_std(tmp_path) -> None:
-    """During ``critic_warmup`` iterations only the critic moves; a fine-tuning run that learns its spread
-    starts from its own ``action_std``, not the loaded one."""
+    """During ``critic_warmup`` iterations only the critic moves; a fine-tuning run, its spread learned or
+    fixed, starts from its own ``action_std``, not the loaded one."""
     first = tmp_path / "first"
     train(Args(task="walk", out=str(first), samples=16 * 8, n_envs=16, n_steps=8, hidden=(32, 32),
                checkpoint_minutes=1e9), progress=False)
@@ -134,3 +134,7 @@ def test_critic_warmup_holds_the_actor_and_learned_std_starts_at_action_std(tmp_
         torch.testing.assert_close(a, b)
     assert any(not torch.equal(a, b) for a, b in zip(start.critic.parameters(), net.critic.parameters()))
     np.testing.assert_allclose(net.log_std.exp().numpy(), 0.08, rtol=1e-6)
+    fixed = tmp_path / "fixed"   # a fixed spread too: the run's own, not the loaded 0.05
+    train(Args(task="walk", out=str(fixed), samples=16 * 8, n_envs=16, n_steps=8, hidden=(32, 32),
+               init_from=str(first / "policy.pt"), action_std=0.025, checkpoint_minutes=1e9), progress=False)
+    np.testing.assert_allclose(load_net(fixed / "policy.pt").log_std.exp().numpy(), 0.025, rtol=1e-6)
