@@ -33,6 +33,7 @@ from dataclasses import asdict, dataclass, field
 from functools import partial
 
 import numpy as np
+import torch
 
 from scenesit.control.approach import TURNS, ScriptedRules
 from scenesit.control.meta import DECISION_STEPS, SUBTASKS, MetaEnv
@@ -306,7 +307,12 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
     if isinstance(net, str):  # a shipped policy's name travels to the worker processes
         job, net = partial(job, net=net), None
     given = {k: v for k, v in (("net", net), ("policies", policies)) if v is not None}
-    results = job(waves, **given) if given else _run(job, waves, workers, progress, trials)
+    torch_threads = torch.get_num_threads()
+    torch.set_num_threads(1)   # as in the workers: a policy's outputs differ in the last bits with torch's thread count
+    try:
+        results = job(waves, **given) if given else _run(job, waves, workers, progress, trials)
+    finally:
+        torch.set_num_threads(torch_threads)
     success = np.array([r["success"] for r in results])
     min_dist = np.array([r["min_dist"] for r in results])
     zone = np.array([r["zone"] for r in results])
@@ -334,9 +340,12 @@ def _run(job: partial, waves: list[int], workers: int, progress: bool, trials: i
     try:
         if workers == 1 or len(waves) == 1:
             return job(waves, on_wave=tick)
+        import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
         chunks = [waves[k::workers] for k in range(workers) if waves[k::workers]]
-        with ProcessPoolExecutor(len(chunks)) as pool:
+        # Spawned, not forked: a child forked after this process ran torch hangs in its first torch call.
+        with ProcessPoolExecutor(len(chunks), mp_context=multiprocessing.get_context("spawn"),
+                                 initializer=_one_torch_thread) as pool:
             futures = [pool.submit(job, c) for c in chunks]
             by_wave: dict[int, list[dict]] = {}
             for c, f in zip(chunks, futures):
@@ -352,6 +361,13 @@ def _run(job: partial, waves: list[int], workers: int, progress: bool, trials: i
     finally:
         if bar is not None:
             bar.stop()
+
+
+def _one_torch_thread() -> None:
+    """A worker's torch runs on one thread, as ``evaluate``'s own: the same trials give the same results with
+    any number of workers, and the workers share the cores (two torch pools each spinning over both cores made
+    two workers five times slower than one)."""
+    torch.set_num_threads(1)
 
 
 def plot_transitions(report: EvaluationReport, path: str) -> None:

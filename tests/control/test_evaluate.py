@@ -99,8 +99,13 @@ def test_evaluate_runs_given_subtask_policies() -> None:
 
 
 def test_evaluate_runs_a_named_meta_policy_in_worker_processes() -> None:
-    r = evaluate("easy", "meta", trials=2, seed=5, workers=2, net="meta-clone")
-    assert r.trials == 2 and np.asarray(r.transitions).sum(axis=1)[0] == 2
+    """Two waves (65 trials) on two worker processes: they finish (forked workers hung in their first torch
+    call) and give exactly the trials of one process (torch on one thread in both)."""
+    pooled = evaluate("easy", "meta", trials=65, seed=5, workers=2, net="meta-clone")
+    alone = evaluate("easy", "meta", trials=65, seed=5, workers=1, net="meta-clone")
+    assert pooled.trials == 65 and np.asarray(pooled.transitions).sum(axis=1)[0] == 65
+    assert (pooled.success_rate, pooled.min_dist_mean, pooled.transitions) == (
+        alone.success_rate, alone.min_dist_mean, alone.transitions)
 
 
 def test_a_named_meta_policy_drives_with_given_subtask_policies() -> None:
