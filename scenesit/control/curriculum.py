@@ -280,8 +280,8 @@ META_STAGES: tuple[Stage, ...] = (
     # weights on fresh trials (seed 9100, 200 + 200: Easy / Hard 66.0 / 75.5 % against 71.0 / 74.5 %), so the
     # pick is kept as pick-308k.pt and the last weights hand on (seed 9300, 400 + 400: 62.3 / 72.2 %;
     # meta-planned2's pick 59.0 / 60.2 %)
-    Stage("meta-planned3", "meta", 600_000, "meta-planned3", init_from="meta-planned2", overrides={"zones": [1, 1, 1, 2, 3]},
-          args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
+    Stage("meta-planned3", "meta", 600_000, "meta-planned3", init_from="meta-planned2",
+          overrides={"zones": [1, 1, 1, 2, 3]}, args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
     # on for rooms: half the episodes from zone 4 (any side, 2.25-5 m out, beyond the paper), as a room's
     # approaches are; in 20 generated rooms people with paths over 4 m sat 11 of 45 times, under 2.5 m 15 of 26
     Stage("meta-room", "meta", 600_000, "meta-room", init_from="meta-planned3", overrides={"zones": [1, 2, 3, 4, 4, 4]},

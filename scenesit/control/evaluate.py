@@ -28,6 +28,7 @@ Controllers (``CONTROLLERS``):
 """
 from __future__ import annotations
 
+import multiprocessing
 import time
 from dataclasses import asdict, dataclass, field
 from functools import partial
@@ -340,7 +341,6 @@ def _run(job: partial, waves: list[int], workers: int, progress: bool, trials: i
     try:
         if workers == 1 or len(waves) == 1:
             return job(waves, on_wave=tick)
-        import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
         chunks = [waves[k::workers] for k in range(workers) if waves[k::workers]]
         # Spawned, not forked: a child forked after this process ran torch hangs in its first torch call.

@@ -245,9 +245,12 @@ def load_policy(name: str, directory: str | Path | None = None) -> Policy:
     if not path.is_file():
         shipped = sorted(p.stem for p in directory.glob("*.pt"))
         raise InputError(f"no shipped policy {name!r} in {directory}: have {', '.join(shipped) or 'none yet'}")
-    meta_path = path.with_suffix(".json")
-    metadata = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
-    return Policy(name=name, net=load_net(path), metadata=metadata)
+    return Policy(name=name, net=load_net(path), metadata=_metadata(path.with_suffix(".json")))
+
+
+def _metadata(path: Path) -> dict:
+    """A shipped policy's metadata JSON (empty when it has none)."""
+    return json.loads(path.read_text()) if path.is_file() else {}
 
 
 def meta_stand_ins(meta: str | Policy) -> dict[str, Policy]:
@@ -258,11 +261,8 @@ def meta_stand_ins(meta: str | Policy) -> dict[str, Policy]:
     Args:
         meta: a shipped meta policy's name, or the loaded policy.
     """
-    if isinstance(meta, str):  # its metadata alone: the caller loads the meta network itself
-        path = POLICIES_DIR / f"{meta}.json"
-        metadata = json.loads(path.read_text()) if path.is_file() else {}
-    else:
-        metadata = meta.metadata
+    # by name, its metadata alone: the caller loads the meta network itself
+    metadata = _metadata(POLICIES_DIR / f"{meta}.json") if isinstance(meta, str) else meta.metadata
     return {subtask: load_policy(shipped) for subtask, shipped in metadata.get("policies", {}).items()}
 
 
