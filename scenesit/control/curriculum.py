@@ -215,7 +215,9 @@ STAGES: tuple[Stage, ...] = (
     # the goal turn after a walk on with a quarter of the noise: PPO scores the sampled actions, the hierarchy runs
     # the mean ones, and the two part ways: on its own bank of walk end states (256 trials) left-turn-goal's last
     # weights (6M) turned 84 % sampled and 64 % with the mean, its 4.65M pick 62 and 78.5 % (falls 11-19 %; the
-    # mean's final headings 10.7 degrees short in the median, the pick's 2 degrees)
+    # mean's final headings 10.7 degrees short in the median, the pick's 2 degrees). Selection 73.4 -> 75.0 / 73.4 /
+    # 78.1 % (5.1M) / 75.0 % in 6M samples, but its 5.1M pick turned 73.0 % of the 200 benchmark trials (seed 1000;
+    # left-turn-goal 74.5 %): not shipped
     Stage("left-turn-goal2", "left-turn", 6_000_000, "left-turn-goal2", init_from="left-turn-goal",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
           args={**_FINE, "critic_warmup": 20, "action_std": 0.025}, select=({"from_subtask": "walk"},)),
