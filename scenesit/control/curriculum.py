@@ -294,6 +294,13 @@ META_STAGES: tuple[Stage, ...] = (
     Stage("meta-goal", "meta", 600_000, "meta", init_from="meta-planned3",
           with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta-goal")),
           overrides={"zones": [1, 1, 1, 2, 3]}, args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
+    # on from the full model's pick over 64 chairs (seed 10) instead of the 12 every meta stage trained on (seed 0):
+    # the full model seats 64.6 % of 10,000 Easy trials on seed 2000's 12 chairs and 74.6 % of 256 on seed 4000's,
+    # so which chairs it meets decides much of its score
+    Stage("meta-chairs", "meta", 300_000, "meta-chairs", init_from="meta-goal",
+          with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta-goal")),
+          overrides={"zones": [1, 1, 1, 2, 3], "chairs": 64, "chair_seed": 10}, args={**_META_TUNE, "lr": 5e-5},
+          select=({"setting": "easy"}, {"setting": "hard"})),
 )
 """The meta controller's curriculum: the paper's (Fig. 4: spawns in Zone 1, then Zones 1-2, then all three,
 each stage fine-tuned from the one before), from the paper's 57-d state; then ours: the rules cloned from

@@ -133,6 +133,10 @@ class EvaluationReport:
     wall_s: float
     zones: dict = field(default_factory=dict)
     """Zone -> {trials, success_rate, min_dist_mean}."""
+    styles: dict = field(default_factory=dict)
+    """Chair style (the procedural style, ``sofa``, or the mesh's name) -> {trials, success_rate, falls}: the
+    chairs a seed draws decide much of a score (the full model: 64.6 % of seed 2000's Easy trials, 74.6 % of
+    seed 4000's)."""
     transitions: list = field(default_factory=list)
     """(k + 1, k + 1) counts, k = len(meta.SUBTASKS): rows from start and each subtask, columns to each
     subtask and end, over consecutive distinct subtasks of every trial (paper Fig. 6)."""
@@ -204,7 +208,8 @@ def _holistic_trials(waves: list[int], controller: str, trials: int, seed: int, 
                 net = load_policy("holistic").net
             success, fell, length, _, min_dist, final = run_trials("holistic", net, config, worlds, n,
                                                                    seed * 1000 + wave, threads, False)
-        out += [{"zone": 1, "success": bool(success[i]), "fell": bool(fell[i]), "min_dist": float(min_dist[i]),
+        out += [{"zone": 1, "chair": worlds[i % len(worlds)].name, "success": bool(success[i]), "fell": bool(fell[i]),
+                 "min_dist": float(min_dist[i]),
                  "final_dist": float(final[i]), "decisions": int(np.ceil(length[i] / DECISION_STEPS)),
                  "subtasks": []} for i in range(n)]
         if on_wave is not None:
@@ -251,7 +256,8 @@ def _wave(env: MetaEnv, ctrl) -> list[dict]:
             if alive[i]:
                 alive[i] = False
                 success = bool(info["episode_success"][j])
-                trials[i] = {"zone": int(zone[i]), "success": success, "fell": bool(term[i]) and not success,
+                trials[i] = {"zone": int(zone[i]), "chair": env.batch.world(i).name, "success": success,
+                             "fell": bool(term[i]) and not success,
                              "min_dist": float(info["episode_min_dist"][j]),
                              "final_dist": float(info["episode_final_dist"][j]),
                              "decisions": int(info["episode_length"][j]),
@@ -320,13 +326,16 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
     sit_t = [r["decisions"] * DECISION_STEPS / CONTROL_HZ for r in results if r["success"]]
     zones = {int(z): {"trials": int(np.sum(zone == z)), "success_rate": float(np.mean(success[zone == z])),
                       "min_dist_mean": float(np.mean(min_dist[zone == z]))} for z in sorted(set(zone.tolist()))}
+    chair = np.array([r["chair"] for r in results])
+    styles = {str(c): {"trials": int(np.sum(chair == c)), "success_rate": float(np.mean(success[chair == c])),
+                       "falls": int(sum(r["fell"] for r in results if r["chair"] == c))} for c in sorted(set(chair))}
     return EvaluationReport(
         setting=setting, controller=controller, trials=trials, seed=seed, chairs="mesh" if chair_mesh else chairs,
         success_rate=float(np.mean(success)),
         success_within_20cm=float(np.mean([r["final_dist"] <= WITHIN for r in results])),  # kinematic: NaN, not within
         min_dist_mean=float(np.mean(min_dist)), min_dist_std=float(np.std(min_dist)),
         falls=int(sum(r["fell"] for r in results)), mean_time_to_sit_s=float(np.mean(sit_t)) if sit_t else None,
-        wall_s=round(time.perf_counter() - t0, 2), zones=zones,
+        wall_s=round(time.perf_counter() - t0, 2), zones=zones, styles=styles,
         transitions=transition_counts([r["subtasks"] for r in results]).tolist())
 
 

@@ -91,7 +91,10 @@ SIT_REACH = 0.55
 """A learned meta's sit begun with the seat further than this (metres) behind where the sit clip starts
 (``tasks.sit.start_distance``, ``approach.seat_offset``) is a step back first. In 10 generated rooms
 (seeds 3000-3009, ``meta-planned``) the 8 sits begun 0.57 m or more short of the seat all fell, and those
-begun 0.3-0.55 m short seated 13 of 17."""
+begun 0.3-0.55 m short seated 13 of 17. ``evaluate`` runs the learned meta's choices as made: there (256 Easy
+trials, seed 4000, the full model) both guards lowered success from 74.6 to 70.3 %, and a 0.3 m reach to 19.1 %.
+Nor does the hierarchy replace the meta's walk target with the path's pursuit point (``approach.pursuit_point``):
+in 6 generated rooms (``meta-planned``) that seated 2 of 31 people against 16, 26 of them falling."""
 
 
 class HierarchicalController:

@@ -35,9 +35,10 @@ class Args:
     """Training settings (``scenesit train`` fills them from its flags)."""
 
     task: str = "walk"
-    """Subtask: walk, left-turn, right-turn, sit; or meta (``task_overrides={"zones": [1, 2], "chairs": 12}``,
-    ``"plan": False`` for the paper's 57-d state, ``"policies": {"sit": "sit-meta-goal"}`` for shipped policies
-    that stand in for the subtasks' own)."""
+    """Subtask: walk, left-turn, right-turn, sit; or meta (``task_overrides={"zones": [1, 2], "chairs": 12,
+    "chair_seed": 0}``: spawn zones and the procedural chairs it trains on; ``"plan": False`` for the paper's
+    57-d state, ``"policies": {"sit": "sit-meta-goal"}`` for shipped policies that stand in for the subtasks'
+    own)."""
     out: str = "training/walk"
     """Run folder."""
     samples: int = 2_000_000
@@ -93,7 +94,8 @@ def _make_env_and_net(args: Args):
         from scenesit.control.policy import HybridActorCritic
         from scenesit.control.worlds import procedural_chair_worlds
         from scenesit.control.policy import load_policy
-        worlds = procedural_chair_worlds(int(args.task_overrides.get("chairs", 12)))
+        worlds = procedural_chair_worlds(int(args.task_overrides.get("chairs", 12)),
+                                         seed=int(args.task_overrides.get("chair_seed", 0)))
         policies = {k: load_policy(v).net for k, v in args.task_overrides.get("policies", {}).items()}
         env = MetaEnv(args.n_envs, zones=tuple(args.task_overrides.get("zones", (1,))), worlds=worlds,
                       policies=policies or None, threads=args.threads, seed=args.seed,

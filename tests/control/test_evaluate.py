@@ -80,6 +80,10 @@ def test_evaluate_reports_the_protocol(tmp_path) -> None:
     assert set(r.zones) <= {2, 3} and sum(z["trials"] for z in r.zones.values()) == 3
     assert np.asarray(r.transitions).sum(axis=1)[0] == 3        # every trial starts once
     assert r.min_dist_mean > 0.0 and np.isfinite(r.min_dist_std)
+    # by chair style: trial i of a wave meets chair i of the seed's 12, whose styles cycle through TRAIN_STYLES
+    from scenesit.control.worlds import TRAIN_STYLES
+    assert list(r.styles) == sorted(TRAIN_STYLES[:3]) and all(s["trials"] == 1 for s in r.styles.values())
+    assert sum(s["success_rate"] for s in r.styles.values()) == pytest.approx(3 * r.success_rate)
     json.dumps(r.to_json())
     again = evaluate("hard", "scripted-nostop", trials=3, seed=9)
     assert again.min_dist_mean == r.min_dist_mean              # seeded: the same trials
@@ -124,6 +128,7 @@ def test_kinematic_baseline_passes_the_seat_without_touching_it() -> None:
     it, 2.6 m, then sits 0.2 m further on) but success is never claimed without physics."""
     r = evaluate("easy", "kinematic", trials=20, seed=4)
     assert r.success_rate == 0.0 and r.falls == 0 and r.zones[1]["trials"] == 20
+    assert sum(s["trials"] for s in r.styles.values()) == 20 and len(r.styles) > 1
     assert 0.3 < r.min_dist_mean < 1.0        # the standing pelvis passes ~0.47 m above the seat centre
 
 

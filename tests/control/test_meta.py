@@ -119,3 +119,20 @@ def test_a_meta_net_with_fewer_choices_loads_unchanged_and_rarely_picks_the_new_
     torch.testing.assert_close(old.value(obs), new.value(obs))
     with pytest.raises(ValueError):
         old.load_fewer_choices(new)
+
+
+def test_meta_training_chairs_follow_their_seed() -> None:
+    """``chair_seed`` picks the procedural chairs a meta run trains on (default 0: the 12 every meta stage
+    before ``meta-chairs`` met): the same seed gives the same chairs, another seed others."""
+    from scenesit.control.ppo import Args, _make_env_and_net
+
+    def seat_heights(overrides: dict) -> list[float]:
+        env, _ = _make_env_and_net(Args(task="meta", n_envs=2, task_overrides={"chairs": 2, **overrides}))
+        try:
+            return [float(env.batch.world(i).seat_center[2]) for i in range(2)]
+        finally:
+            env.close()
+
+    default = seat_heights({})
+    assert seat_heights({"chair_seed": 0}) == default
+    assert seat_heights({"chair_seed": 10}) != default
