@@ -94,7 +94,8 @@ SIT_REACH = 0.55
 begun 0.3-0.55 m short seated 13 of 17. ``evaluate`` runs the learned meta's choices as made: there (256 Easy
 trials, seed 4000, the full model) both guards lowered success from 74.6 to 70.3 %, and a 0.3 m reach to 19.1 %.
 Nor does the hierarchy replace the meta's walk target with the path's pursuit point (``approach.pursuit_point``):
-in 6 generated rooms (``meta-planned``) that seated 2 of 31 people against 16, 26 of them falling."""
+in 6 generated rooms (``meta-planned``) that seated 2 of 31 people against 16, 26 of them falling, and the rules'
+steered pursuit (``approach.steer``) while more than 1.5 m of path is left 4 of 14 against 9 in the first 3."""
 
 
 class HierarchicalController:
