@@ -296,7 +296,10 @@ META_STAGES: tuple[Stage, ...] = (
           overrides={"zones": [1, 1, 1, 2, 3]}, args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
     # on from the full model's pick over 64 chairs (seed 10) instead of the 12 every meta stage trained on (seed 0):
     # the full model seats 64.6 % of 10,000 Easy trials on seed 2000's 12 chairs and 74.6 % of 256 on seed 4000's,
-    # so which chairs it meets decides much of its score
+    # so which chairs it meets decides much of its score. Selection 72.7 -> 68.8 / 66.4 / 60.9 / 70.3 / 70.3 / 70.3 /
+    # 68.8 / 71.1 / 65.6 / 68.0 / 71.1 % in 300k decisions (none above its start; a control on the 12 chairs went
+    # 72.7 -> 68.8 % at 30k and was stopped); its last weights seated 63.9 % of 1,000 Easy trials and 65.9 % of 1,000
+    # Hard (seed 2000; the full model 63.4 / 73.0 %): not shipped
     Stage("meta-chairs", "meta", 300_000, "meta-chairs", init_from="meta-goal",
           with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta-goal")),
           overrides={"zones": [1, 1, 1, 2, 3], "chairs": 64, "chair_seed": 10}, args={**_META_TUNE, "lr": 5e-5},
