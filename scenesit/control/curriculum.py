@@ -259,6 +259,9 @@ target's Gaussian is in metres (0.3 m), not radians."""
 _META_TUNE = {**_META, "lr": 1e-4, "target_kl": 0.01, "critic_warmup": 30, "checkpoint_minutes": 5.0}
 """PPO from the cloned rules: a fine-tuning rate, and the critic fitted first (the clone has none)."""
 
+_GOAL_STAND_INS = (("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta-goal"))
+"""The subtask policies the full model (``meta-goal``, shipped as ``meta``) trains and runs over."""
+
 META_STAGES: tuple[Stage, ...] = (
     Stage("meta-zone1", "meta", 200_000, "meta-zone1", overrides={"zones": [1], "plan": False}, args=_META,
           select=({"setting": "zone1"},)),
@@ -292,7 +295,7 @@ META_STAGES: tuple[Stage, ...] = (
     # three, better alone (turns after the walk 74.5 / 74.0 % against 36 / 42 %), seats fewer under a meta
     # controller tuned to the chain's own (Easy 200 trials: meta 58.5 -> 42.0 %), so the meta learns them
     Stage("meta-goal", "meta", 600_000, "meta", init_from="meta-planned3",
-          with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta-goal")),
+          with_policies=_GOAL_STAND_INS,
           overrides={"zones": [1, 1, 1, 2, 3]}, args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
     # on from the full model's pick over 64 chairs (seed 10) instead of the 12 every meta stage trained on (seed 0):
     # the full model seats 64.6 % of 10,000 Easy trials on seed 2000's 12 chairs and 74.6 % of 256 on seed 4000's,
@@ -301,7 +304,7 @@ META_STAGES: tuple[Stage, ...] = (
     # 72.7 -> 68.8 % at 30k and was stopped); its last weights seated 63.9 % of 1,000 Easy trials and 65.9 % of 1,000
     # Hard (seed 2000; the full model 63.4 / 73.0 %): not shipped
     Stage("meta-chairs", "meta", 300_000, "meta-chairs", init_from="meta-goal",
-          with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta-goal")),
+          with_policies=_GOAL_STAND_INS,
           overrides={"zones": [1, 1, 1, 2, 3], "chairs": 64, "chair_seed": 10}, args={**_META_TUNE, "lr": 5e-5},
           select=({"setting": "easy"}, {"setting": "hard"})),
 )

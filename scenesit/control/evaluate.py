@@ -209,8 +209,8 @@ def _holistic_trials(waves: list[int], controller: str, trials: int, seed: int, 
             success, fell, length, _, min_dist, final = run_trials("holistic", net, config, worlds, n,
                                                                    seed * 1000 + wave, threads, False)
         out += [{"zone": 1, "chair": worlds[i % len(worlds)].name, "success": bool(success[i]), "fell": bool(fell[i]),
-                 "min_dist": float(min_dist[i]),
-                 "final_dist": float(final[i]), "decisions": int(np.ceil(length[i] / DECISION_STEPS)),
+                 "min_dist": float(min_dist[i]), "final_dist": float(final[i]),
+                 "decisions": int(np.ceil(length[i] / DECISION_STEPS)),
                  "subtasks": []} for i in range(n)]
         if on_wave is not None:
             on_wave(n)
@@ -321,6 +321,7 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
     finally:
         torch.set_num_threads(torch_threads)
     success = np.array([r["success"] for r in results])
+    fell = np.array([r["fell"] for r in results])
     min_dist = np.array([r["min_dist"] for r in results])
     zone = np.array([r["zone"] for r in results])
     sit_t = [r["decisions"] * DECISION_STEPS / CONTROL_HZ for r in results if r["success"]]
@@ -328,13 +329,13 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
                       "min_dist_mean": float(np.mean(min_dist[zone == z]))} for z in sorted(set(zone.tolist()))}
     chair = np.array([r["chair"] for r in results])
     styles = {str(c): {"trials": int(np.sum(chair == c)), "success_rate": float(np.mean(success[chair == c])),
-                       "falls": int(sum(r["fell"] for r in results if r["chair"] == c))} for c in sorted(set(chair))}
+                       "falls": int(np.sum(fell[chair == c]))} for c in sorted(set(chair))}
     return EvaluationReport(
         setting=setting, controller=controller, trials=trials, seed=seed, chairs="mesh" if chair_mesh else chairs,
         success_rate=float(np.mean(success)),
         success_within_20cm=float(np.mean([r["final_dist"] <= WITHIN for r in results])),  # kinematic: NaN, not within
         min_dist_mean=float(np.mean(min_dist)), min_dist_std=float(np.std(min_dist)),
-        falls=int(sum(r["fell"] for r in results)), mean_time_to_sit_s=float(np.mean(sit_t)) if sit_t else None,
+        falls=int(np.sum(fell)), mean_time_to_sit_s=float(np.mean(sit_t)) if sit_t else None,
         wall_s=round(time.perf_counter() - t0, 2), zones=zones, styles=styles,
         transitions=transition_counts([r["subtasks"] for r in results]).tolist())
 

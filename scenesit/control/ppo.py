@@ -91,9 +91,8 @@ def _make_env_and_net(args: Args):
     """The environment and a fresh network of ``args.task`` (a subtask, or "meta" over shipped subtasks)."""
     if args.task == "meta":
         from scenesit.control.meta import SUBTASKS, MetaEnv
-        from scenesit.control.policy import HybridActorCritic
+        from scenesit.control.policy import HybridActorCritic, load_policy
         from scenesit.control.worlds import procedural_chair_worlds
-        from scenesit.control.policy import load_policy
         worlds = procedural_chair_worlds(int(args.task_overrides.get("chairs", 12)),
                                          seed=int(args.task_overrides.get("chair_seed", 0)))
         policies = {k: load_policy(v).net for k, v in args.task_overrides.get("policies", {}).items()}
