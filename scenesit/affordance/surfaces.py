@@ -3,9 +3,13 @@
 Per object: a height histogram of the points whose normals point up finds horizontal
 surfaces (a board seen from both sides gives its top); each surface is a connected patch of
 a 2-D occupancy grid at that height, with an oriented rectangle (minimum-area rectangle of
-its points). An L-shaped patch (a sectional's seat) is cut into straight parts, either
+its points, or the object's frame where that fits it as tightly: the two perpendicular
+directions its upright faces' normals take, ``_object_axes``, ``_snaps``). An L-shaped patch
+(a sectional's seat) is cut into straight parts in the object's frame, either
 way round the corner (``_straight_parts``), and each part with a backrest faces into the L:
 its front is the side bordering the L's empty inside, whatever its ends show (``_with_fronts``).
+A seat with a backrest reaches from its front edge (where most of its width ends) to the
+backrest's face (where most of its width has it: cushions leaning on part of it stand in front).
 A hidden-seat strip as long as two seats is two strips. A seat region is a patch at seat
 height, large enough, with support below and clear space above (a backless top with anything
 standing on it is a side table). Raised points along one side, spanning at least half the
@@ -117,6 +121,12 @@ class SurfaceParams:
     side_min_points: int = 5  # ... seen by this many points each, box in a shelf's board
     shelf_boards: int = 3  # ... at this many heights, each at least ...
     shelf_board_area: float = 0.08  # ... this large (square metres) ...
+    frame_upright_deg: float = 15.0  # an object's upright faces: normals within this of horizontal ...
+    frame_window_deg: float = 5.0  # ... this close to its frame's directions ...
+    frame_min_share: float = 0.35  # ... this share of them at least, else it has no frame (``_object_axes``)
+    edge_bin: float = 0.1  # a seat's front edge and its backrest's face are found per this much of its width
+    frame_snap_deg: float = 30.0  # a patch's rectangle this close to its object's frame ...
+    frame_snap_area: float = 1.1  # ... and at most this much larger in it takes the frame (``_snaps``)
     shelf_board_gap: float = 0.15  # ... and this far above the next lower one (a back's top and its frame are one level)
 
 
@@ -235,7 +245,7 @@ def analyze_object(points: np.ndarray, normals: np.ndarray, occupancy: Occupancy
         The analysis; ``kind`` is chair, stool, sofa, bench, table, shelf or other.
     """
     cell = _cell_size(points, params)
-    surfaces = _horizontal_surfaces(points, normals, cell, params)
+    surfaces = _horizontal_surfaces(points, normals, cell, params, _object_axes(normals, params))
     if occupancy is None:
         occupancy = own_occupancy(points)
     regions = [r for s in surfaces if (r := _seat_region(s, points, occupancy, params)) is not None]
@@ -273,9 +283,33 @@ def _cell_size(points: np.ndarray, p: SurfaceParams) -> float:
     return float(np.clip(p.cell_per_spacing * np.median(dist[:, 1]), p.cell, p.max_cell))
 
 
+def _object_axes(normals: np.ndarray, p: SurfaceParams) -> np.ndarray | None:
+    """(2, 2) rows u, v: the horizontal frame of an object's upright faces (backs, arms, sides), or None.
+
+    Box-built furniture has its upright faces on two perpendicular directions: their normals'
+    azimuths, times four, pile up at one angle (a circular histogram's peak, refined by the
+    circular mean near it). None when fewer than ``frame_min_share`` of the upright normals lie
+    within ``frame_window_deg`` of that frame (round or ragged objects).
+    """
+    upright = np.abs(normals[:, 2]) < np.sin(np.radians(p.frame_upright_deg))
+    if np.count_nonzero(upright) < p.min_peak_points:
+        return None
+    a = 4.0 * np.arctan2(normals[upright, 1], normals[upright, 0])
+    hist = np.bincount(((a + np.pi) / (2 * np.pi) * 90).astype(np.int64) % 90, minlength=90).astype(float)
+    hist = sum(np.roll(hist, k) for k in (-2, -1, 0, 1, 2))
+    peak = (np.argmax(hist) + 0.5) / 90 * 2 * np.pi - np.pi
+    diff = np.angle(np.exp(1j * (a - peak)))
+    near = np.abs(diff) < np.radians(4 * p.frame_window_deg)
+    if np.count_nonzero(near) < p.frame_min_share * len(a):
+        return None
+    angle = 0.25 * (peak + float(np.mean(diff[near])))
+    return np.array([[np.cos(angle), np.sin(angle)], [-np.sin(angle), np.cos(angle)]])
+
+
 def _horizontal_surfaces(points: np.ndarray, normals: np.ndarray, cell: float,
-                         p: SurfaceParams) -> list[Surface]:
-    """Horizontal patches, from peaks of the height histogram of up-facing points."""
+                         p: SurfaceParams, frame: np.ndarray | None = None) -> list[Surface]:
+    """Horizontal patches, from peaks of the height histogram of up-facing points (``frame``: the
+    object's, ``_object_axes``, for L- and U-shaped patches)."""
     flat = np.abs(normals[:, 2]) > np.cos(np.radians(p.max_tilt_deg))
     z = points[flat, 2]
     if len(z) < p.min_peak_points:
@@ -298,12 +332,16 @@ def _horizontal_surfaces(points: np.ndarray, normals: np.ndarray, cell: float,
             h = 0.5 * (edges[max(above)] + edges[max(above) + 1])
         taken.append(h)
         slab = flat_pts[np.abs(flat_pts[:, 2] - h) < p.slab_half]
-        surfaces.extend(_patches(slab, cell, p))
+        surfaces.extend(_patches(slab, cell, p, frame))
     return surfaces
 
 
-def _patches(slab: np.ndarray, cell: float, p: SurfaceParams) -> list[Surface]:
-    """Connected patches of a slab's 2-D occupancy grid (``cell`` metres), each with its rectangle."""
+def _patches(slab: np.ndarray, cell: float, p: SurfaceParams, frame: np.ndarray | None = None) -> list[Surface]:
+    """Connected patches of a slab's 2-D occupancy grid (``cell`` metres), each with its rectangle.
+
+    An L- or U-shaped patch is cut into straight parts in ``frame`` (the object's upright faces)
+    when given: its own minimum-area rectangle runs diagonally across an L whose ends are hidden
+    (cushions, occlusion), and so would the parts cut in it."""
     lo = slab[:, :2].min(axis=0) - 2 * cell
     ij = np.floor((slab[:, :2] - lo) / cell).astype(np.int64)
     img = np.zeros(ij.max(axis=0) + 3, dtype=bool)
@@ -322,10 +360,16 @@ def _patches(slab: np.ndarray, cell: float, p: SurfaceParams) -> list[Surface]:
         if len(pts) < p.min_peak_points:
             continue
         center, axes, half = _rectangle(pts[:, :2])
+        in_frame = _rectangle(pts[:, :2], frame) if frame is not None else None
+        snapped = in_frame is not None and _snaps(axes, half, frame, in_frame[2], p)
+        if snapped:
+            center, axes, half = in_frame
         fill = min(1.0, cells * cell ** 2 / max(4 * half[0] * half[1], 1e-9))
         parts = [pts]
         if fill < p.straight_max_fill and 2 * half.max() >= p.straight_min_length:
-            straight = [_surface(part, cell) for part in _straight_parts(pts, center, axes, cell, p)]
+            if in_frame is not None:
+                center, axes, _ = in_frame
+            straight = [_surface(part, cell, axes=frame) for part in _straight_parts(pts, center, axes, cell, p)]
             if len(straight) >= 2:
                 out.extend(_with_fronts(straight, axes))
                 continue
@@ -335,8 +379,18 @@ def _patches(slab: np.ndarray, cell: float, p: SurfaceParams) -> list[Surface]:
             parts = [pts[along < 0], pts[along >= 0]]
             parts = [q for q in parts if len(q) >= p.min_peak_points] or [pts]
         for part in parts:
-            out.append(_surface(part, cell, cells if len(parts) == 1 else None))
+            out.append(_surface(part, cell, cells if len(parts) == 1 else None, axes if snapped else None))
     return out
+
+
+def _snaps(axes: np.ndarray, half: np.ndarray, frame: np.ndarray, frame_half: np.ndarray, p: SurfaceParams) -> bool:
+    """Whether a patch's minimum-area rectangle (``axes``, ``half``) takes its object's ``frame`` instead: the
+    two within ``frame_snap_deg`` and the frame's rectangle (``frame_half``) at most ``frame_snap_area`` times
+    as large. A small or partly seen patch's own orientation is ill-determined (a stub of an L's hidden arm
+    tilts a straight seat's rectangle by 8 degrees); its object's upright faces are not."""
+    cos = abs(float(axes[0] @ frame[0]))
+    off = np.degrees(np.arccos(np.clip(max(cos, np.sqrt(max(0.0, 1.0 - cos ** 2))), -1.0, 1.0)))
+    return bool(off <= p.frame_snap_deg and np.prod(frame_half) <= p.frame_snap_area * np.prod(half))
 
 
 def _with_fronts(parts: list[Surface], axes: np.ndarray, step: float = 0.02) -> list[Surface]:
@@ -368,9 +422,10 @@ def _with_fronts(parts: list[Surface], axes: np.ndarray, step: float = 0.02) -> 
     return [dataclasses.replace(part, front=front) for part, front in zip(parts, out)]
 
 
-def _surface(pts: np.ndarray, cell: float, cells: int | None = None) -> Surface:
-    """The Surface of a patch's points ((k, 3)); ``cells``: its occupied cells (None: count them)."""
-    center, axes, half = _rectangle(pts[:, :2])
+def _surface(pts: np.ndarray, cell: float, cells: int | None = None, axes: np.ndarray | None = None) -> Surface:
+    """The Surface of a patch's points ((k, 3)); ``cells``: its occupied cells (None: count them); ``axes``:
+    its rectangle's (None: the minimum-area one)."""
+    center, axes, half = _rectangle(pts[:, :2], axes)
     if cells is None:
         cells = len(np.unique(np.floor(pts[:, :2] / cell).astype(np.int64), axis=0))
     area = max(4 * half[0] * half[1], 1e-9)
@@ -523,27 +578,28 @@ def _hull_area(xy: np.ndarray) -> float:
         return 0.0
 
 
-def _rectangle(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _rectangle(xy: np.ndarray, axes: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Oriented rectangle of 2-D points: center (2,), axes (2, 2) rows u, v, half extents (2,).
 
-    The orientation is the minimum-area rectangle of the convex hull (rotating calipers);
-    the extents are robust percentiles so that a few stray points do not grow it.
+    The orientation is ``axes`` when given, else the minimum-area rectangle of the convex hull
+    (rotating calipers); the extents are robust percentiles so that a few stray points do not grow it.
     """
-    angle = 0.0
-    try:
-        hull = xy[ConvexHull(xy).vertices]
-        edges = np.diff(np.vstack([hull, hull[:1]]), axis=0)
-        angles = np.unique(np.round(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2), 4))
-        best = np.inf
-        for a in angles:
-            axes = np.array([[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]])
-            loc = hull @ axes.T
-            area = np.prod(loc.max(axis=0) - loc.min(axis=0))
-            if area < best:
-                best, angle = area, a
-    except (QhullError, ValueError):
-        pass  # collinear or too few points: keep the axis-aligned frame
-    axes = np.array([[np.cos(angle), np.sin(angle)], [-np.sin(angle), np.cos(angle)]])
+    if axes is None:
+        angle = 0.0
+        try:
+            hull = xy[ConvexHull(xy).vertices]
+            edges = np.diff(np.vstack([hull, hull[:1]]), axis=0)
+            angles = np.unique(np.round(np.mod(np.arctan2(edges[:, 1], edges[:, 0]), np.pi / 2), 4))
+            best = np.inf
+            for a in angles:
+                rot = np.array([[np.cos(a), np.sin(a)], [-np.sin(a), np.cos(a)]])
+                loc = hull @ rot.T
+                area = np.prod(loc.max(axis=0) - loc.min(axis=0))
+                if area < best:
+                    best, angle = area, a
+        except (QhullError, ValueError):
+            pass  # collinear or too few points: keep the axis-aligned frame
+        axes = np.array([[np.cos(angle), np.sin(angle)], [-np.sin(angle), np.cos(angle)]])
     loc = xy @ axes.T
     lo, hi = np.percentile(loc, [0.5, 99.5], axis=0)
     return 0.5 * (lo + hi) @ axes, axes, 0.5 * (hi - lo)
@@ -585,6 +641,10 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
     if back_dir is not None:
         # The sittable part ends at the backrest's front face (the seat board may run under it).
         d_hi = _backrest_face(loc, dz, l_lo, l_hi, d_hi, p)
+        # The front edge is where most of the width ends (a stub of an L's hidden arm juts past it).
+        fronts = _edge_per_bin(slab @ frame.T, 1.0, p)
+        if len(fronts) >= 3:
+            d_lo = float(np.median(fronts))
         # Armrests bound the place, also where the scan missed part of the seat between them.
         above = points[points[:, 2] > s.height + p.armrest_z[0]]
         aloc, adz = (above[:, :2] - s.center) @ frame.T, above[:, 2] - s.height
@@ -793,12 +853,21 @@ def _backrest_face(loc: np.ndarray, dz: np.ndarray, l_lo: float, l_hi: float, d_
         dz: (m,) their heights above the seat.
     """
     mid, half = 0.5 * (l_lo + l_hi), 0.5 * (l_hi - l_lo)
-    back = (np.abs(loc[:, 0] - mid) <= 0.4 * half) & (dz > p.backrest_z[0]) & (dz < p.backrest_z[1])
+    back = (np.abs(loc[:, 0] - mid) <= 0.8 * half) & (dz > p.backrest_z[0]) & (dz < p.backrest_z[1])
     back &= (loc[:, 1] > d_hi - p.rise_band) & (loc[:, 1] < d_hi + p.back_reach)
     if np.count_nonzero(back) < 5:
         return float(d_hi)
-    # The face may lie beyond the seen seat's edge when the seat's rear part was hidden.
-    return float(np.percentile(loc[back, 1], 10))
+    # The face may lie beyond the seen seat's edge when the seat's rear part was hidden; cushions leaning on
+    # the back stand in front of it over part of the width: the face is where most of the width has it.
+    faces = _edge_per_bin(loc[back], 10.0, p)
+    return float(np.percentile(faces, 75)) if len(faces) else float(np.percentile(loc[back, 1], 10))
+
+
+def _edge_per_bin(loc: np.ndarray, q: float, p: SurfaceParams) -> np.ndarray:
+    """Per ``edge_bin`` metres of width: the ``q``-th percentile depth of the points ``loc`` (m, 2) (width,
+    depth) in it, for bins of at least 3 points."""
+    b = np.floor(loc[:, 0] / p.edge_bin).astype(np.int64)
+    return np.array([np.percentile(loc[b == k, 1], q) for k in np.unique(b) if np.count_nonzero(b == k) >= 3])
 
 
 def _armrest_faces(lateral: np.ndarray, dz: np.ndarray, l_lo: float, l_hi: float, n_seat: int,

@@ -69,9 +69,11 @@ class Stage:
     """A run whose policy, reflected left <-> right (``ActorCritic.mirrored``, ``features.mirror_map``), is this
     stage's policy, with no training of its own (the body and the turn clips are exact mirrors)."""
     select: tuple[dict, ...] = ()
-    """``evaluate_subtask`` settings that score each checkpoint (mean success over them, ``SELECT_TRIALS``
+    """``evaluate_subtask`` settings that score each checkpoint (mean success over them, ``select_trials``
     seeded trials each); the best-scoring weights ship. Empty: the last weights ship. A setting with a
     ``controller`` is an ``evaluate`` trial instead, the candidate running the stage's subtask."""
+    select_trials: int = 64
+    """Seeded trials per ``select`` setting (``SELECT_SEED``)."""
 
 
 _FINE = {"lr": 1e-4}
@@ -249,6 +251,15 @@ STAGES: tuple[Stage, ...] = (
     # 0.42 m further behind than the clip's start, 0.13 m aside, 0.3 rad off; on them, with sit-meta-goal's recipe
     # (chair seed 9, hand-overs of zones 1-4), its selection score went 72.7 -> 68.8 / 63.3 / 46.1 % in 4.1M
     # samples and its own success 0.84 -> 0.59; training/sit-meta2/ keeps its log and curve.)
+    # That round again with four times the batch (256 worlds x 64 steps): at 4,096 samples its return rose for 1.1M
+    # samples, then fell with its success (0.79 -> 0.58) at 10-17 % of ratios clipped, as noisy updates do; scored
+    # on 128 + 128 trials, as 64 + 64 cannot tell a 4-point change from chance
+    Stage("sit-meta3", "sit", 8_000_000, "sit-meta3", init_from="sit-meta-goal", handover_from=("meta",),
+          handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
+          args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
+          overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 9, "seated_reward": 0.5}},
+          select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"}),
+          select_trials=128),
 )
 """Every subtask stage, in training order."""
 
@@ -320,7 +331,6 @@ BASELINE_STAGES: tuple[Stage, ...] = (
 clip from Zone-1 spawns (``tasks.holistic``)."""
 
 _BANK_STATES = 2048
-SELECT_TRIALS = 64
 SELECT_SEED = 77
 """Checkpoint selection trials: seeded apart from the benchmark's (1000) and the tests'."""
 
@@ -342,7 +352,7 @@ def _evaluator(stage: Stage, threads: int):
         return evaluate_subtask(stage.task, net=net, **spec)
 
     def score(net) -> float:
-        return float(np.mean([run(net, {"trials": SELECT_TRIALS, "seed": SELECT_SEED, "threads": threads, **spec}
+        return float(np.mean([run(net, {"trials": stage.select_trials, "seed": SELECT_SEED, "threads": threads, **spec}
                                   ).success_rate for spec in stage.select]))
     return score
 
@@ -434,7 +444,7 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR, stages: tuple
         meta["policies"] = dict(stage.with_policies)
     if "score" in payload:
         meta["selected"] = {"samples": int(payload["samples"]), "score": payload["score"],
-                            "by": [dict(s) for s in stage.select], "trials": SELECT_TRIALS, "seed": SELECT_SEED}
+                            "by": [dict(s) for s in stage.select], "trials": stage.select_trials, "seed": SELECT_SEED}
     dest = directory / f"{stage.policy}.pt"
     save_net(load_net(weights), dest, name=stage.policy)
     # figures are measured on these weights afterwards (benchmarks/bench_subtasks.py), never carried over
@@ -473,7 +483,7 @@ def run_curriculum(root: str | Path = "training", *, only: tuple[str, ...] = (),
             overrides["start_bank"] = _make_bank(root, stage, threads)
         args = Args(task=stage.task, out=str(run_dir), samples=stage.samples, resume=True,
                     init_from=str(weights_of(root / stage.init_from)) if stage.init_from else None,
-                    task_overrides=overrides, threads=threads, n_envs=n_envs, **stage.args)
+                    task_overrides=overrides, threads=threads, **{"n_envs": n_envs, **stage.args})
         if (run_dir / "checkpoint.pt").is_file():
             args.init_from = None  # resuming: the checkpoint has the weights
         train(args, progress=progress, evaluate=_evaluator(stage, threads))

@@ -519,3 +519,33 @@ def test_high_backed_chair_pushed_under_a_table_is_guessed_from_its_back():
     centers = np.array([s.center[:2] for s in detection.seats])
     gaps = np.linalg.norm(centers[:, None] - centers[None], axis=-1) + 9 * np.eye(len(centers))
     assert gaps.min() > 0.3  # no seat twice
+
+
+def test_object_frame_from_upright_faces():
+    """``surfaces._object_axes``: a box-built chair turned 23 degrees has its frame at 23 (mod 90) from its
+    upright faces' normals; a round stool's upright faces point every way: no frame."""
+    from scenesit.affordance.surfaces import SurfaceParams, _object_axes
+
+    for style, yaw, expect in (("plain", 23.0, 23.0), ("stool_round", 0.0, None)):
+        piece = make_chair(style, np.random.default_rng(3)).moved((0.0, 0.0), np.radians(yaw))
+        pts, face = trimesh.sample.sample_surface(piece.mesh, 20_000, seed=1)
+        frame = _object_axes(piece.mesh.face_normals[face], SurfaceParams())
+        if expect is None:
+            assert frame is None
+            continue
+        angle = np.degrees(np.arctan2(frame[0, 1], frame[0, 0]))
+        assert abs((angle - expect + 45.0) % 90.0 - 45.0) < 1.0, angle
+        assert np.allclose(frame @ frame.T, np.eye(2))
+
+
+def test_sectional_seen_from_one_path_is_cut_in_its_own_frame():
+    """Hard dev room 557: the sectional's chaise is seen only as a 0.2 m stub past the long part's front, so
+    the seat patch's minimum-area rectangle ran 8 degrees across it and every place faced 8 degrees off and
+    lay 17 cm too far forward. The patch takes its object's frame (``surfaces._snaps``), the front edge is
+    where most of the width ends, and the backrest's face where most of the width has it (cushions lean on
+    part of it): the long part's four places are found."""
+    room, detection, labels = _hard_room_detection(557)
+    long_part = [t for t in room.seats if t.object_id == 0 and t.forward[1] < -0.9]
+    assert len(long_part) == 4
+    result = match_seats(detection.seats, long_part, labels)
+    assert result.n_matched == 4, [(s.kind, s.center.round(2), s.forward.round(2)) for s in detection.seats]
