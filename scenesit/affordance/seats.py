@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from scenesit.affordance.hidden import HiddenSeatParams, seat_behind_back
+from scenesit.affordance.hidden import HiddenSeatParams, backs_over_a_top, seat_behind_back
 from scenesit.affordance.segment import ObjectSegment, SegmentParams, segment_and_analyze
 from scenesit.affordance.surfaces import SeatRegion, _rectangle, lower_seats_beside
 from scenesit.conventions import apply_transform
@@ -117,23 +117,48 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
                                   has_backrest=region.backrest_dir is not None,
                                   confidence=region.confidence,
                                   center_input=apply_transform(center, to_input)[0]))
+    split_off: list[ObjectSegment] = []
     for segment, analysis in zip(seg.segments, seg.analyses):
-        if segment.kind != "other" or analysis.seats:
+        own = points[segment.point_indices]
+        if segment.kind == "other" and not analysis.seats:
+            backs = [np.ones(len(own), dtype=bool)]
+        elif segment.kind == "table":  # backs that touch the table fell into its object
+            backs = [b for t in analysis.surfaces if t.area * t.fill >= _TOP_MIN_AREA for b in backs_over_a_top(own, t)]
+        else:
             continue
-        guess = seat_behind_back(points[segment.point_indices], tops)
-        if guess is not None and any(np.linalg.norm(s.center[:2] - guess[0][:2]) < _GUESS_TAKEN for s in seats):
-            guess = None  # the back of a chair whose seat was found, split off its object
-        if guess is not None:  # a chair pushed under a table, only its back seen
-            center, forward = guess
-            segment.kind = "chair"
-            seats.append(Seat(id=len(seats), object_id=segment.id, kind="chair", center=center, forward=forward,
+        taken = np.zeros(len(own), dtype=bool)
+        for back in backs:
+            guess = seat_behind_back(own[back], tops)
+            if guess is not None and any(np.linalg.norm(s.center[:2] - guess[0][:2]) < _GUESS_TAKEN for s in seats):
+                guess = None  # the back of a chair whose seat was found, split off its object
+            if guess is None:
+                continue
+            center, forward = guess  # a chair pushed under a table, only its back seen
+            if segment.kind == "other":
+                segment.kind, object_id = "chair", segment.id
+            else:  # the back becomes an object of its own, off the table's
+                object_id = len(seg.segments) + len(split_off)
+                split_off.append(_segment(object_id, "chair", segment.point_indices[back], points))
+                taken |= back
+            seats.append(Seat(id=len(seats), object_id=object_id, kind="chair", center=center, forward=forward,
                               size=np.array([0.45, 0.42]), height=float(center[2]), has_backrest=True,
                               confidence=HiddenSeatParams().confidence,
                               center_input=apply_transform(center, to_input)[0]))
+        if taken.any():
+            rest = _segment(segment.id, segment.kind, segment.point_indices[~taken], points)
+            segment.point_indices, segment.bbox_min, segment.bbox_max = rest.point_indices, rest.bbox_min, rest.bbox_max
+    seg.segments.extend(split_off)
     objects = [SceneObject(id=s.id, kind=s.kind, bbox_min=s.bbox_min, bbox_max=s.bbox_max,
                            points=len(s.point_indices)) for s in seg.segments]
     return Detection(seats=seats, objects=objects, segments=seg.segments, floor_idx=seg.floor_idx,
                      wall_idx=seg.wall_idx, world=world)
+
+
+def _segment(object_id: int, kind: str, idx: np.ndarray, points: np.ndarray) -> ObjectSegment:
+    """An object of the points ``idx`` (k,) of ``points`` (n, 3), with its bounds."""
+    own = points[idx]
+    return ObjectSegment(id=object_id, kind=kind, point_indices=np.asarray(idx, dtype=np.int64),
+                         bbox_min=own.min(axis=0), bbox_max=own.max(axis=0))
 
 
 def detect_seats(scan_or_mesh, *, up: str | None = None, units: str | None = None) -> list[Seat]:

@@ -60,3 +60,36 @@ def test_back_just_outside_a_table_whose_edge_hides_the_seat_is_guessed():
     center, forward = seat_behind_back(pts, [table(-0.25)])
     assert forward @ np.array([-1.0, 0.0, 0.0]) > 0.99 and abs(center[0] + 0.22) < 0.02
     assert seat_behind_back(pts, [table(-0.5)]) is None
+
+
+def _curved_back(x: float, bow: float) -> trimesh.Trimesh:
+    """An office chair's back seen above a table's edge: 0.45 m wide, 3 cm thick, bowed ``bow`` metres toward
+    -X at its sides (a parabola), 0.62-0.95 m high, its middle at ``x``."""
+    ys = np.linspace(-0.225, 0.225, 10)
+    parts = []
+    for a, b in zip(ys[:-1], ys[1:]):
+        m = 0.5 * (a + b)
+        seg = trimesh.creation.box(extents=(0.03, b - a + 0.005, 0.33))
+        seg.apply_translation((x - bow * (m / 0.225) ** 2, m, 0.785))
+        parts.append(seg)
+    return trimesh.util.concatenate(parts)
+
+
+def test_curved_back_touching_a_table_is_split_off_it_and_guessed(make_world, make_floor):
+    """A bowed back (an office chair's, 0.1 m deep over its width) touching the table's edge falls into the
+    table's object; the part rising over the top at its edge is split off as a chair of its own
+    (``hidden.backs_over_a_top``), thin about its curve (a flat-plate test reads 0.13 m); a lamp standing
+    in the table's middle is not a back."""
+    table = household.make_dining_table(np.random.default_rng(4), length=1.4, width=0.8)  # along X
+    edge = table.mesh.bounds[1, 0]
+    top = table.mesh.bounds[1, 2]
+    lamp = trimesh.creation.cylinder(radius=0.04, height=0.35)
+    lamp.apply_translation((table.mesh.bounds[:, 0].mean(), 0.2, top + 0.175))
+    back = _curved_back(edge + 0.1, 0.1)   # its sides lean over the edge: it touches the table
+    detection = detect(_world([table.mesh, back, lamp], make_world, make_floor))
+    assert len(detection.seats) == 1, [(s.kind, s.center.round(2)) for s in detection.seats]
+    seat = detection.seats[0]
+    assert seat.kind == "chair" and seat.forward @ np.array([-1.0, 0.0, 0.0]) > 0.95
+    chair = next(o for o in detection.objects if o.id == seat.object_id)
+    assert chair.kind == "chair" and chair.bbox_min[2] > top   # only the back, off the table's object
+    assert any(o.kind == "table" for o in detection.objects if o.id != seat.object_id)
