@@ -74,6 +74,9 @@ class Stage:
     ``controller`` is an ``evaluate`` trial instead, the candidate running the stage's subtask."""
     select_trials: int = 64
     """Seeded trials per ``select`` setting (``SELECT_SEED``)."""
+    stand_in_for: str | None = None
+    """A shipped meta policy that runs this stage's policy for its subtask once it ships (its metadata's
+    ``policies``, ``policy.meta_stand_ins``): a subtask fine-tuned on that meta policy's own hand-overs."""
 
 
 _FINE = {"lr": 1e-4}
@@ -253,11 +256,21 @@ STAGES: tuple[Stage, ...] = (
     # samples and its own success 0.84 -> 0.59; training/sit-meta2/ keeps its log and curve.)
     # That round again with four times the batch (256 worlds x 64 steps): at 4,096 samples its return rose for 1.1M
     # samples, then fell with its success (0.79 -> 0.58) at 10-17 % of ratios clipped, as noisy updates do; scored
-    # on 128 + 128 trials, as 64 + 64 cannot tell a 4-point change from chance
+    # on 128 + 128 trials, as 64 + 64 cannot tell a 4-point change from chance. Its own success rose 0.72 -> 0.8 over
+    # 8M samples (1.0 h); selection 75.0 -> 71.9 / 69.1 / 73.0 / 77.7 (6.3M) / 74.6 %. In place of sit-meta-goal under
+    # the full model its pick seated 64.7 % of 1,000 Easy trials (seed 2000; 63.4 % before), 74.6 % of 1,000 Hard
+    # (73.0 %) and 67.7 % of 1,000 Easy at seed 3000 (64.5 %), so the full model runs it (``stand_in_for``)
     Stage("sit-meta3", "sit", 8_000_000, "sit-meta3", init_from="sit-meta-goal", handover_from=("meta",),
           handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
           args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 9, "seated_reward": 0.5}},
+          select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"}),
+          select_trials=128, stand_in_for="meta"),
+    # on from its pick over 64 other chairs (seed 11), the recipe unchanged: its own success was still rising
+    Stage("sit-meta4", "sit", 8_000_000, "sit-meta4", init_from="sit-meta3", handover_from=("meta",),
+          handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
+          args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
+          overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 11, "seated_reward": 0.5}},
           select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"}),
           select_trials=128),
 )
@@ -450,6 +463,12 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR, stages: tuple
     # figures are measured on these weights afterwards (benchmarks/bench_subtasks.py), never carried over
     with atomic_path(dest.with_suffix(".json")) as tmp:
         tmp.write_text(json.dumps(meta, indent=1) + "\n")
+    if stage.stand_in_for:
+        meta_json = directory / f"{stage.stand_in_for}.json"
+        doc = json.loads(meta_json.read_text())
+        doc.setdefault("policies", {})[stage.task] = stage.policy
+        with atomic_path(meta_json) as tmp:
+            tmp.write_text(json.dumps(doc, indent=1) + "\n")
     return dest
 
 

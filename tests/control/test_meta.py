@@ -136,3 +136,22 @@ def test_meta_training_chairs_follow_their_seed() -> None:
     default = seat_heights({})
     assert seat_heights({"chair_seed": 0}) == default
     assert seat_heights({"chair_seed": 10}) != default
+
+
+def test_a_subtask_stage_stands_in_for_a_meta_policys_subtask_when_it_ships(tmp_path) -> None:
+    """``Stage.stand_in_for``: a subtask fine-tuned on a meta policy's hand-overs, once shipped, is what that meta
+    policy runs for its subtask (its metadata's ``policies``); the meta policy's other entries stay."""
+    import json
+
+    from scenesit.control.curriculum import Stage, run_curriculum
+
+    tiny = {"n_steps": 4, "hidden": (16, 16), "checkpoint_minutes": 0.0}
+    stages = (Stage("m", "meta", 4 * 4, "m", overrides={"zones": [1], "chairs": 2}, args={**tiny, "action_std": 0.3}),
+              Stage("s", "sit", 4 * 4, "s2", overrides={"extra": {"chairs": 2}}, args=tiny, stand_in_for="m"))
+    run_curriculum(tmp_path / "runs", stages=stages[:1], n_envs=4, progress=False, policies_dir=tmp_path)
+    doc = json.loads((tmp_path / "m.json").read_text())
+    doc["policies"] = {"left-turn": "left-turn-goal"}
+    (tmp_path / "m.json").write_text(json.dumps(doc))
+    run_curriculum(tmp_path / "runs", stages=stages[1:], n_envs=4, progress=False, policies_dir=tmp_path)
+    assert json.loads((tmp_path / "m.json").read_text())["policies"] == {"left-turn": "left-turn-goal", "sit": "s2"}
+    assert (tmp_path / "s2.pt").is_file()
