@@ -27,6 +27,8 @@ _HARD_SEED0 = 3000  # first seed of the hard rooms
 _CATEGORIES = (("bar stools", "bar_stool"), ("sectional places", "sectional"),
                ("seats under tables", "under_table"), ("seats with a cushion", "cushion"),
                ("seats in a corner", "in_corner"))  # (row name, truth tag)
+_SEEN = "seen"
+_SEEN_ROW = (("seats the scan saw (30+ points of the seat's object at it, `_seen`)", _SEEN),)
 _N_POINTS = 200_000
 _COMMAND = "python -m benchmarks.bench_seats"
 
@@ -64,7 +66,7 @@ def _hard(seed0: int, n_rooms: int):
     from scenesit.affordance import MatchResult, detect, match_seats, object_labels
     from scenesit.synth import generate_room, scan_room
 
-    total, per_tag, on_beds, times = MatchResult(), {t: MatchResult() for _, t in _CATEGORIES}, 0, []
+    total, per_tag, on_beds, times = MatchResult(), {t: MatchResult() for _, t in _CATEGORIES + _SEEN_ROW}, 0, []
     for seed in track(range(seed0, seed0 + n_rooms), description=f"hard seat benchmark {seed0}..", transient=True):
         room = generate_room(seed, "hard")
         scan = scan_room(room, np.random.default_rng([seed, 1]), n_points=_N_POINTS)
@@ -80,7 +82,20 @@ def _hard(seed0: int, n_rooms: int):
             subset = [t for t in room.seats if tag in t.tags]
             if subset:
                 per_tag[tag].add(match_seats(seats, subset, labels))
+        seen = [t for t in room.seats if _seen(t, scan)]
+        if seen:
+            per_tag[_SEEN].add(match_seats(seats, seen, labels))
     return total, per_tag, on_beds, np.array(times)
+
+
+def _seen(seat, scan, reach: float = 0.35, min_points: int = 30) -> bool:
+    """Whether the scan saw a true seat: at least ``min_points`` of its object's points within ``reach`` metres
+    (xy) of its centre, from 0.1 m under the seat to 0.6 m over it (its top, or its back). A seat never seen
+    (a bar stool the walk never faced) cannot be found; the benchmark counts it in all rows but this one."""
+    pts = scan.points[scan.labels == seat.object_id]
+    near = (np.linalg.norm(pts[:, :2] - seat.center[:2], axis=1) < reach) & \
+           (pts[:, 2] > seat.center[2] - 0.1) & (pts[:, 2] < seat.center[2] + 0.6)
+    return int(np.count_nonzero(near)) >= min_points
 
 
 def _hard_lines(seed0: int, n_rooms: int) -> list[str]:
@@ -95,6 +110,7 @@ def _hard_lines(seed0: int, n_rooms: int) -> list[str]:
              "|---|---|---|---|---|---|---|", "| all | " + _row(total, precision=True)]
     for name, tag in _CATEGORIES:
         lines.append(f"| {name} (`{tag}`) | " + _row(per_tag[tag], precision=False))
+    lines.append(f"| {_SEEN_ROW[0][0]} | " + _row(per_tag[_SEEN], precision=False))
     lines += ["", f"Seats detected on beds (not counted): {on_beds}. detect() per {_N_POINTS:,}-point room, "
               f"median / max: {np.median(times):.2f} / {times.max():.2f} s "
               f"({platform.processor() or platform.machine()}, 1 thread).", "",
