@@ -94,6 +94,8 @@ def backs_over_a_top(points: np.ndarray, top: Surface, p: HiddenSeatParams = Hid
     Points ``above_table`` over the top, in connected clusters of a ``cell`` metres xy grid, each with its
     centre within ``edge_band`` of the top's edge (a lamp or a screen on the table stands further in).
     """
+    if not p.table_z[0] <= top.height <= p.table_z[1]:
+        return []  # a shelf under the table, a board above it: not the top chairs stand at
     rows = np.flatnonzero(points[:, 2] > top.height + p.above_table)
     up = points[rows]
     if len(up) < p.min_points:

@@ -266,7 +266,8 @@ STAGES: tuple[Stage, ...] = (
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 9, "seated_reward": 0.5}},
           select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"}),
           select_trials=128, stand_in_for="meta"),
-    # on from its pick over 64 other chairs (seed 11), the recipe unchanged: its own success was still rising
+    # on from its pick over 64 other chairs (seed 11), the recipe unchanged: its own success was still rising.
+    # Selection 77.7 -> 75.4 / 76.6 / 71.5 / 73.4 % at 5.7M samples (stopped there at a session's end; resumable)
     Stage("sit-meta4", "sit", 8_000_000, "sit-meta4", init_from="sit-meta3", handover_from=("meta",),
           handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
           args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
