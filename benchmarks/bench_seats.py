@@ -27,8 +27,7 @@ _HARD_SEED0 = 3000  # first seed of the hard rooms
 _CATEGORIES = (("bar stools", "bar_stool"), ("sectional places", "sectional"),
                ("seats under tables", "under_table"), ("seats with a cushion", "cushion"),
                ("seats in a corner", "in_corner"))  # (row name, truth tag)
-_SEEN = "seen"
-_SEEN_ROW = (("seats the scan saw (30+ points of the seat's object at it, `_seen`)", _SEEN),)
+_SEEN = "seen"  # the row of the seats the scan saw (``_seen``)
 _N_POINTS = 200_000
 _COMMAND = "python -m benchmarks.bench_seats"
 
@@ -66,7 +65,7 @@ def _hard(seed0: int, n_rooms: int):
     from scenesit.affordance import MatchResult, detect, match_seats, object_labels
     from scenesit.synth import generate_room, scan_room
 
-    total, per_tag, on_beds, times = MatchResult(), {t: MatchResult() for _, t in _CATEGORIES + _SEEN_ROW}, 0, []
+    total, per_tag, on_beds, times = MatchResult(), {t: MatchResult() for t in [*(t for _, t in _CATEGORIES), _SEEN]}, 0, []
     for seed in track(range(seed0, seed0 + n_rooms), description=f"hard seat benchmark {seed0}..", transient=True):
         room = generate_room(seed, "hard")
         scan = scan_room(room, np.random.default_rng([seed, 1]), n_points=_N_POINTS)
@@ -110,7 +109,8 @@ def _hard_lines(seed0: int, n_rooms: int) -> list[str]:
              "|---|---|---|---|---|---|---|", "| all | " + _row(total, precision=True)]
     for name, tag in _CATEGORIES:
         lines.append(f"| {name} (`{tag}`) | " + _row(per_tag[tag], precision=False))
-    lines.append(f"| {_SEEN_ROW[0][0]} | " + _row(per_tag[_SEEN], precision=False))
+    lines.append("| seats the scan saw (30+ points of the seat's object at it, `_seen`) | "
+                 + _row(per_tag[_SEEN], precision=False))
     lines += ["", f"Seats detected on beds (not counted): {on_beds}. detect() per {_N_POINTS:,}-point room, "
               f"median / max: {np.median(times):.2f} / {times.max():.2f} s "
               f"({platform.processor() or platform.machine()}, 1 thread).", "",

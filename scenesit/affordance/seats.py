@@ -118,7 +118,7 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
                                   confidence=region.confidence,
                                   center_input=apply_transform(center, to_input)[0]))
     split_off: list[ObjectSegment] = []
-    for segment, analysis in zip(seg.segments, seg.analyses):
+    for i, (segment, analysis) in enumerate(zip(seg.segments, seg.analyses)):
         own = points[segment.point_indices]
         if segment.kind == "other" and not analysis.seats:
             backs = [np.ones(len(own), dtype=bool)]
@@ -138,27 +138,19 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
                 segment.kind, object_id = "chair", segment.id
             else:  # the back becomes an object of its own, off the table's
                 object_id = len(seg.segments) + len(split_off)
-                split_off.append(_segment(object_id, "chair", segment.point_indices[back], points))
+                split_off.append(ObjectSegment.of_points(object_id, "chair", segment.point_indices[back], points))
                 taken |= back
             seats.append(Seat(id=len(seats), object_id=object_id, kind="chair", center=center, forward=forward,
                               size=np.array([0.45, 0.42]), height=float(center[2]), has_backrest=True,
                               confidence=HiddenSeatParams().confidence,
                               center_input=apply_transform(center, to_input)[0]))
         if taken.any():
-            rest = _segment(segment.id, segment.kind, segment.point_indices[~taken], points)
-            segment.point_indices, segment.bbox_min, segment.bbox_max = rest.point_indices, rest.bbox_min, rest.bbox_max
+            seg.segments[i] = ObjectSegment.of_points(segment.id, segment.kind, segment.point_indices[~taken], points)
     seg.segments.extend(split_off)
     objects = [SceneObject(id=s.id, kind=s.kind, bbox_min=s.bbox_min, bbox_max=s.bbox_max,
                            points=len(s.point_indices)) for s in seg.segments]
     return Detection(seats=seats, objects=objects, segments=seg.segments, floor_idx=seg.floor_idx,
                      wall_idx=seg.wall_idx, world=world)
-
-
-def _segment(object_id: int, kind: str, idx: np.ndarray, points: np.ndarray) -> ObjectSegment:
-    """An object of the points ``idx`` (k,) of ``points`` (n, 3), with its bounds."""
-    own = points[idx]
-    return ObjectSegment(id=object_id, kind=kind, point_indices=np.asarray(idx, dtype=np.int64),
-                         bbox_min=own.min(axis=0), bbox_max=own.max(axis=0))
 
 
 def detect_seats(scan_or_mesh, *, up: str | None = None, units: str | None = None) -> list[Seat]:

@@ -100,6 +100,13 @@ class ObjectSegment:
     bbox_min: np.ndarray
     bbox_max: np.ndarray
 
+    @classmethod
+    def of_points(cls, object_id: int, kind: str, idx: np.ndarray, points: np.ndarray) -> ObjectSegment:
+        """The object made of the points ``idx`` (k,) of ``points`` (n, 3), with its bounds."""
+        own = points[idx]
+        return cls(id=object_id, kind=kind, point_indices=np.asarray(idx, dtype=np.int64),
+                   bbox_min=own.min(axis=0), bbox_max=own.max(axis=0))
+
 
 @dataclass
 class _Segmentation:
@@ -143,8 +150,7 @@ def segment_and_analyze(world, params: SegmentParams = SegmentParams()) -> _Segm
     for new_id, lab in enumerate(order):
         idx = rest[labels == lab]
         analysis = analyze_object(points[idx], normals[idx], occupancy, params.surface)
-        segments.append(ObjectSegment(id=new_id, kind=analysis.kind, point_indices=idx.astype(np.int64),
-                                      bbox_min=points[idx].min(axis=0), bbox_max=points[idx].max(axis=0)))
+        segments.append(ObjectSegment.of_points(new_id, analysis.kind, idx, points))
         analyses.append(analysis)
     return _Segmentation(segments, analyses, np.flatnonzero(floor).astype(np.int64),
                          np.flatnonzero(wall).astype(np.int64))

@@ -388,8 +388,8 @@ def _snaps(axes: np.ndarray, half: np.ndarray, frame: np.ndarray, frame_half: np
     two within ``frame_snap_deg`` and the frame's rectangle (``frame_half``) at most ``frame_snap_area`` times
     as large. A small or partly seen patch's own orientation is ill-determined (a stub of an L's hidden arm
     tilts a straight seat's rectangle by 8 degrees); its object's upright faces are not."""
-    cos = abs(float(axes[0] @ frame[0]))
-    off = np.degrees(np.arccos(np.clip(max(cos, np.sqrt(max(0.0, 1.0 - cos ** 2))), -1.0, 1.0)))
+    c, s = abs(float(axes[0] @ frame[0])), abs(float(axes[0] @ frame[1]))
+    off = np.degrees(np.arctan2(min(c, s), max(c, s)))   # angle between the two, modulo 90 degrees
     return bool(off <= p.frame_snap_deg and np.prod(frame_half) <= p.frame_snap_area * np.prod(half))
 
 

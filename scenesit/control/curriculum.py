@@ -493,7 +493,7 @@ def run_curriculum(root: str | Path = "training", *, only: tuple[str, ...] = (),
         if stage.clone_of:
             from scenesit.control.clone import clone_rules
             clone_rules(run_dir, controller=stage.clone_of, decisions=stage.samples // 3, rounds=3, threads=threads,
-                        n_envs=n_envs, **stage.args)
+                        **{"n_envs": n_envs, **stage.args})
             ship(root, stage, policies_dir, stages)
             continue
         overrides = dict(stage.overrides)
