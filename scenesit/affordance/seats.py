@@ -39,6 +39,9 @@ _BACK_DEPTH = 0.25  # metres: ... standing by its arm, at most this far behind i
 _BACK_TOWARD = np.cos(np.radians(45.0))  # ... or its backrest this close to the direction toward that seat
 _GUESS_TAKEN = 0.3  # metres: a seat guessed from a back alone this close to a found seat is that seat
 _SAME_PLACE = 0.15  # metres: two regions' centres this close at one height are one place
+_SPLIT_BACK = (0.2, 0.5, 0.45)  # metres: a high backless "seat" this much higher than a low backless one, within
+# the last of it (its rim beside, not over it), is that seat's back, split off its object
+_TOP_LEVEL = (0.03, 0.1)  # metres: a high backless seat this close in height to a top and this near it is part of it
 
 
 @dataclass(frozen=True)
@@ -98,10 +101,13 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
     regions = [r for analysis in seg.analyses for r in analysis.seats]
     for segment, analysis in zip(seg.segments, seg.analyses):
         for region in analysis.seats:
-            if _under_a_seat(region, regions) or _seen_better(region, regions) or _side_table(region, regions):
+            if _under_a_seat(region, regions) or _seen_better(region, regions) or _side_table(region, regions) \
+                    or _part_of_a_top(region, tops) or any(_split_back(o, regions) is region for o in regions):
                 continue
-            facing = None
-            if region.kind == "bench" or (region.kind == "stool" and region.center[2] > _HIGH_SEAT):
+            facing, kind, back = None, region.kind, _split_back(region, regions)
+            if back is not None:  # the seat of a chair whose back is an object of its own: it faces away from it
+                facing, kind = region.center[:2] - back.center[:2], "chair"
+            elif region.kind == "bench" or (region.kind == "stool" and region.center[2] > _HIGH_SEAT):
                 facing = _facing_top(region, tops)
             elif region.center[2] > _HIGH_SEAT and region.places == 1:
                 # a bar stool with a low back faces the counter's edge, square to it: a back seen over a
@@ -112,9 +118,9 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
             elif region.kind == "stool":  # a low stool faces a table only tucked under it (a chair whose back went unseen)
                 facing = _facing_top(region, tops, reach_out=_TUCKED_REACH)
             for center, forward, size in _places(region, room_xy, facing):
-                seats.append(Seat(id=len(seats), object_id=segment.id, kind=region.kind, center=center,
+                seats.append(Seat(id=len(seats), object_id=segment.id, kind=kind, center=center,
                                   forward=forward, size=size, height=float(center[2]),
-                                  has_backrest=region.backrest_dir is not None,
+                                  has_backrest=region.backrest_dir is not None or back is not None,
                                   confidence=region.confidence,
                                   center_input=apply_transform(center, to_input)[0]))
     split_off: list[ObjectSegment] = []
@@ -241,6 +247,40 @@ def _side_table(region: SeatRegion, regions: list[SeatRegion]) -> bool:
         rel = region.center[:2] - o.center[:2]
         by_arm = abs(rel @ o.width_axis) > 0.5 * o.width and rel @ o.backrest_dir < 0.5 * o.depth + _BACK_DEPTH
         if by_arm and (region.backrest_dir is None or region.backrest_dir @ -rel > _BACK_TOWARD * np.linalg.norm(rel)):
+            return True
+    return False
+
+
+def _split_back(region: SeatRegion, regions: list[SeatRegion]) -> SeatRegion | None:
+    """The high backless region that is this low backless region's back split off its object, or None: a
+    barrel chair's round back, segmented apart from its seat, shows its top rim as a narrow "bar stool"
+    ``_SPLIT_BACK`` over and beside the seat. A bar stool's seat over its footrest is not (``_under_a_seat``:
+    it covers the footrest's centre)."""
+    if region.backrest_dir is not None or region.center[2] > _HIGH_SEAT:
+        return None
+    lo, hi, reach = _SPLIT_BACK
+    for o in regions:
+        if o is region or o.backrest_dir is not None or o.center[2] <= _HIGH_SEAT or \
+                not lo <= o.center[2] - region.center[2] <= hi:
+            continue
+        beside = np.any(np.abs(o.surface.local(region.center[None, :2])[0]) > o.surface.half)
+        if beside and np.linalg.norm(o.center[:2] - region.center[:2]) <= reach:
+            return o
+    return None
+
+
+def _part_of_a_top(region: SeatRegion, tops: list) -> bool:
+    """Whether a high backless seat region (a "bar stool") lies level with a table or counter top beside it,
+    within ``_TOP_LEVEL`` of its height and of its edge: a fragment of a sparsely scanned table, split off
+    its object. A bar stool's seat stands at least 0.15 m under the counter it faces (``_TOP_RISE``)."""
+    if region.backrest_dir is not None or region.center[2] <= _HIGH_SEAT:
+        return False
+    xy = region.surface.xy
+    for t in tops:
+        if t is region.surface or abs(t.height - region.center[2]) > _TOP_LEVEL[0]:
+            continue
+        beyond = np.clip(np.abs(t.local(xy)) - t.half, 0.0, None)
+        if float(np.min(np.linalg.norm(beyond, axis=1))) <= _TOP_LEVEL[1]:
             return True
     return False
 

@@ -116,6 +116,8 @@ class SurfaceParams:
     board_above_core: float = 0.6  # fraction of each side of the seat searched for a board above (central part)
     board_above_cells: int = 4  # the central part is split into this many cells per side ...
     board_above_fraction: float = 0.5  # ... and a board covers at least this fraction of them
+    roof_fraction: float = 0.3  # a seen seat patch with furniture over this share of its points in the band above ...
+    roof_min_points: int = 10  # ... (its points inside its edges, this many at least; else all of them) is roofed
     side_max_rise: float = 0.5  # an armrest never rises this high above the seat: panels this high behind and at both sides ...
     side_reach: float = 0.15  # ... (within this beyond the seat's edges; the sides beside its front half) ...
     side_min_points: int = 5  # ... seen by this many points each, box in a shelf's board
@@ -253,7 +255,9 @@ def analyze_object(points: np.ndarray, normals: np.ndarray, occupancy: Occupancy
     regions = _clip_to_neighbours(regions)
     # A board of the object itself over a "seat" makes it a shelf's lower board: nothing one
     # sits on has its own parts above the middle of its seat (backrest and armrests stand at its edges).
-    boarded = [r for r in regions if _board_above(r, points, params) or _boxed_in(r, points, params)]
+    own = own_occupancy(points) if regions else None
+    boarded = [r for r in regions
+               if _board_above(r, points, params) or _boxed_in(r, points, params) or _roofed(r, own, params)]
     regions = [r for r in regions if not any(r is b for b in boarded)]
     kind = _object_kind(points, surfaces, regions, params)
     if boarded and not regions and len(points) and points[:, 2].max() > params.shelf_height:
@@ -932,6 +936,33 @@ def _board_above(r: SeatRegion, points: np.ndarray, p: SurfaceParams) -> bool:
     n = p.board_above_cells
     cells = np.unique(np.floor(a[sel] * n).astype(np.int64) * n + np.floor(b[sel] * n).astype(np.int64))
     return len(cells) >= p.board_above_fraction * n * n
+
+
+def _roofed(r: SeatRegion, occ: Occupancy, p: SurfaceParams) -> bool:
+    """Whether the object's own points (``occ``) lie over the seen patch of a seat region, in the
+    ``board_above_z`` band: a shelf's board whose seen strip is roofed by the next board while its
+    region reaches out in front (``_board_above`` looks at the region's middle). Not other objects':
+    chairs pushed under tables and bar stools under a counter's overhang are roofed by another's top
+    (and a counter that holds things reads as a shelf).
+
+    The patch's points at least two voxels inside its rectangle's edges (half its side for a narrow
+    strip) are tested, so a backrest standing at its rear edge does not count; with fewer than
+    ``roof_min_points`` of them, all of its points. A point is roofed where the band holds points
+    and the space just above the seat (``clear_above``'s start up to the band) none: a board with
+    room under it, not a backrest rising from the seat's edge.
+    """
+    s = r.surface
+    inset = np.minimum(2 * occ.voxel, 0.5 * s.half)
+    inner = np.all(np.abs(s.local(s.xy)) <= s.half - inset, axis=1)
+    xy = s.xy[inner] if np.count_nonzero(inner) >= p.roof_min_points else s.xy
+
+    def held(lo: float, hi: float) -> np.ndarray:
+        zs = s.height + np.arange(lo, hi, occ.voxel)
+        xyz = np.column_stack([np.tile(xy, (len(zs), 1)), np.repeat(zs, len(xy))])
+        return occ.occupied(xyz).reshape(len(zs), len(xy)).any(axis=0)
+
+    covered = held(*p.board_above_z) & ~held(p.clear_above[0], p.board_above_z[0] - occ.voxel)
+    return len(xy) > 0 and float(covered.mean()) > p.roof_fraction
 
 
 def _boxed_in(r: SeatRegion, points: np.ndarray, p: SurfaceParams) -> bool:

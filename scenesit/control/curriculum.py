@@ -332,6 +332,13 @@ META_STAGES: tuple[Stage, ...] = (
           with_policies=_GOAL_STAND_INS,
           overrides={"zones": [1, 1, 1, 2, 3], "chairs": 64, "chair_seed": 10}, args={**_META_TUNE, "lr": 5e-5},
           select=({"setting": "easy"}, {"setting": "hard"})),
+    # on from the full model over the sit it runs now (``sit-meta3``), with sit-meta3's recipe: four times the
+    # batch (256 worlds x 16 decisions), a third of the rate, the critic fitted first, 128 + 128 selection trials
+    Stage("meta-goal2", "meta", 600_000, "meta-goal2", init_from="meta-goal",
+          with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta3")),
+          overrides={"zones": [1, 1, 1, 2, 3]},
+          args={**_META_TUNE, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15, "checkpoint_minutes": 10.0},
+          select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
 )
 """The meta controller's curriculum: the paper's (Fig. 4: spawns in Zone 1, then Zones 1-2, then all three,
 each stage fine-tuned from the one before), from the paper's 57-d state; then ours: the rules cloned from
