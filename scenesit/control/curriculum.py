@@ -333,7 +333,8 @@ META_STAGES: tuple[Stage, ...] = (
           overrides={"zones": [1, 1, 1, 2, 3], "chairs": 64, "chair_seed": 10}, args={**_META_TUNE, "lr": 5e-5},
           select=({"setting": "easy"}, {"setting": "hard"})),
     # on from the full model over the sit it runs now (``sit-meta3``), with sit-meta3's recipe: four times the
-    # batch (256 worlds x 16 decisions), a third of the rate, the critic fitted first, 128 + 128 selection trials
+    # batch (256 worlds x 16 decisions), a third of the rate, the critic fitted first, 128 + 128 selection trials:
+    # selection 77.3 -> 71.9 / 71.5 / 68.8 % in 332k decisions (none above its start, like meta-chairs); stopped there
     Stage("meta-goal2", "meta", 600_000, "meta-goal2", init_from="meta-goal",
           with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta3")),
           overrides={"zones": [1, 1, 1, 2, 3]},
