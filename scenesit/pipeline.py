@@ -213,9 +213,10 @@ DEFAULT_ROOM = Path(__file__).resolve().parents[1] / "scenes" / "default" / "sca
 """The bundled default room (``populate-room`` without ROOM)."""
 ROOM_CONTROLLER = "meta-planned"
 """``populate-room``'s default controller: the learned hierarchy with the ``meta-planned`` meta policy. In
-rooms it seats more people than the full model of ``evaluate`` (``meta``, trained on with most episodes at
-the DESIGN.md 2 m spawns): over 20 generated rooms (``benchmarks.bench_populate``, with turn taking) 45 of
-118 against 34; before turn taking, 35 of 118 against 28, over 20 hard rooms 13 of 87 against 10 of 84."""
+rooms it seats about as many people as the full model of ``evaluate`` (``meta``, trained on with most episodes
+at the DESIGN.md 2 m spawns, over its stand-in turns and sit): over the 20 hard rooms with 3-6 seats of
+``benchmarks.bench_populate`` 24 of 76 against 20, over the 20 easy ones 39 of 93 against 44 (64 of 169 against
+63 over both); before the full model's sit ``sit-meta3`` and turn taking it led clearly (35 of 118 against 28)."""
 SEATING_NOTE = ("controller 'hold-pose' is the scripted baseline: it holds the standing pose, so people stay "
                 "where they spawn and nobody sits; seating comes with the learned controller (scenesit.control)")
 

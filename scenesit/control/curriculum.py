@@ -226,6 +226,12 @@ STAGES: tuple[Stage, ...] = (
     Stage("left-turn-goal2", "left-turn", 6_000_000, "left-turn-goal2", init_from="left-turn-goal",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
           args={**_FINE, "critic_warmup": 20, "action_std": 0.025}, select=({"from_subtask": "walk"},)),
+    # the goal turn after a walk on with sit-meta3's recipe (the one fine-tune that beat its start): four times the
+    # batch (256 worlds x 64 steps), lr 3e-5, the critic fitted first, 128 selection trials (64 told 78 from 73 %
+    # no better than chance)
+    Stage("left-turn-goal3", "left-turn", 8_000_000, "left-turn-goal3", init_from="left-turn-goal",
+          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
+          args={**_FINER, "n_envs": 256, "critic_warmup": 15}, select=({"from_subtask": "walk"},), select_trials=128),
     # the sit after the goal turns (from their end states), sit stage 4's recipe, scored after them: selection
     # 75.8 -> 75.8 / 74.2 / 78.9 / 76.6 / 82.0 / 82.8 (7.2M) / 80.5 % in 8M samples. Not shipped: with meta-planned
     # over 200 Easy trials (seed 2000) its 7.2M weights seated 40.0 % in place of the shipped sit (50.5 %), the goal
