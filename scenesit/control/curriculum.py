@@ -228,8 +228,15 @@ STAGES: tuple[Stage, ...] = (
           args={**_FINE, "critic_warmup": 20, "action_std": 0.025}, select=({"from_subtask": "walk"},)),
     # the goal turn after a walk on with sit-meta3's recipe (the one fine-tune that beat its start): four times the
     # batch (256 worlds x 64 steps), lr 3e-5, the critic fitted first, 128 selection trials (64 told 78 from 73 %
-    # no better than chance)
+    # no better than chance). Selection 82.8 -> 82.0 / 82.0 / 85.2 % in 8M samples (0.5 h, 4.9k samples/s); its last
+    # weights turned 83.5 % of the 200 benchmark trials (seed 1000; left-turn-goal 74.5 %) and 81.0 % of 400 fresh
+    # ones (seed 2000; 74.0 %)
     Stage("left-turn-goal3", "left-turn", 8_000_000, "left-turn-goal3", init_from="left-turn-goal",
+          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
+          args={**_FINER, "n_envs": 256, "critic_warmup": 15}, select=({"from_subtask": "walk"},), select_trials=128),
+    Stage("right-turn-mirror3", "right-turn", 0, "right-turn-goal3", mirror_of="left-turn-goal3"),
+    # on with the same recipe
+    Stage("left-turn-goal4", "left-turn", 8_000_000, "left-turn-goal4", init_from="left-turn-goal3",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
           args={**_FINER, "n_envs": 256, "critic_warmup": 15}, select=({"from_subtask": "walk"},), select_trials=128),
     # the sit after the goal turns (from their end states), sit stage 4's recipe, scored after them: selection

@@ -46,13 +46,13 @@ def test_shipped_turns_turn(turn: str) -> None:
     assert r.success_rate >= 0.5, r
 
 
-@pytest.mark.parametrize("turn", ["left-turn-goal", "right-turn-goal"])
+@pytest.mark.parametrize("turn", ["left-turn-goal", "right-turn-goal", "left-turn-goal3", "right-turn-goal3"])
 def test_shipped_goal_turns_after_a_walk_end_on_their_heading(turn: str) -> None:
-    """The turns on the 54-d state (the right one the left one's mirror) from walk end states; the 50-d
+    """The turns on the 54-d state (the right ones the left ones' mirrors) from walk end states; the 50-d
     turns after walk (``left-turn``, ``right-turn``) turned 8 of these 24 each."""
     if turn not in _SHIPPED:
         pytest.skip(f"policy {turn} not shipped yet")
-    r = evaluate_subtask(turn.removesuffix("-goal"), trials=24, seed=79, from_subtask="walk",
+    r = evaluate_subtask(turn.split("-goal")[0], trials=24, seed=79, from_subtask="walk",
                          net=load_net(POLICIES_DIR / f"{turn}.pt"), threads=1)
     assert r.success_rate >= 0.6, r
 
