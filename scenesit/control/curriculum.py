@@ -235,10 +235,11 @@ STAGES: tuple[Stage, ...] = (
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
           args={**_FINER, "n_envs": 256, "critic_warmup": 15}, select=({"from_subtask": "walk"},), select_trials=128),
     Stage("right-turn-mirror3", "right-turn", 0, "right-turn-goal3", mirror_of="left-turn-goal3"),
-    # on with the same recipe
+    # on with the same recipe: selection 85.2 -> 87.5 / 93.8 / 95.3 (7.8M) / 95.3 % in 8M samples (0.54 h)
     Stage("left-turn-goal4", "left-turn", 8_000_000, "left-turn-goal4", init_from="left-turn-goal3",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
           args={**_FINER, "n_envs": 256, "critic_warmup": 15}, select=({"from_subtask": "walk"},), select_trials=128),
+    Stage("right-turn-mirror4", "right-turn", 0, "right-turn-goal4", mirror_of="left-turn-goal4"),
     # the sit after the goal turns (from their end states), sit stage 4's recipe, scored after them: selection
     # 75.8 -> 75.8 / 74.2 / 78.9 / 76.6 / 82.0 / 82.8 (7.2M) / 80.5 % in 8M samples. Not shipped: with meta-planned
     # over 200 Easy trials (seed 2000) its 7.2M weights seated 40.0 % in place of the shipped sit (50.5 %), the goal

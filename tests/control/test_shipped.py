@@ -46,7 +46,8 @@ def test_shipped_turns_turn(turn: str) -> None:
     assert r.success_rate >= 0.5, r
 
 
-@pytest.mark.parametrize("turn", ["left-turn-goal", "right-turn-goal", "left-turn-goal3", "right-turn-goal3"])
+@pytest.mark.parametrize("turn", ["left-turn-goal", "right-turn-goal", "left-turn-goal3", "right-turn-goal3",
+                                  "left-turn-goal4", "right-turn-goal4"])
 def test_shipped_goal_turns_after_a_walk_end_on_their_heading(turn: str) -> None:
     """The turns on the 54-d state (the right ones the left ones' mirrors) from walk end states; the 50-d
     turns after walk (``left-turn``, ``right-turn``) turned 8 of these 24 each."""
