@@ -99,12 +99,14 @@ def detect(world, params: SeatParams = SeatParams()) -> Detection:
     tops = [t for analysis in seg.analyses for t in analysis.surfaces if t.area * t.fill >= _TOP_MIN_AREA]
     seats: list[Seat] = []
     regions = [r for analysis in seg.analyses for r in analysis.seats]
+    backs = {id(r): _split_back(r, regions) for r in regions}
+    split_backs = {id(b) for b in backs.values() if b is not None}
     for segment, analysis in zip(seg.segments, seg.analyses):
         for region in analysis.seats:
             if _under_a_seat(region, regions) or _seen_better(region, regions) or _side_table(region, regions) \
-                    or _part_of_a_top(region, tops) or any(_split_back(o, regions) is region for o in regions):
+                    or _part_of_a_top(region, tops) or id(region) in split_backs:
                 continue
-            facing, kind, back = None, region.kind, _split_back(region, regions)
+            facing, kind, back = None, region.kind, backs[id(region)]
             if back is not None:  # the seat of a chair whose back is an object of its own: it faces away from it
                 facing, kind = region.center[:2] - back.center[:2], "chair"
             elif region.kind == "bench" or (region.kind == "stool" and region.center[2] > _HIGH_SEAT):

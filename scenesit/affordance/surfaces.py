@@ -248,14 +248,15 @@ def analyze_object(points: np.ndarray, normals: np.ndarray, occupancy: Occupancy
     """
     cell = _cell_size(points, params)
     surfaces = _horizontal_surfaces(points, normals, cell, params, _object_axes(normals, params))
-    if occupancy is None:
+    scan_wide = occupancy is not None
+    if not scan_wide:
         occupancy = own_occupancy(points)
     regions = [r for s in surfaces if (r := _seat_region(s, points, occupancy, params)) is not None]
     regions = _drop_armrest_tops(regions)
     regions = _clip_to_neighbours(regions)
     # A board of the object itself over a "seat" makes it a shelf's lower board: nothing one
     # sits on has its own parts above the middle of its seat (backrest and armrests stand at its edges).
-    own = own_occupancy(points) if regions else None
+    own = (own_occupancy(points) if scan_wide else occupancy) if regions else None
     boarded = [r for r in regions
                if _board_above(r, points, params) or _boxed_in(r, points, params) or _roofed(r, own, params)]
     regions = [r for r in regions if not any(r is b for b in boarded)]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import torch
 
 from scenesit.control.clone import collect_decisions, fit
 from scenesit.control.meta import PAPER_SIZE, PLAN_SIZE, SUBTASKS
@@ -16,6 +17,7 @@ def test_rules_label_planned_states_and_a_fit_learns_their_choices() -> None:
     assert obs.shape == (96, PAPER_SIZE + PLAN_SIZE) and act.shape == (96, 3)
     assert np.all(act[:4, 0] == SUBTASKS.index("walk"))            # every trial starts walking
     assert np.all(obs[:4, PAPER_SIZE + 5:PAPER_SIZE + 11] == 0)     # nothing runs before the first decision
+    torch.manual_seed(0)  # the fit reaches 0.91-0.93 from most initialisations: the test's own, not the run's order
     net = HybridActorCritic(obs.shape[1], len(SUBTASKS), (32, 32))
     before = float(np.mean(net.act(obs)[:, 0] == act[:, 0]))
     losses = fit(net, obs, act, epochs=60, batch=32)
