@@ -240,6 +240,11 @@ STAGES: tuple[Stage, ...] = (
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
           args={**_FINER, "n_envs": 256, "critic_warmup": 15}, select=({"from_subtask": "walk"},), select_trials=128),
     Stage("right-turn-mirror4", "right-turn", 0, "right-turn-goal4", mirror_of="left-turn-goal4"),
+    # on again, the recipe unchanged (goal4's selection still rising at its end)
+    Stage("left-turn-goal5", "left-turn", 8_000_000, "left-turn-goal5", init_from="left-turn-goal4",
+          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
+          args={**_FINER, "n_envs": 256, "critic_warmup": 15}, select=({"from_subtask": "walk"},), select_trials=128),
+    Stage("right-turn-mirror5", "right-turn", 0, "right-turn-goal5", mirror_of="left-turn-goal5"),
     # the sit after the goal turns (from their end states), sit stage 4's recipe, scored after them: selection
     # 75.8 -> 75.8 / 74.2 / 78.9 / 76.6 / 82.0 / 82.8 (7.2M) / 80.5 % in 8M samples. Not shipped: with meta-planned
     # over 200 Easy trials (seed 2000) its 7.2M weights seated 40.0 % in place of the shipped sit (50.5 %), the goal
