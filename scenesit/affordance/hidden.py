@@ -7,7 +7,8 @@ object has no horizontal surface to sit on (``surfaces.py`` finds no seat region
 a strip) and is left as ``other``; a back that touches the table's edge falls into the table's
 object, and the parts of a table's object rising over its top at its edge are looked at in the
 same way (``backs_over_a_top``; ``seats.detect`` makes such a back an object of its own). Its
-points form a thin vertical plate, flat or bowed (thin about a parabola along it: office chairs'
+points (or, where legs and a seat's underside seen below the top joined it, its points over a table's
+height) form a thin vertical plate, flat or bowed (thin about a parabola along it: office chairs'
 backs curve), as wide as a chair's back, reaching 0.7-1.25 m, standing within 0.35 m of a table
 top, facing it, and rising above it. (``seats.detect`` drops a guess where a seat was found
 already: a back split off its chair's seat.)
@@ -57,17 +58,12 @@ def seat_behind_back(points: np.ndarray, tops: list[Surface],
         tops: horizontal surfaces of the scan's objects (table tops among them).
         p: thresholds.
     """
-    if len(points) < p.min_points:
+    # legs and a seat's underside seen below the table's top make the object no plate: its back is what rises
+    # over the top (whose height is at least ``table_z[0]``)
+    plate = _plate(points, p) or _plate(points[points[:, 2] > p.table_z[0]], p)
+    if plate is None:
         return None
-    center, axes, half = _rectangle(points[:, :2])
-    thin = int(np.argmin(half))
-    if _thickness(points[:, :2] - center, axes[1 - thin], axes[thin]) > p.max_thickness or \
-            not p.width[0] <= 2 * half[1 - thin] <= p.width[1]:
-        return None
-    top = float(np.percentile(points[:, 2], 98))
-    if not p.top[0] <= top <= p.top[1]:
-        return None
-    normal = axes[thin]
+    center, normal, top = plate
     best = None
     for t in tops:
         if not p.table_z[0] <= t.height <= p.table_z[1] or top < t.height + p.above_table:
@@ -83,6 +79,22 @@ def seat_behind_back(points: np.ndarray, tops: list[Surface],
     forward, table_z = best
     xy = center + forward * p.seat_offset
     return np.array([xy[0], xy[1], table_z - p.seat_below_table]), np.array([forward[0], forward[1], 0.0])
+
+
+def _plate(points: np.ndarray, p: HiddenSeatParams) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """(centre (2,) xy, unit normal (2,) xy, top height) of ``points`` (n, 3) when they form a chair's back:
+    a thin vertical plate as wide and as high as one; else None."""
+    if len(points) < p.min_points:
+        return None
+    center, axes, half = _rectangle(points[:, :2])
+    thin = int(np.argmin(half))
+    if _thickness(points[:, :2] - center, axes[1 - thin], axes[thin]) > p.max_thickness or \
+            not p.width[0] <= 2 * half[1 - thin] <= p.width[1]:
+        return None
+    top = float(np.percentile(points[:, 2], 98))
+    if not p.top[0] <= top <= p.top[1]:
+        return None
+    return center, axes[thin], top
 
 
 def backs_over_a_top(points: np.ndarray, top: Surface, p: HiddenSeatParams = HiddenSeatParams(),

@@ -659,6 +659,10 @@ def _seat_region(s: Surface, points: np.ndarray, occ: Occupancy, p: SurfaceParam
         armrests = arm_lo is not None and arm_hi is not None
         l_lo = l_lo if arm_lo is None else arm_lo
         l_hi = l_hi if arm_hi is None else arm_hi
+        # a chair tucked under a table: the top hides its seat's front over most of its width, so the seen
+        # front edge lies a strip's depth from the backrest although a few bins reach further
+        shallow = shallow or (not high and d_hi - d_lo < p.min_side
+                              and p.partial_width[0] <= l_hi - l_lo <= p.partial_width[1])
         if shallow:  # guess the hidden front part: a usual seat depth in front of the backrest
             d_lo = min(d_lo, d_hi - (p.high_partial_depth if high else p.partial_depth))
     width, depth = l_hi - l_lo, d_hi - d_lo

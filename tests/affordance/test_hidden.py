@@ -93,3 +93,43 @@ def test_curved_back_touching_a_table_is_split_off_it_and_guessed(make_world, ma
     chair = next(o for o in detection.objects if o.id == seat.object_id)
     assert chair.kind == "chair" and chair.bbox_min[2] > top   # only the back, off the table's object
     assert any(o.kind == "table" for o in detection.objects if o.id != seat.object_id)
+
+
+def test_back_seen_with_its_legs_under_the_table_is_guessed_from_its_part_over_the_top():
+    """A tucked chair seen from low down as well holds its legs (under the top, up to 0.4 m in front of its
+    back) in its object: no plate as a whole, but its part over a table's height is one (seed 3005 of the
+    hard rooms)."""
+    rng = np.random.default_rng(0)
+    back = np.column_stack([rng.uniform(-0.02, 0.02, 400), rng.uniform(-0.22, 0.22, 400), rng.uniform(0.45, 0.95, 400)])
+    legs = [np.column_stack([x + rng.uniform(-0.015, 0.015, 60), y + rng.uniform(-0.015, 0.015, 60),
+                             rng.uniform(0.0, 0.43, 60)]) for x in (-0.4, 0.0) for y in (-0.2, 0.2)]
+    near = Surface(height=0.75, center=np.array([-0.45, 0.0]), axes=np.eye(2), half=np.array([0.4, 0.7]),
+                   fill=1.0, rectangularity=1.0, xy=np.zeros((0, 2)))
+    center, forward = seat_behind_back(np.vstack([back, *legs]), [near])
+    assert forward @ np.array([-1.0, 0.0, 0.0]) > 0.99 and abs(center[0] + 0.22) < 0.02 and abs(center[1]) < 0.02
+    far = Surface(height=0.75, center=np.array([3.0, 0.0]), axes=np.eye(2), half=np.array([0.7, 0.4]),
+                  fill=1.0, rectangularity=1.0, xy=np.zeros((0, 2)))
+    assert seat_behind_back(np.vstack([back, *legs]), [far]) is None
+
+
+def _grid(x: tuple[float, float], y: tuple[float, float], z: tuple[float, float], step: float = 0.015) -> np.ndarray:
+    """(n, 3) points on a regular grid over the box x, y, z (a zero-length side: one plane)."""
+    axes = [np.arange(a, b + 1e-9, step) if b > a else np.array([a]) for a, b in (x, y, z)]
+    return np.array(np.meshgrid(*axes, indexing="ij")).reshape(3, -1).T
+
+
+def test_seat_whose_front_a_table_hides_over_most_of_its_width_is_guessed_deep():
+    """A chair tucked under a table: its seat (0.47 m, back at +X) seen as a 0.14 m strip at its back over its whole
+    width and further out only beside one leg (seed 3036 of the hard rooms). The strip alone is the seat's seen
+    front, too shallow a place, so the seat is guessed a usual depth in front of the back, at low confidence."""
+    from scenesit.affordance.surfaces import analyze_object
+
+    seat = np.vstack([_grid((-0.02, 0.12), (-0.25, 0.25), (0.47, 0.47)), _grid((-0.3, -0.03), (-0.25, -0.16), (0.47, 0.47))])
+    back = _grid((0.13, 0.13), (-0.25, 0.25), (0.5, 0.95))
+    legs = np.vstack([_grid((x, x), (y, y), (0.0, 0.44), 0.01) for x in (-0.3, 0.12) for y in (-0.23, 0.23)])
+    normals = np.vstack([np.tile([0.0, 0.0, 1.0], (len(seat), 1)), np.tile([1.0, 0.0, 0.0], (len(back) + len(legs), 1))])
+    analysis = analyze_object(np.vstack([seat, back, legs]), normals, None)
+    assert analysis.kind == "chair" and len(analysis.seats) == 1
+    region = analysis.seats[0]
+    assert region.backrest_dir @ np.array([1.0, 0.0]) > 0.99 and abs(region.depth - 0.40) < 0.02
+    assert abs(region.center[0] - (0.12 - 0.20)) < 0.03 and region.confidence < 0.5
