@@ -107,6 +107,11 @@ STAGES: tuple[Stage, ...] = (
     # 0-4M at 3e-4, 4-8M at 1e-4 on 12 chairs; then 64 chairs (a failing eval chair was unlike all 12)
     Stage("sit-stage1", "sit", 14_000_000, "sit-stage1", args=_FINE,
           overrides={"extra": {"chairs": 64, "chair_seed": 1}}, select=({},)),
+    # sit stage 1 on with the large-batch recipe that lifted the turns (256 worlds x 64 steps, lr 3e-5, the critic
+    # fitted first, 128 selection trials): at 64 worlds and 1e-4 its last updates clipped 20 % of the ratios
+    Stage("sit-clip2", "sit", 8_000_000, "sit-clip2", init_from="sit-stage1",
+          args={**_FINER, "n_envs": 256, "critic_warmup": 15},
+          overrides={"extra": {"chairs": 64, "chair_seed": 1}}, select=({},), select_trials=128),
     Stage("walk-stage1", "walk", 5_000_000, "walk-stage1", overrides={"extra": {"stage": 1}}),
     Stage("left-turn-stage1", "left-turn", 3_000_000, "left-turn-stage1"),
     # 0-3M at 3e-4; it ships as right-turn-stage1a, since right-turn-stage1b (below) ships as right-turn-stage1
@@ -240,11 +245,9 @@ STAGES: tuple[Stage, ...] = (
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
           args={**_FINER, "n_envs": 256, "critic_warmup": 15}, select=({"from_subtask": "walk"},), select_trials=128),
     Stage("right-turn-mirror4", "right-turn", 0, "right-turn-goal4", mirror_of="left-turn-goal4"),
-    # on again, the recipe unchanged (goal4's selection still rising at its end)
-    Stage("left-turn-goal5", "left-turn", 8_000_000, "left-turn-goal5", init_from="left-turn-goal4",
-          bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
-          args={**_FINER, "n_envs": 256, "critic_warmup": 15}, select=({"from_subtask": "walk"},), select_trials=128),
-    Stage("right-turn-mirror5", "right-turn", 0, "right-turn-goal5", mirror_of="left-turn-goal5"),
+    # (On again the same way, 8M samples more, dropped: selection 95.3 -> 82.8 / 93.0 / 94.5 %, its start the pick;
+    # its last weights turned 88.5 % of the 200 benchmark trials and 88.9 % of 1,000 at seed 2000, goal4's 88.0 and
+    # 88.8 %: a plateau, nearly every failure a fall. training/left-turn-goal5/ keeps its log and curve.)
     # the sit after the goal turns (from their end states), sit stage 4's recipe, scored after them: selection
     # 75.8 -> 75.8 / 74.2 / 78.9 / 76.6 / 82.0 / 82.8 (7.2M) / 80.5 % in 8M samples. Not shipped: with meta-planned
     # over 200 Easy trials (seed 2000) its 7.2M weights seated 40.0 % in place of the shipped sit (50.5 %), the goal
