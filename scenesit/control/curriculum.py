@@ -108,7 +108,10 @@ STAGES: tuple[Stage, ...] = (
     Stage("sit-stage1", "sit", 14_000_000, "sit-stage1", args=_FINE,
           overrides={"extra": {"chairs": 64, "chair_seed": 1}}, select=({},)),
     # sit stage 1 on with the large-batch recipe that lifted the turns (256 worlds x 64 steps, lr 3e-5, the critic
-    # fitted first, 128 selection trials): at 64 worlds and 1e-4 its last updates clipped 20 % of the ratios
+    # fitted first, 128 selection trials): at 64 worlds and 1e-4 its last updates clipped 20 % of the ratios.
+    # Selection 75.8 -> 83.6 / 78.1 / 89.1 / 92.2 (7.8M, its pick) / 85.2 % in 8M samples (0.7 h); its pick seated
+    # 99.0 % of the 200 benchmark trials (sit-stage1 92.5 %), 98.0 % on held-out styles (74.5 %) and 89.25 % of 400
+    # at seed 2000 (68.0 %)
     Stage("sit-clip2", "sit", 8_000_000, "sit-clip2", init_from="sit-stage1",
           args={**_FINER, "n_envs": 256, "critic_warmup": 15},
           overrides={"extra": {"chairs": 64, "chair_seed": 1}}, select=({},), select_trials=128),
@@ -160,6 +163,13 @@ STAGES: tuple[Stage, ...] = (
           handover_from=("scripted-nostop", "scripted"), args=_SEATED,
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 4, "seated_reward": 0.5}},
           select=_CHAIN + _CHAIN_STOP),
+    # the sit after the chain's lone turns (the benchmark's rows: their end states from their clips' first frame),
+    # from the shipped sit with the large-batch recipe of sit-meta3, over 64 other chairs
+    Stage("sit-turn2", "sit", 6_000_000, "sit-turn2", init_from="sit-stage5",
+          bank_from=("left-turn-stage3", "right-turn-stage2"),
+          args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
+          overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 12, "seated_reward": 0.5}},
+          select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"}), select_trials=128),
     # sit once more where the chain hands over to it after its paths changed (the cheaper side, its walk
     # turning left onto the last leg, ``approach.path_cost``; 41.7 -> 56.2 % Easy). Stopped at 5.0M: its
     # chain score went 53.9 -> 53.9 / 50.8 / 48.4 / 51.6 %, so it ships its start (stage 4's weights)

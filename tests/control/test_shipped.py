@@ -22,10 +22,14 @@ def _needs(name: str):
     return pytest.mark.skipif(name not in _SHIPPED, reason=f"policy {name} not shipped yet")
 
 
-@_needs("sit-stage1")
-def test_shipped_sit_seats_the_humanoid() -> None:
-    r = evaluate_subtask("sit", trials=12, seed=77, net=load_net(POLICIES_DIR / "sit-stage1.pt"), threads=1)
-    assert r.success_rate >= 0.5, r
+@pytest.mark.parametrize(("sit", "rate"), [("sit-stage1", 0.5), ("sit-clip2", 0.75)])
+def test_shipped_sit_seats_the_humanoid(sit: str, rate: float) -> None:
+    """From the sit clip's first frame; ``sit-clip2`` (sit stage 1 on with a four times larger batch) seated
+    89-99 % of the benchmark's trials where sit stage 1 seated 68-92 %."""
+    if sit not in _SHIPPED:
+        pytest.skip(f"policy {sit} not shipped yet")
+    r = evaluate_subtask("sit", trials=12, seed=77, net=load_net(POLICIES_DIR / f"{sit}.pt"), threads=1)
+    assert r.success_rate >= rate, r
     assert r.min_dist_mean < 0.25
 
 
