@@ -306,6 +306,14 @@ STAGES: tuple[Stage, ...] = (
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 11, "seated_reward": 0.5}},
           select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"}),
           select_trials=128),
+    # the full model's hand-overs again, from sit-clip2 (the large-batch sit from its clip, 99 % there and 98 % on
+    # held-out styles) instead of sit-meta3's line of fine-tunes, over 64 other chairs
+    Stage("sit-meta5", "sit", 6_000_000, "sit-meta5", init_from="sit-clip2", handover_from=("meta",),
+          handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
+          args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
+          overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 13, "seated_reward": 0.5}},
+          select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"}),
+          select_trials=128),
 )
 """Every subtask stage, in training order."""
 
