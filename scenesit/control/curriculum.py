@@ -163,13 +163,6 @@ STAGES: tuple[Stage, ...] = (
           handover_from=("scripted-nostop", "scripted"), args=_SEATED,
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 4, "seated_reward": 0.5}},
           select=_CHAIN + _CHAIN_STOP),
-    # the sit after the chain's lone turns (the benchmark's rows: their end states from their clips' first frame),
-    # from the shipped sit with the large-batch recipe of sit-meta3, over 64 other chairs
-    Stage("sit-turn2", "sit", 6_000_000, "sit-turn2", init_from="sit-stage5",
-          bank_from=("left-turn-stage3", "right-turn-stage2"),
-          args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
-          overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 12, "seated_reward": 0.5}},
-          select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"}), select_trials=128),
     # sit once more where the chain hands over to it after its paths changed (the cheaper side, its walk
     # turning left onto the last leg, ``approach.path_cost``; 41.7 -> 56.2 % Easy). Stopped at 5.0M: its
     # chain score went 53.9 -> 53.9 / 50.8 / 48.4 / 51.6 %, so it ships its start (stage 4's weights)
@@ -314,6 +307,13 @@ STAGES: tuple[Stage, ...] = (
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 13, "seated_reward": 0.5}},
           select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"}),
           select_trials=128),
+    # the sit after the chain's lone turns (the benchmark's rows: their end states from their clips' first frame),
+    # from the shipped sit with the large-batch recipe of sit-meta3, over 64 other chairs
+    Stage("sit-turn2", "sit", 6_000_000, "sit-turn2", init_from="sit-stage5",
+          bank_from=("left-turn-stage3", "right-turn-stage2"),
+          args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
+          overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 12, "seated_reward": 0.5}},
+          select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"}), select_trials=128),
 )
 """Every subtask stage, in training order."""
 
