@@ -308,7 +308,11 @@ STAGES: tuple[Stage, ...] = (
           select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"}),
           select_trials=128),
     # the sit after the chain's lone turns (the benchmark's rows: their end states from their clips' first frame),
-    # from the shipped sit with the large-batch recipe of sit-meta3, over 64 other chairs
+    # from the shipped sit with the large-batch recipe of sit-meta3, over 64 other chairs. Selection 80.5 -> 88.7 /
+    # 88.3 / 90.2 / 91.0 % (6.0M, its pick) in 6M samples (0.6 h); its pick seated 95.0 / 94.0 % of the 200
+    # benchmark trials after the left / right turn (the shipped sit 86.0 / 86.5 %), 91.25 / 86.75 % of 400 at seed 2000
+    # (85.0 / 84.75 %). Not the chain's sit: under meta-planned it seated 56.4 % of 512 Easy trials (seed 4000)
+    # against the shipped sit's 65.4 % (the meta controller hands over elsewhere)
     Stage("sit-turn2", "sit", 6_000_000, "sit-turn2", init_from="sit-stage5",
           bank_from=("left-turn-stage3", "right-turn-stage2"),
           args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},

@@ -33,6 +33,17 @@ def test_shipped_sit_seats_the_humanoid(sit: str, rate: float) -> None:
     assert r.min_dist_mean < 0.25
 
 
+@pytest.mark.parametrize("sit", ["sit", "sit-turn2"])
+def test_shipped_sits_after_a_lone_left_turn(sit: str) -> None:
+    """From the shipped left turn's end states (its clip's first frame on): both seated 85-95 % of the
+    benchmark's trials after it."""
+    if sit not in _SHIPPED:
+        pytest.skip(f"policy {sit} not shipped yet")
+    r = evaluate_subtask("sit", trials=16, seed=79, from_subtask="left-turn", net=load_net(POLICIES_DIR / f"{sit}.pt"),
+                         threads=1)
+    assert r.success_rate >= 0.6, r
+
+
 @_needs("walk-stage1")
 def test_shipped_walk_walks() -> None:
     """The open-loop walk falls after 1.2 s (72 control steps); the policy walks several times longer."""
