@@ -300,8 +300,10 @@ STAGES: tuple[Stage, ...] = (
           select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"}),
           select_trials=128),
     # the full model's hand-overs again, from sit-clip2 (the large-batch sit from its clip, 99 % there and 98 % on
-    # held-out styles) instead of sit-meta3's line of fine-tunes, over 64 other chairs
-    Stage("sit-meta5", "sit", 6_000_000, "sit-meta5", init_from="sit-clip2", handover_from=("meta",),
+    # held-out styles) instead of sit-meta3's line of fine-tunes, over 64 other chairs. Selection (under the full
+    # model, easy + hard) 8.2 -> 9.0 / 32.0 / 50.8 % in its first 6.0M samples (sit-meta3 77.7 %), still rising
+    # steeply: on to 14M (resumable from training/sit-meta5/)
+    Stage("sit-meta5", "sit", 14_000_000, "sit-meta5", init_from="sit-clip2", handover_from=("meta",),
           handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
           args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 13, "seated_reward": 0.5}},
