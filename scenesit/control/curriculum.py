@@ -302,7 +302,7 @@ STAGES: tuple[Stage, ...] = (
     # the full model's hand-overs again, from sit-clip2 (the large-batch sit from its clip, 99 % there and 98 % on
     # held-out styles) instead of sit-meta3's line of fine-tunes, over 64 other chairs. Selection (under the full
     # model, easy + hard) 8.2 -> 9.0 / 32.0 / 50.8 % in its first 6.0M samples (sit-meta3 77.7 %), still rising
-    # steeply: on to 14M (resumable from training/sit-meta5/)
+    # steeply: on to 53.1 / 58.2 / 64.5 % at 12.2M (stopped there at a session's end; resumable to 14M)
     Stage("sit-meta5", "sit", 14_000_000, "sit-meta5", init_from="sit-clip2", handover_from=("meta",),
           handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
           args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
@@ -314,8 +314,9 @@ STAGES: tuple[Stage, ...] = (
     # 88.3 / 90.2 / 91.0 % (6.0M, its pick) in 6M samples (0.6 h); its pick seated 95.0 / 94.0 % of the 200
     # benchmark trials after the left / right turn (the shipped sit 86.0 / 86.5 %), 91.25 / 86.75 % of 400 at seed 2000
     # (85.0 / 84.75 %). Not the chain's sit: under meta-planned it seated 56.4 % of 512 Easy trials (seed 4000)
-    # against the shipped sit's 65.4 % (the meta controller hands over elsewhere)
-    Stage("sit-turn2", "sit", 6_000_000, "sit-turn2", init_from="sit-stage5",
+    # against the shipped sit's 65.4 % (the meta controller hands over elsewhere). On to 12M: selection 90.2 / 91.8
+    # (7.9M, its pick) / 90.2 / 90.2 %; the pick seated 91.5 / 94.0 % of the benchmark trials
+    Stage("sit-turn2", "sit", 12_000_000, "sit-turn2", init_from="sit-stage5",
           bank_from=("left-turn-stage3", "right-turn-stage2"),
           args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 12, "seated_reward": 0.5}},
