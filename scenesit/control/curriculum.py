@@ -95,6 +95,14 @@ go in the first second is worth 0.97^110 = 3 % of landing on the seat two second
 of that left its training success flat (20-26 %) and its selection score at 19.5 % (from 21.9 %);
 0.99 weighs it at 33 %."""
 
+_LARGE_BATCH = {"n_envs": 256, "lr": 3e-5, "critic_warmup": 15}
+"""Four times the batch (256 worlds x 64 steps), lr 3e-5, 15 critic-only updates first: the recipe of sit-meta3, the
+goal turns 3-4, sit-clip2 and sit-turn2 (scored on 128 selection trials, as 64 cannot tell 78 from 73 %)."""
+_GOAL_TURNS = (("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"))
+"""The full model's turns (``with_policies``)."""
+_FULL_MODEL = ({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"})
+"""Selection under the full model (``meta``): its Easy and Hard success, the candidate running its subtask."""
+
 _CHAIN = ({"setting": "easy", "controller": "scripted-nostop"}, {"setting": "hard", "controller": "scripted-nostop"})
 _CHAIN_STOP = ({"setting": "easy", "controller": "scripted"}, {"setting": "hard", "controller": "scripted"})
 """Stage-3 selection: the rule-timed chains' success, the candidate running its subtask."""
@@ -113,7 +121,7 @@ STAGES: tuple[Stage, ...] = (
     # 99.0 % of the 200 benchmark trials (sit-stage1 92.5 %), 98.0 % on held-out styles (74.5 %) and 89.25 % of 400
     # at seed 2000 (68.0 %)
     Stage("sit-clip2", "sit", 8_000_000, "sit-clip2", init_from="sit-stage1",
-          args={**_FINER, "n_envs": 256, "critic_warmup": 15},
+          args={**_FINER, **_LARGE_BATCH},
           overrides={"extra": {"chairs": 64, "chair_seed": 1}}, select=({},), select_trials=128),
     Stage("walk-stage1", "walk", 5_000_000, "walk-stage1", overrides={"extra": {"stage": 1}}),
     Stage("left-turn-stage1", "left-turn", 3_000_000, "left-turn-stage1"),
@@ -241,12 +249,12 @@ STAGES: tuple[Stage, ...] = (
     # ones (seed 2000; 74.0 %)
     Stage("left-turn-goal3", "left-turn", 8_000_000, "left-turn-goal3", init_from="left-turn-goal",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
-          args={**_FINER, "n_envs": 256, "critic_warmup": 15}, select=({"from_subtask": "walk"},), select_trials=128),
+          args={**_FINER, **_LARGE_BATCH}, select=({"from_subtask": "walk"},), select_trials=128),
     Stage("right-turn-mirror3", "right-turn", 0, "right-turn-goal3", mirror_of="left-turn-goal3"),
     # on with the same recipe: selection 85.2 -> 87.5 / 93.8 / 95.3 (7.8M) / 95.3 % in 8M samples (0.54 h)
     Stage("left-turn-goal4", "left-turn", 8_000_000, "left-turn-goal4", init_from="left-turn-goal3",
           bank_from=("walk-stage2",), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
-          args={**_FINER, "n_envs": 256, "critic_warmup": 15}, select=({"from_subtask": "walk"},), select_trials=128),
+          args={**_FINER, **_LARGE_BATCH}, select=({"from_subtask": "walk"},), select_trials=128),
     Stage("right-turn-mirror4", "right-turn", 0, "right-turn-goal4", mirror_of="left-turn-goal4"),
     # (On again the same way, 8M samples more, dropped: selection 95.3 -> 82.8 / 93.0 / 94.5 %, its start the pick;
     # its last weights turned 88.5 % of the 200 benchmark trials and 88.9 % of 1,000 at seed 2000, goal4's 88.0 and
@@ -271,7 +279,7 @@ STAGES: tuple[Stage, ...] = (
     # turns it seated 46.5 % (the shipped chain 50.5 %; with the chain's turns 46.0 %), under meta 42.0 % (58.5 %):
     # shipped as sit-meta-goal for meta-goal, not as sit
     Stage("sit-meta-goal", "sit", 8_000_000, "sit-meta-goal", init_from="sit-goal", handover_from=("meta-planned",),
-          handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
+          handover_zones=(1, 2, 3, 4), with_policies=_GOAL_TURNS,
           args=_SEATED, overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 8, "seated_reward": 0.5}},
           select=_META_CHAIN),
     # (A round two, sit-meta-goal fine-tuned where meta-goal, shipped as meta, hands over to it, scored under it,
@@ -286,28 +294,28 @@ STAGES: tuple[Stage, ...] = (
     # the full model its pick seated 64.7 % of 1,000 Easy trials (seed 2000; 63.4 % before), 74.6 % of 1,000 Hard
     # (73.0 %) and 67.7 % of 1,000 Easy at seed 3000 (64.5 %), so the full model runs it (``stand_in_for``)
     Stage("sit-meta3", "sit", 8_000_000, "sit-meta3", init_from="sit-meta-goal", handover_from=("meta",),
-          handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
-          args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
+          handover_zones=(1, 2, 3, 4), with_policies=_GOAL_TURNS,
+          args={**_SEATED, **_LARGE_BATCH},
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 9, "seated_reward": 0.5}},
-          select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"}),
+          select=_FULL_MODEL,
           select_trials=128, stand_in_for="meta"),
     # on from its pick over 64 other chairs (seed 11), the recipe unchanged: its own success was still rising.
     # Selection 77.7 -> 75.4 / 76.6 / 71.5 / 73.4 % at 5.7M samples (stopped there at a session's end; resumable)
     Stage("sit-meta4", "sit", 8_000_000, "sit-meta4", init_from="sit-meta3", handover_from=("meta",),
-          handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
-          args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
+          handover_zones=(1, 2, 3, 4), with_policies=_GOAL_TURNS,
+          args={**_SEATED, **_LARGE_BATCH},
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 11, "seated_reward": 0.5}},
-          select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"}),
+          select=_FULL_MODEL,
           select_trials=128),
     # the full model's hand-overs again, from sit-clip2 (the large-batch sit from its clip, 99 % there and 98 % on
     # held-out styles) instead of sit-meta3's line of fine-tunes, over 64 other chairs. Selection (under the full
     # model, easy + hard) 8.2 -> 9.0 / 32.0 / 50.8 % in its first 6.0M samples (sit-meta3 77.7 %), still rising
     # steeply: on to 53.1 / 58.2 / 64.5 % at 12.2M (stopped there at a session's end; resumable to 14M)
     Stage("sit-meta5", "sit", 14_000_000, "sit-meta5", init_from="sit-clip2", handover_from=("meta",),
-          handover_zones=(1, 2, 3, 4), with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal")),
-          args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
+          handover_zones=(1, 2, 3, 4), with_policies=_GOAL_TURNS,
+          args={**_SEATED, **_LARGE_BATCH},
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 13, "seated_reward": 0.5}},
-          select=({"setting": "easy", "controller": "meta"}, {"setting": "hard", "controller": "meta"}),
+          select=_FULL_MODEL,
           select_trials=128),
     # the sit after the chain's lone turns (the benchmark's rows: their end states from their clips' first frame),
     # from the shipped sit with the large-batch recipe of sit-meta3, over 64 other chairs. Selection 80.5 -> 88.7 /
@@ -318,7 +326,7 @@ STAGES: tuple[Stage, ...] = (
     # (7.9M, its pick) / 90.2 / 90.2 %; the pick seated 91.5 / 94.0 % of the benchmark trials
     Stage("sit-turn2", "sit", 12_000_000, "sit-turn2", init_from="sit-stage5",
           bank_from=("left-turn-stage3", "right-turn-stage2"),
-          args={**_SEATED, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15},
+          args={**_SEATED, **_LARGE_BATCH},
           overrides={"bank_prob": 0.8, "extra": {"chairs": 64, "chair_seed": 12, "seated_reward": 0.5}},
           select=({"from_subtask": "left-turn"}, {"from_subtask": "right-turn"}), select_trials=128),
 )
@@ -331,7 +339,7 @@ target's Gaussian is in metres (0.3 m), not radians."""
 _META_TUNE = {**_META, "lr": 1e-4, "target_kl": 0.01, "critic_warmup": 30, "checkpoint_minutes": 5.0}
 """PPO from the cloned rules: a fine-tuning rate, and the critic fitted first (the clone has none)."""
 
-_GOAL_STAND_INS = (("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta-goal"))
+_GOAL_STAND_INS = (*_GOAL_TURNS, ("sit", "sit-meta-goal"))
 """The subtask policies the full model (``meta-goal``, shipped as ``meta``) trains and runs over."""
 
 META_STAGES: tuple[Stage, ...] = (
