@@ -310,7 +310,8 @@ STAGES: tuple[Stage, ...] = (
     # the full model's hand-overs again, from sit-clip2 (the large-batch sit from its clip, 99 % there and 98 % on
     # held-out styles) instead of sit-meta3's line of fine-tunes, over 64 other chairs. Selection (under the full
     # model, easy + hard) 8.2 -> 9.0 / 32.0 / 50.8 % in its first 6.0M samples (sit-meta3 77.7 %), still rising
-    # steeply: on to 53.1 / 58.2 / 64.5 / 66.8 % at 14M; on to 20M, as it still rose
+    # steeply: on to 53.1 / 58.2 / 64.5 / 66.8 % at 14M, then 65.6 / 66.8 / 61.3 / 62.9 % to 20M (2.1 h in all): a
+    # plateau under sit-meta3's 77.7 %, so not shipped (its 14M pick is training/sit-meta5/best.pt)
     Stage("sit-meta5", "sit", 20_000_000, "sit-meta5", init_from="sit-clip2", handover_from=("meta",),
           handover_zones=(1, 2, 3, 4), with_policies=_GOAL_TURNS,
           args={**_SEATED, **_LARGE_BATCH},
