@@ -1,7 +1,7 @@
 """Table 2: every shipped subtask policy's success rate, from the clip's first frame and after its predecessor.
 
 Each row is one ``scenesit evaluate-subtask`` call (seeds from 1000, never used by the tests or in
-training) with the policy named in its column; policies not shipped yet are listed as such. Sit is
+training) with the policy named in its column (run as its metadata says: ``walk-sym`` mirrored toward its right); policies not shipped yet are listed as such. Sit is
 also measured on held-out chair styles. The training cost comes from each policy's metadata.
 
 Run: ``python -m benchmarks.bench_subtasks [TRIALS]`` (default 200; writes benchmarks/results/subtasks.md).
@@ -13,12 +13,15 @@ import os
 import sys
 
 from scenesit.control.evaluate_subtask import evaluate_subtask
-from scenesit.control.policy import POLICIES_DIR, load_net
+from scenesit.control.policy import POLICIES_DIR, load_policy_file
 
 _ROWS = (  # (label, subtask, policy file, from_subtask, chairs, walk mode, paper figure)
     ("walk to a target 3-5 m away", "walk", "walk", None, "train", "target", "-"),
     ("walk to a target 3-5 m away, from standing", "walk", "walk", None, "train", "target-standing", "-"),
     ("walk 30 s without a fall", "walk", "walk", None, "train", "endurance", "-"),
+    ("walk to a target 3-5 m away, mirrored toward targets on its right (beyond the paper)", "walk", "walk-sym", None,
+     "train", "target", "-"),
+    ("the same from standing", "walk", "walk-sym", None, "train", "target-standing", "-"),
     ("left turn, clip's first frame", "left-turn", "left-turn-stage1", None, "train", "", "87.02 %"),
     ("right turn, clip's first frame", "right-turn", "right-turn-stage1", None, "train", "", "67.59 %"),
     ("sit, clip's first frame", "sit", "sit-stage1", None, "train", "", "99.25 %"),
@@ -43,7 +46,8 @@ def main(trials: int = 200) -> str:
         if not path.is_file() or (after and not (POLICIES_DIR / f"{after}.pt").is_file()):
             lines.append(f"| {label} | `{policy}` | not shipped yet | | | | {paper} |")
             continue
-        r = evaluate_subtask(subtask, trials=trials, seed=1000, from_subtask=after, net=load_net(path), chairs=chairs,
+        r = evaluate_subtask(subtask, trials=trials, seed=1000, from_subtask=after,
+                             net=load_policy_file(subtask, path).net, chairs=chairs,
                              mode=(mode or "target").removesuffix("-standing"), standing=mode.endswith("standing"),
                              threads=2)
         meta_path = path.with_suffix(".json")

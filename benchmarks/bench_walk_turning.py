@@ -1,9 +1,11 @@
-"""How the shipped walk turns toward a target at each azimuth: the measurement behind ``approach.RIGHT_TURN_COST``.
+"""How the shipped walks turn toward a target at each azimuth: the measurement behind ``approach.RIGHT_TURN_COST``.
 
 Each trial walks 2 s toward a target straight ahead (a DESIGN.md Zone-1 spawn on a procedural chair,
 ``meta.MetaEnv``), then 2 s toward a target 2 m out at a fixed azimuth in the heading frame (re-aimed at
 every 2 Hz decision, as the rules do); the figure is the heading change over those 2 s, degrees (+ left).
-A trial that falls is left out (its world respawns).
+A trial that falls is left out (its world respawns). Each walk runs the same seeded trials: ``walk`` and
+``walk-sym`` (the same network run mirrored toward targets more than 45 degrees to its right,
+``policy.SymmetricWalk``).
 
     .venv/bin/python -m benchmarks.bench_walk_turning [--trials 12]
 """
@@ -18,12 +20,18 @@ AZIMUTHS = (-150, -120, -90, -60, -30, 30, 60, 90, 120, 150)
 """Target azimuths, degrees (+ left)."""
 
 
-def measure(trials: int = 12, seed: int = 5) -> dict[int, np.ndarray]:
-    """Azimuth (degrees) -> the heading changes (degrees) of the trials that did not fall."""
+WALKS = ("walk", "walk-sym")
+"""The shipped walks measured."""
+
+
+def measure(trials: int = 12, seed: int = 5, walk: str = "walk") -> dict[int, np.ndarray]:
+    """Azimuth (degrees) -> the heading changes (degrees) of the trials that did not fall, for the shipped
+    policy ``walk``."""
     from scenesit.control.meta import MetaEnv
+    from scenesit.control.policy import load_policy
     from scenesit.control.reference import yaw_pitch_roll
     n = len(AZIMUTHS) * trials
-    env = MetaEnv(n, zones=(1,), seed=seed)
+    env = MetaEnv(n, zones=(1,), seed=seed, policies={"walk": load_policy(walk).net})
     try:
         env.reset()
         action = np.zeros((n, 3))
@@ -47,16 +55,20 @@ def measure(trials: int = 12, seed: int = 5) -> dict[int, np.ndarray]:
 
 def main(trials: int = 12) -> str:
     """Measure and return the markdown section."""
-    res = measure(trials)
-    rows = ["| target azimuth (deg, + left) | trials | heading change in 2 s, median (deg) | 10-90 % (deg) |",
-            "|---|---|---|---|"]
-    for a, t in res.items():
-        lo, mid, hi = (np.percentile(t, q) if len(t) else float("nan") for q in (10, 50, 90))
-        rows.append(f"| {a:+d} | {len(t)} | {mid:+.0f} | {lo:+.0f} to {hi:+.0f} |")
+    res = {walk: measure(trials, walk=walk) for walk in WALKS}
+    rows = ["| target azimuth (deg, + left) | " + " | ".join(f"`{w}`: trials, median (deg), 10-90 % (deg)" for w in WALKS)
+            + " |", "|---|" + "---|" * len(WALKS)]
+    for a in AZIMUTHS:
+        cells = []
+        for w in WALKS:
+            t = res[w][a]
+            lo, mid, hi = (np.percentile(t, q) if len(t) else float("nan") for q in (10, 50, 90))
+            cells.append(f"{len(t)}, {mid:+.0f}, {lo:+.0f} to {hi:+.0f}")
+        rows.append(f"| {a:+d} | " + " | ".join(cells) + " |")
     return "\n".join(["## The walk's turning toward a target", "",
-                      f"Command: `.venv/bin/python -m benchmarks.bench_walk_turning --trials {trials}` (the shipped "
-                      "`walk`, 2 s straight, then 2 s toward a target 2 m out at the azimuth; falls left out).", "",
-                      *rows, ""])
+                      f"Command: `.venv/bin/python -m benchmarks.bench_walk_turning --trials {trials}` (each shipped "
+                      "walk, 2 s straight, then 2 s toward a target 2 m out at the azimuth: the heading change in those "
+                      "2 s; falls left out).", "", *rows, ""])
 
 
 if __name__ == "__main__":

@@ -318,7 +318,8 @@ def _add_evaluate_subtask(sub) -> None:
                    help="walk: reach a target 3-5 m away, or walk 30 s without a fall")
     p.add_argument("--standing", action="store_true",
                    help="start from the standing pose at rest (as populate-room spawns people)")
-    p.add_argument("--policy", help="a policy.pt to evaluate instead of the shipped one")
+    p.add_argument("--policy", help="a policy.pt to evaluate instead of the shipped one (a shipped .pt runs as "
+                   "its metadata JSON says)")
     p.add_argument("--trials", type=int, default=200)
     p.add_argument("--seed", type=int, default=1000)
     p.add_argument("--threads", type=int, default=2, help="stepping threads (cores)")
@@ -330,10 +331,10 @@ def _cmd_evaluate_subtask(args: argparse.Namespace) -> int:
     import json
 
     from scenesit.control.evaluate_subtask import evaluate_subtask
-    from scenesit.control.policy import load_net
+    from scenesit.control.policy import load_policy_file
     if args.trials <= 0 or args.threads <= 0:
         raise ScenesitError("--trials and --threads should be positive")
-    net = load_net(args.policy) if args.policy else None
+    net = load_policy_file(args.subtask, args.policy).net if args.policy else None
     report = evaluate_subtask(args.subtask, trials=args.trials, seed=args.seed, from_subtask=args.from_subtask,
                               net=net, chairs=args.chairs, chair_mesh=args.chair, mode=args.mode,
                               standing=args.standing, threads=args.threads, progress=sys.stderr.isatty() and not args.json)

@@ -68,6 +68,10 @@ class Stage:
     mirror_of: str | None = None
     """A run whose policy, reflected left <-> right (``ActorCritic.mirrored``, ``features.mirror_map``), is this
     stage's policy, with no training of its own (the body and the turn clips are exact mirrors)."""
+    mirror_switch_deg: float | None = None
+    """With ``mirror_of``: the source's weights unreflected, run as a ``policy.SymmetricWalk`` (itself toward
+    targets on its left, its mirror toward those more than this many degrees to its right; the metadata's
+    ``mirror_switch_deg``)."""
     select: tuple[dict, ...] = ()
     """``evaluate_subtask`` settings that score each checkpoint (mean success over them, ``select_trials``
     seeded trials each); the best-scoring weights ship. Empty: the last weights ship. A setting with a
@@ -185,6 +189,11 @@ STAGES: tuple[Stage, ...] = (
     Stage("walk-stage3", "walk", 2_007_040, "walk", init_from="walk-stage2",
           overrides={"extra": {"stage": 2, "progress_weight": 0.5}, "stand_prob": 0.5},
           args={**_FINER, "lr": 5e-5, "checkpoint_minutes": 5.0}, select=_CHAIN),
+    # the shipped walk turns toward targets on its left, hardly toward those behind it on its right: run mirrored
+    # toward targets more than 45 degrees to its right, it reaches 96.0 % of the benchmark's targets (93.5 %;
+    # 30 degrees 96.5 %, 60 degrees 96.0 %); no samples of its own. Not the chain's walk: the turns and the sit
+    # were fine-tuned on the walk's own end states, and the meta controllers on its turning
+    Stage("walk-sym", "walk", 0, "walk-sym", mirror_of="walk-stage3", mirror_switch_deg=45.0),
     # sit where the learned meta controllers hand over to it, from every zone: in 20 generated rooms half the
     # sits ``meta-planned`` began lay outside the chain's hand-overs (turned too early, or arriving head-on) and
     # seated 16 % against 86-93 % from inside them; scored on meta-planned's Easy and far trials. Stopped at 6.3M:
@@ -473,13 +482,14 @@ def _stand_ins(stage: Stage) -> dict:
 
 
 def _mirror(root: Path, stage: Stage) -> None:
-    """Write a mirror stage's ``policy.pt``: its source run's weights reflected left <-> right (no samples of
-    its own; ``ship`` counts the source's)."""
+    """Write a mirror stage's ``policy.pt``: its source run's weights reflected left <-> right, or as they are
+    for a ``mirror_switch_deg`` stage (no samples of its own; ``ship`` counts the source's)."""
     from scenesit.control.features import mirror_map
     net = load_net(weights_of(root / stage.mirror_of))
     (root / stage.run).mkdir(parents=True, exist_ok=True)
-    save_net(net.mirrored(mirror_map(net.obs_size), mirror_map(net.act_size)), root / stage.run / "policy.pt",
-             name=stage.task, extra={"samples": 0, "wall_s": 0.0})
+    if stage.mirror_switch_deg is None:
+        net = net.mirrored(mirror_map(net.obs_size), mirror_map(net.act_size))
+    save_net(net, root / stage.run / "policy.pt", name=stage.task, extra={"samples": 0, "wall_s": 0.0})
 
 
 def weights_of(run_dir: Path) -> Path:
@@ -518,6 +528,8 @@ def ship(root: Path, stage: Stage, directory: Path = POLICIES_DIR, stages: tuple
     payload = torch.load(weights, map_location="cpu", weights_only=False)
     if stage.mirror_of:
         meta["mirror_of"] = stage.mirror_of
+    if stage.mirror_switch_deg is not None:
+        meta["mirror_switch_deg"] = stage.mirror_switch_deg
     if stage.task == "meta" and stage.with_policies:
         meta["policies"] = dict(stage.with_policies)
     if "score" in payload:

@@ -258,18 +258,21 @@ def turn_goal_batch(qpos: np.ndarray, qvel: np.ndarray, final_yaw: np.ndarray, p
 
 def mirror_map(size: int) -> tuple[np.ndarray, np.ndarray]:
     """The left <-> right reflection (y -> -y, ``MotionClip.mirror``) of a feature vector: (perm, sign),
-    each (size,), with ``mirrored[perm] = sign * v``. ``size`` 50: proprioception; 54: with the turn goal
-    feature after it; 21 (``N_JOINTS``): a vector of joints (a residual action)."""
+    each (size,), with ``mirrored[perm] = sign * v``. ``size`` 50: proprioception; 52: with the walk goal
+    [sin psi, cos psi] after it; 54: with the turn goal feature after it; 21 (``N_JOINTS``): a vector of
+    joints (a residual action)."""
     from scenesit.sim.humanoid_constants import JOINT_NAMES, MIRROR
     joints = np.array([JOINT_NAMES.index(MIRROR[n][0]) for n in JOINT_NAMES])
     joint_sign = np.array([MIRROR[n][1] for n in JOINT_NAMES])
     if size == N_JOINTS:
         return joints, joint_sign
-    if size not in (PROPRIOCEPTION_SIZE, PROPRIOCEPTION_SIZE + TURN_GOAL_SIZE):
-        raise ValueError(f"`size` should be {N_JOINTS}, {PROPRIOCEPTION_SIZE} or "
-                         f"{PROPRIOCEPTION_SIZE + TURN_GOAL_SIZE}: got {size}")
+    # after proprioception: the walk goal's sin, cos psi; the turn goal's sin, cos of the turn left, yaw rate, phase
+    goal_sign = {0: [], WALK_GOAL_SIZE: [-1.0, 1.0], TURN_GOAL_SIZE: [-1.0, 1.0, -1.0, 1.0]}
+    if size - PROPRIOCEPTION_SIZE not in goal_sign:
+        sizes = ", ".join(str(PROPRIOCEPTION_SIZE + k) for k in goal_sign)
+        raise ValueError(f"`size` should be {N_JOINTS}, {sizes}: got {size}")
     perm = np.concatenate([joints, N_JOINTS + joints, np.arange(42, 48), [49, 48], np.arange(50, size)])
-    # root height, heading-frame velocity (x, y, z), pitch, roll; then sin, cos of the turn left, yaw rate, phase
+    # root height, heading-frame velocity (x, y, z), pitch, roll; the feet's contacts swap
     sign = np.concatenate([joint_sign, joint_sign, [1.0, 1.0, -1.0, 1.0, 1.0, -1.0], [1.0, 1.0],
-                           [-1.0, 1.0, -1.0, 1.0][:size - PROPRIOCEPTION_SIZE]])
+                           goal_sign[size - PROPRIOCEPTION_SIZE]])
     return perm, sign

@@ -184,18 +184,50 @@ class HybridActorCritic(ActorCritic):
             last.bias[k:self.n_choices] = new_logit
 
 
+class SymmetricWalk(nn.Module):
+    """A walk policy run as itself toward targets ahead and on its left, and reflected left <-> right
+    (``ActorCritic.mirrored``) toward targets more than ``switch`` radians to its right.
+
+    The stage-2 walk learned to turn toward targets on its left but hardly toward those behind it on its
+    right (``benchmarks/bench_walk_turning.py``); its mirror turns right as it turns left. The walk clip is
+    its own mirror half a gait cycle on (mean joint error 0.004 rad), and the walk's state carries no phase,
+    so the mirrored network's residual applies to the same reference frame: switching needs no clock.
+
+    Args:
+        net: the walk network (52-d state: proprioception, then the goal [sin psi, cos psi]).
+        switch: radians: targets at an azimuth psi below ``-switch`` get the mirrored network.
+    """
+
+    def __init__(self, net: ActorCritic, switch: float) -> None:
+        super().__init__()
+        from scenesit.control.features import PROPRIOCEPTION_SIZE, mirror_map
+        self.base, self.switch, self.goal = net, float(switch), PROPRIOCEPTION_SIZE
+        self.mirror = net.mirrored(mirror_map(net.obs_size), mirror_map(net.act_size))
+        self.obs_size, self.act_size, self.hidden = net.obs_size, net.act_size, net.hidden
+
+    def act(self, obs: np.ndarray, *, deterministic: bool = True) -> np.ndarray:
+        """(b, act_size) actions for raw observations (b, obs_size), each from the network its target's side
+        picks."""
+        obs = np.atleast_2d(np.asarray(obs, dtype=np.float64))
+        out = self.base.act(obs, deterministic=deterministic)
+        right = np.arctan2(obs[:, self.goal], obs[:, self.goal + 1]) < -self.switch
+        if right.any():
+            out[right] = self.mirror.act(obs[right], deterministic=deterministic)
+        return out
+
+
 @dataclass
 class Policy:
     """A trained subtask policy and what it was trained as.
 
     Attributes:
         name: subtask name (walk, left-turn, right-turn, sit, ...).
-        net: the actor-critic.
+        net: the actor-critic (a ``SymmetricWalk`` round one for a walk run mirrored toward its right).
         metadata: the JSON metadata (samples, wall time, machine, commit, figures).
     """
 
     name: str
-    net: ActorCritic
+    net: ActorCritic | SymmetricWalk
     metadata: dict
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -237,6 +269,8 @@ def load_net(path: str | Path) -> ActorCritic:
 def load_policy(name: str, directory: str | Path | None = None) -> Policy:
     """A shipped policy by name (``scenesit/policies/<name>.pt`` and its metadata JSON).
 
+    A policy whose metadata has ``mirror_switch_deg`` (a walk) comes as a ``SymmetricWalk`` with that switch.
+
     Raises:
         InputError: no such policy (the message lists the shipped ones).
     """
@@ -245,7 +279,15 @@ def load_policy(name: str, directory: str | Path | None = None) -> Policy:
     if not path.is_file():
         shipped = sorted(p.stem for p in directory.glob("*.pt"))
         raise InputError(f"no shipped policy {name!r} in {directory}: have {', '.join(shipped) or 'none yet'}")
-    return Policy(name=name, net=load_net(path), metadata=_metadata(path.with_suffix(".json")))
+    metadata = _metadata(path.with_suffix(".json"))
+    return Policy(name=name, net=_as_shipped(load_net(path), metadata), metadata=metadata)
+
+
+def _as_shipped(net: ActorCritic, metadata: dict) -> ActorCritic | SymmetricWalk:
+    """The network as its metadata says it runs: a ``SymmetricWalk`` with its ``mirror_switch_deg``, else as is."""
+    if "mirror_switch_deg" in metadata:
+        return SymmetricWalk(net, math.radians(float(metadata["mirror_switch_deg"])))
+    return net
 
 
 def _metadata(path: Path) -> dict:
@@ -273,7 +315,7 @@ def with_stand_in_nets(meta: str, given: dict[str, ActorCritic] | None) -> dict[
 
 def load_policy_file(subtask: str, path: str | Path) -> Policy:
     """A subtask policy from a weights file, to run in place of the shipped one (``scenesit train``'s
-    ``policy.pt`` or ``best.pt``, or a shipped ``.pt``). Its sizes are checked against the subtask's (its
+    ``policy.pt`` or ``best.pt``, or a shipped ``.pt``, run as its metadata JSON beside it says). Its sizes are checked against the subtask's (its
     task's state, or the paper's state that one appends to), so a network of another subtask is refused
     here rather than failing mid-simulation.
 
@@ -291,4 +333,5 @@ def load_policy_file(subtask: str, path: str | Path) -> Policy:
     if net.obs_size not in sizes or net.act_size != shipped.act_size:
         raise InputError(f"{path} is not a {subtask} policy: it reads {net.obs_size} numbers and gives "
                          f"{net.act_size}, a {subtask} policy {' or '.join(map(str, sizes))} and {shipped.act_size}")
-    return Policy(name=subtask, net=net, metadata={"subtask": subtask, "file": str(path)})
+    metadata = {**_metadata(Path(path).with_suffix(".json")), "subtask": subtask, "file": str(path)}
+    return Policy(name=subtask, net=_as_shipped(net, metadata), metadata=metadata)

@@ -41,3 +41,33 @@ def test_stand_in_policies_are_shipped_and_replace_policies_the_chain_runs() -> 
         for name, shipped in stage.with_policies:
             assert name in runs and by_policy[shipped].task == by_policy[name].task, (name, shipped)
             assert nets[name].act_size == 21
+
+
+def test_a_mirror_switch_stage_ships_its_source_unreflected_as_a_symmetric_walk(tmp_path) -> None:
+    """``mirror_switch_deg``: the stage ships its source's weights as they are, with the switch in its metadata,
+    so ``load_policy`` runs them as a ``SymmetricWalk``; a plain mirror stage ships them reflected."""
+    import numpy as np
+    import torch
+
+    from scenesit.control.curriculum import Stage, _mirror, ship
+    from scenesit.control.policy import ActorCritic, SymmetricWalk, load_policy, save_net
+    torch.manual_seed(6)
+    source = ActorCritic(52, 21, (8, 8))
+    with torch.no_grad():
+        source.actor[-1].weight.normal_()
+    (tmp_path / "src").mkdir()
+    save_net(source, tmp_path / "src" / "policy.pt", name="walk", extra={"samples": 1000, "wall_s": 2.0})
+    (tmp_path / "src" / "log.csv").write_text("iteration,samples\n1,1000\n")
+    src = Stage("src", "walk", 1000, "src")
+    stages = (src, Stage("sym", "walk", 0, "sym", mirror_of="src", mirror_switch_deg=45.0),
+              Stage("flip", "walk", 0, "flip", mirror_of="src"))
+    for stage in stages[1:]:
+        _mirror(tmp_path, stage)
+        ship(tmp_path, stage, tmp_path / "policies", stages)
+    obs = np.random.default_rng(7).normal(size=(4, 52))
+    obs[:, 50], obs[:, 51] = 0.5, 0.8   # targets ahead, on the left
+    sym, flip = load_policy("sym", tmp_path / "policies"), load_policy("flip", tmp_path / "policies")
+    assert isinstance(sym.net, SymmetricWalk) and sym.metadata["mirror_switch_deg"] == 45.0
+    np.testing.assert_allclose(sym.net.act(obs), source.act(obs), atol=1e-6)
+    assert isinstance(flip.net, ActorCritic) and np.abs(flip.net.act(obs) - source.act(obs)).max() > 1e-3
+    assert sym.metadata["samples"] == 1000

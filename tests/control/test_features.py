@@ -189,6 +189,27 @@ def test_root_velocity_matches_finite_differences_while_falling(world):
     np.testing.assert_allclose(obs[S["root_linear_velocity"]], expected, atol=0.05 * np.linalg.norm(expected))
 
 
+def test_the_mirror_map_reflects_the_walks_state_and_its_goal():
+    """The walk clip reflected (``MotionClip.mirror``) with its targets reflected: frame by frame its proprioception
+    and walk goal are the clip's under ``mirror_map(52)``: a target on the left becomes one on the right."""
+    from scenesit.control.features import mirror_map, proprioception_batch, walk_goal_batch
+    from scenesit.motion import load_clip
+    clip = load_clip("walk")
+    rows = np.arange(0, len(clip.qpos), 9)
+    targets = clip.qpos[rows, :2] + np.array([1.0, 2.5])   # ahead and to the left of the walk (+x)
+    feet = np.tile([1.0, 0.0], (len(rows), 1))
+    mirror = clip.mirror()
+    obs = np.concatenate([proprioception_batch(clip.qpos[rows], clip.qvel[rows], feet),
+                          walk_goal_batch(clip.qpos[rows], targets)], axis=1)
+    want = np.concatenate([proprioception_batch(mirror.qpos[rows], mirror.qvel[rows], feet[:, ::-1]),
+                           walk_goal_batch(mirror.qpos[rows], targets * [1.0, -1.0])], axis=1)
+    perm, sign = mirror_map(52)
+    got = np.empty_like(obs)
+    got[:, perm] = sign * obs
+    np.testing.assert_allclose(got, want, atol=1e-9)
+    assert (obs[:, 50] > 0.5).all() and (got[:, 50] < -0.5).all()   # sin psi: left, then right
+
+
 def test_the_mirror_map_takes_the_left_turns_features_to_the_right_turns():
     """The right-turn clip is the left one reflected (``MotionClip.mirror``): frame by frame its
     proprioception and turn goal are the left one's under ``mirror_map``, which is its own inverse."""

@@ -91,3 +91,37 @@ def test_a_mirrored_network_acts_as_the_original_on_the_mirrored_observation():
         torch.testing.assert_close(mirrored.value(torch.as_tensor(obs, dtype=torch.float32)),
                                    net.value(torch.as_tensor(flipped, dtype=torch.float32)))
     np.testing.assert_allclose(mirrored.mirrored((po, so), (pa, sa)).act(obs), net.act(obs), atol=1e-5)
+
+
+def test_a_symmetric_walk_runs_its_mirror_toward_targets_on_its_right(tmp_path) -> None:
+    """``SymmetricWalk``: the network itself toward targets ahead and on the left, its mirror
+    (``ActorCritic.mirrored``) toward targets more than the switch to the right; ``load_policy`` makes one from a
+    shipped walk whose metadata has ``mirror_switch_deg``."""
+    import json
+    import math
+
+    import torch
+
+    from scenesit.control.features import mirror_map
+    from scenesit.control.policy import ActorCritic, SymmetricWalk, load_policy, save_net
+    torch.manual_seed(4)
+    net = ActorCritic(52, 21, (16, 16))
+    with torch.no_grad():
+        net.actor[-1].weight.normal_()
+    obs = np.random.default_rng(5).normal(size=(6, 52))
+    psi = np.radians([0.0, 80.0, 170.0, -30.0, -60.0, -150.0])   # target azimuths, + left
+    obs[:, 50], obs[:, 51] = np.sin(psi), np.cos(psi)
+    walk = SymmetricWalk(net, math.radians(45.0))
+    mirrored = net.mirrored(mirror_map(52), mirror_map(21))
+    out = walk.act(obs)
+    np.testing.assert_allclose(out[:4], net.act(obs[:4]), atol=1e-6)        # ahead, left, behind left, 30 right
+    np.testing.assert_allclose(out[4:], mirrored.act(obs[4:]), atol=1e-6)   # 60 and 150 degrees right
+    assert np.abs(out[4:] - net.act(obs[4:])).max() > 1e-3                  # the mirror is another network
+    save_net(net, tmp_path / "w.pt", name="walk")
+    (tmp_path / "w.json").write_text(json.dumps({"subtask": "walk", "mirror_switch_deg": 45.0}))
+    (tmp_path / "plain.json").write_text(json.dumps({"subtask": "walk"}))
+    save_net(net, tmp_path / "plain.pt", name="walk")
+    loaded = load_policy("w", tmp_path).net
+    assert isinstance(loaded, SymmetricWalk)
+    np.testing.assert_allclose(loaded.act(obs), out, atol=1e-6)
+    assert isinstance(load_policy("plain", tmp_path).net, ActorCritic)

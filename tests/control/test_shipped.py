@@ -99,6 +99,48 @@ def test_cli_mistakes_are_one_line(tmp_path) -> None:
         assert "Traceback" not in out.stderr
 
 
+def _heading_change(policy: str, azimuth_deg: float, straight_s: float) -> float:
+    """Degrees the shipped ``policy`` turns in 2 s toward a target 2 m out at ``azimuth_deg`` (+ left), after
+    ``straight_s`` seconds from standing toward one straight ahead (one humanoid on the empty floor)."""
+    import math
+
+    import mujoco
+
+    from scenesit.control.hierarchy import SubtaskDriver
+    from scenesit.control.policy import load_policy
+    from scenesit.control.worlds import floor_world
+    from scenesit.motion.rotations import heading
+    from scenesit.sim.humanoid import standing_qpos
+    world = floor_world()
+    model, data, idx = world.model, mujoco.MjData(world.model), world.idx
+    data.qpos[idx.root_qpos:idx.root_qpos + 28] = standing_qpos()
+    mujoco.mj_forward(model, data)
+    walk = SubtaskDriver(load_policy(policy))
+    yaws = []
+    for seconds, azimuth in ((straight_s, 0.0), (2.0, math.radians(azimuth_deg))):
+        root = data.qpos[idx.root_qpos:idx.root_qpos + 7]
+        yaw = float(heading(root[3:7]))
+        target = root[:2] + 2.0 * np.array([math.cos(yaw + azimuth), math.sin(yaw + azimuth)])
+        yaws.append(yaw)
+        for _ in range(int(round(seconds * 60))):
+            data.ctrl[idx.actuators] = walk.act(model, data, idx, target_xy=target)
+            mujoco.mj_step(model, data, nstep=4)
+    assert data.qpos[idx.root_qpos + 2] > 0.6, "fell"
+    final = float(heading(data.qpos[idx.root_qpos + 3:idx.root_qpos + 7]))
+    return math.degrees((final - yaws[1] + math.pi) % (2 * math.pi) - math.pi)
+
+
+@_needs("walk-sym")
+def test_shipped_symmetric_walk_turns_toward_a_target_behind_it_on_its_right() -> None:
+    """``walk-sym`` (the shipped walk, run mirrored toward targets right of 45 degrees) turns right as the walk turns
+    left: in 2 s toward a target 120 degrees off, 63-86 degrees either way (the walk alone 19-44 degrees toward
+    the right one; ``benchmarks/bench_walk_turning.py`` measures both over more trials)."""
+    right = [_heading_change("walk-sym", -120.0, s) for s in (1.0, 1.5, 2.0)]
+    left = [_heading_change("walk-sym", 120.0, s) for s in (1.0, 1.5, 2.0)]
+    assert np.median(right) < -55.0, right   # the walk alone: -44, -41, -19
+    assert np.median(left) > 45.0, left
+
+
 @_needs("walk")
 def test_shipped_walk_reaches_targets_from_standing() -> None:
     """populate-room spawns people standing: the walk starts from rest and reaches targets 3-5 m away."""
