@@ -19,6 +19,7 @@ stage finishes, its policy is shipped to ``scenesit/policies/<policy>.pt`` with 
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import subprocess
@@ -268,6 +269,13 @@ STAGES: tuple[Stage, ...] = (
     # (On again the same way, 8M samples more, dropped: selection 95.3 -> 82.8 / 93.0 / 94.5 %, its start the pick;
     # its last weights turned 88.5 % of the 200 benchmark trials and 88.9 % of 1,000 at seed 2000, goal4's 88.0 and
     # 88.8 %: a plateau, nearly every failure a fall. training/left-turn-goal5/ keeps its log and curve.)
+    # the goal turn after either walk: half its starts the shipped walk's end states, half walk-sym's (after which
+    # goal4 turned 85.5 % of the benchmark's trials against 88.0 % after the walk), goal4's recipe; scored after both
+    Stage("left-turn-goal6", "left-turn", 8_000_000, "left-turn-goal6", init_from="left-turn-goal4",
+          bank_from=("walk-stage2", "walk-sym"), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
+          args={**_FINER, **_LARGE_BATCH},
+          select=({"from_subtask": "walk"}, {"from_subtask": "walk", "from_policy": "walk-sym"}), select_trials=128),
+    Stage("right-turn-mirror6", "right-turn", 0, "right-turn-goal6", mirror_of="left-turn-goal6"),
     # the sit after the goal turns (from their end states), sit stage 4's recipe, scored after them: selection
     # 75.8 -> 75.8 / 74.2 / 78.9 / 76.6 / 82.0 / 82.8 (7.2M) / 80.5 % in 8M samples. Not shipped: with meta-planned
     # over 200 Easy trials (seed 2000) its 7.2M weights seated 40.0 % in place of the shipped sit (50.5 %), the goal
@@ -459,6 +467,17 @@ def _commit() -> str:
         return "unknown"
 
 
+def _bank_net(root: Path, run: str):
+    """The network whose end states a ``bank_from`` run gives: its weights, run as a ``policy.SymmetricWalk`` for a
+    ``mirror_switch_deg`` stage (as it ships)."""
+    from scenesit.control.policy import SymmetricWalk
+    net = load_net(weights_of(root / run))
+    stage = next((s for s in STAGES if s.run == run), None)
+    if stage is not None and stage.mirror_switch_deg is not None:
+        return SymmetricWalk(net, math.radians(stage.mirror_switch_deg))
+    return net
+
+
 def _make_bank(root: Path, stage: Stage, threads: int) -> str:
     from scenesit.control.banks import collect_bank, collect_handover_bank, save_bank
     path = root / stage.run / "start_bank.npz"
@@ -469,7 +488,7 @@ def _make_bank(root: Path, stage: Stage, threads: int) -> str:
                                            policies=_stand_ins(stage) or None)
                      for k, c in enumerate(stage.handover_from)]
         else:
-            parts = [collect_bank(load_net(weights_of(root / r)), _task_of(r), _BANK_STATES // len(stage.bank_from),
+            parts = [collect_bank(_bank_net(root, r), _task_of(r), _BANK_STATES // len(stage.bank_from),
                                   seed=11 + k, threads=threads) for k, r in enumerate(stage.bank_from)]
         save_bank(path, *(np.concatenate([p[j] for p in parts]) for j in range(len(parts[0]))))
     return str(path)
