@@ -71,3 +71,15 @@ def test_a_mirror_switch_stage_ships_its_source_unreflected_as_a_symmetric_walk(
     np.testing.assert_allclose(sym.net.act(obs), source.act(obs), atol=1e-6)
     assert isinstance(flip.net, ActorCritic) and np.abs(flip.net.act(obs) - source.act(obs)).max() > 1e-3
     assert sym.metadata["samples"] == 1000
+
+
+def test_a_bank_from_a_mirror_switch_stage_runs_it_as_it_ships() -> None:
+    """``bank_from`` a ``mirror_switch_deg`` stage collects the end states of the walk as it ships (a
+    ``SymmetricWalk``), not of its unreflected weights alone."""
+    from pathlib import Path
+
+    from scenesit.control.curriculum import _bank_net
+    from scenesit.control.policy import ActorCritic, SymmetricWalk
+    root = Path(__file__).resolve().parents[2] / "training"
+    assert isinstance(_bank_net(root, "walk-sym"), SymmetricWalk)
+    assert isinstance(_bank_net(root, "walk-stage2"), ActorCritic)
