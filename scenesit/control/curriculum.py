@@ -269,13 +269,10 @@ STAGES: tuple[Stage, ...] = (
     # (On again the same way, 8M samples more, dropped: selection 95.3 -> 82.8 / 93.0 / 94.5 %, its start the pick;
     # its last weights turned 88.5 % of the 200 benchmark trials and 88.9 % of 1,000 at seed 2000, goal4's 88.0 and
     # 88.8 %: a plateau, nearly every failure a fall. training/left-turn-goal5/ keeps its log and curve.)
-    # the goal turn after either walk: half its starts the shipped walk's end states, half walk-sym's (after which
-    # goal4 turned 85.5 % of the benchmark's trials against 88.0 % after the walk), goal4's recipe; scored after both
-    Stage("left-turn-goal6", "left-turn", 8_000_000, "left-turn-goal6", init_from="left-turn-goal4",
-          bank_from=("walk-stage2", "walk-sym"), overrides={"bank_prob": 0.8, "extra": {"rotation_weight": 0.5}},
-          args={**_FINER, **_LARGE_BATCH},
-          select=({"from_subtask": "walk"}, {"from_subtask": "walk", "from_policy": "walk-sym"}), select_trials=128),
-    Stage("right-turn-mirror6", "right-turn", 0, "right-turn-goal6", mirror_of="left-turn-goal6"),
+    # (The goal turn after either walk, dropped: goal4's recipe on an even bank of the shipped walk's and walk-sym's end
+    # states, from goal4's weights, scored after both (goal4 turned 85.5 % of the benchmark's trials after walk-sym):
+    # selection 94.9 (its start) -> 88.3 / 94.5 / 73.4 % in 8M samples (0.4 h), none above its start.
+    # training/left-turn-goal6/ keeps its log and curve.)
     # the sit after the goal turns (from their end states), sit stage 4's recipe, scored after them: selection
     # 75.8 -> 75.8 / 74.2 / 78.9 / 76.6 / 82.0 / 82.8 (7.2M) / 80.5 % in 8M samples. Not shipped: with meta-planned
     # over 200 Easy trials (seed 2000) its 7.2M weights seated 40.0 % in place of the shipped sit (50.5 %), the goal
