@@ -410,6 +410,14 @@ META_STAGES: tuple[Stage, ...] = (
           overrides={"zones": [1, 1, 1, 2, 3]},
           args={**_META_TUNE, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15, "checkpoint_minutes": 10.0},
           select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
+    # the full model over walk-sym, the walk that turns right as it turns left: run by the full model as it is, it
+    # seated 57.0 % of 256 Easy trials against 60.9 % with the walk it was trained over; here it learns the new walk
+    # (meta-goal's recipe, from the full model's weights)
+    Stage("meta-sym", "meta", 600_000, "meta-sym", init_from="meta-goal",
+          with_policies=(("walk", "walk-sym"), ("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"),
+                         ("sit", "sit-meta3")),
+          overrides={"zones": [1, 1, 1, 2, 3]}, args=_META_TUNE,
+          select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
 )
 """The meta controller's curriculum: the paper's (Fig. 4: spawns in Zone 1, then Zones 1-2, then all three,
 each stage fine-tuned from the one before), from the paper's 57-d state; then ours: the rules cloned from
