@@ -93,6 +93,7 @@ def test_cli_mistakes_are_one_line(tmp_path) -> None:
     cli = [sys.executable, "-m", "scenesit.cli"]
     for args in (["evaluate-subtask", "sit", "--from-subtask", "walk", "--trials", "2"],
                  ["evaluate-subtask", "walk", "--policy", str(tmp_path / "missing.pt")],
+                 ["evaluate-subtask", "walk", "--policy", str(POLICIES_DIR / "sit.pt")],   # another subtask's
                  ["train", "walk", "--samples", "0"]):
         out = subprocess.run([*cli, *args], capture_output=True, text=True, timeout=120)
         assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1, (args, out.stderr)
