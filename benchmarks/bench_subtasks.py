@@ -1,8 +1,8 @@
 """Table 2: every shipped subtask policy's success rate, from the clip's first frame and after its predecessor.
 
 Each row is one ``scenesit evaluate-subtask`` call (seeds from 1000, never used by the tests or in
-training) with the policy named in its column (run as its metadata says: ``walk-sym`` mirrored toward its right); policies not shipped yet are listed as such. Sit is
-also measured on held-out chair styles. The training cost comes from each policy's metadata.
+training) with the policy named in its column, run as its metadata says (``walk-sym`` mirrored toward its
+right); policies not shipped yet are listed as such. Sit is also measured on held-out chair styles. The training cost comes from each policy's metadata.
 
 Run: ``python -m benchmarks.bench_subtasks [TRIALS]`` (default 200; writes benchmarks/results/subtasks.md).
 """

@@ -56,8 +56,8 @@ def measure(trials: int = 12, seed: int = 5, walk: str = "walk") -> dict[int, np
 def main(trials: int = 12) -> str:
     """Measure and return the markdown section."""
     res = {walk: measure(trials, walk=walk) for walk in WALKS}
-    rows = ["| target azimuth (deg, + left) | " + " | ".join(f"`{w}`: trials, median (deg), 10-90 % (deg)" for w in WALKS)
-            + " |", "|---|" + "---|" * len(WALKS)]
+    columns = " | ".join(f"`{w}`: trials, median (deg), 10-90 % (deg)" for w in WALKS)
+    rows = [f"| target azimuth (deg, + left) | {columns} |", "|---|" + "---|" * len(WALKS)]
     for a in AZIMUTHS:
         cells = []
         for w in WALKS:

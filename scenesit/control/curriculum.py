@@ -19,7 +19,6 @@ stage finishes, its policy is shipped to ``scenesit/policies/<policy>.pt`` with 
 from __future__ import annotations
 
 import json
-import math
 import os
 import platform
 import subprocess
@@ -30,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from scenesit.control.policy import POLICIES_DIR, load_net, save_net
+from scenesit.control.policy import POLICIES_DIR, as_shipped, load_net, save_net
 from scenesit.control.ppo import Args, train
 
 
@@ -413,8 +412,8 @@ META_STAGES: tuple[Stage, ...] = (
     # the full model over walk-sym, the walk that turns right as it turns left: run by the full model as it is, it
     # seated 57.0 % of 256 Easy trials against 60.9 % with the walk it was trained over; here it learns the new walk
     # (meta-goal's recipe, from the full model's weights). Selection 63.3 -> 71.5 / 72.7 / 75.0 (136k) / 73.4 / 73.0 /
-    # 71.1 / 68.0 % in 287k decisions (stopped there at a session's end; resumable); its 136k pick seated 60.9 % of 1,000 Easy trials
-    # (seed 2000; the full model 64.7 %), though its 100k weights 68.0 % of 256 (60.9 %)
+    # 71.1 / 68.0 % in 287k decisions (stopped there at a session's end; resumable); its 136k pick seated 60.9 % of
+    # 1,000 Easy trials (seed 2000; the full model 64.7 %), though its 100k weights 68.0 % of 256 (60.9 %)
     Stage("meta-sym", "meta", 600_000, "meta-sym", init_from="meta-goal",
           with_policies=(("walk", "walk-sym"), ("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"),
                          ("sit", "sit-meta3")),
@@ -475,14 +474,11 @@ def _commit() -> str:
 
 
 def _bank_net(root: Path, run: str):
-    """The network whose end states a ``bank_from`` run gives: its weights, run as a ``policy.SymmetricWalk`` for a
-    ``mirror_switch_deg`` stage (as it ships)."""
-    from scenesit.control.policy import SymmetricWalk
-    net = load_net(weights_of(root / run))
+    """The network whose end states a ``bank_from`` run gives: its weights, run as ``ship`` writes its metadata
+    (``policy.as_shipped``: a ``mirror_switch_deg`` stage's as a ``policy.SymmetricWalk``)."""
     stage = next((s for s in STAGES if s.run == run), None)
-    if stage is not None and stage.mirror_switch_deg is not None:
-        return SymmetricWalk(net, math.radians(stage.mirror_switch_deg))
-    return net
+    switch = {} if stage is None or stage.mirror_switch_deg is None else {"mirror_switch_deg": stage.mirror_switch_deg}
+    return as_shipped(load_net(weights_of(root / run)), switch)
 
 
 def _make_bank(root: Path, stage: Stage, threads: int) -> str:

@@ -280,10 +280,10 @@ def load_policy(name: str, directory: str | Path | None = None) -> Policy:
         shipped = sorted(p.stem for p in directory.glob("*.pt"))
         raise InputError(f"no shipped policy {name!r} in {directory}: have {', '.join(shipped) or 'none yet'}")
     metadata = _metadata(path.with_suffix(".json"))
-    return Policy(name=name, net=_as_shipped(load_net(path), metadata), metadata=metadata)
+    return Policy(name=name, net=as_shipped(load_net(path), metadata), metadata=metadata)
 
 
-def _as_shipped(net: ActorCritic, metadata: dict) -> ActorCritic | SymmetricWalk:
+def as_shipped(net: ActorCritic, metadata: dict) -> ActorCritic | SymmetricWalk:
     """The network as its metadata says it runs: a ``SymmetricWalk`` with its ``mirror_switch_deg``, else as is."""
     if "mirror_switch_deg" in metadata:
         return SymmetricWalk(net, math.radians(float(metadata["mirror_switch_deg"])))
@@ -315,9 +315,9 @@ def with_stand_in_nets(meta: str, given: dict[str, ActorCritic] | None) -> dict[
 
 def load_policy_file(subtask: str, path: str | Path) -> Policy:
     """A subtask policy from a weights file, to run in place of the shipped one (``scenesit train``'s
-    ``policy.pt`` or ``best.pt``, or a shipped ``.pt``, run as its metadata JSON beside it says). Its sizes are checked against the subtask's (its
-    task's state, or the paper's state that one appends to), so a network of another subtask is refused
-    here rather than failing mid-simulation.
+    ``policy.pt`` or ``best.pt``, or a shipped ``.pt``, run as its metadata JSON beside it says). Its sizes are
+    checked against the subtask's (its task's state, or the paper's state that one appends to), so a network of
+    another subtask is refused here rather than failing mid-simulation.
 
     Raises:
         InputError: unknown subtask, missing or unreadable file, or sizes other than the subtask's.
@@ -334,4 +334,4 @@ def load_policy_file(subtask: str, path: str | Path) -> Policy:
         raise InputError(f"{path} is not a {subtask} policy: it reads {net.obs_size} numbers and gives "
                          f"{net.act_size}, a {subtask} policy {' or '.join(map(str, sizes))} and {shipped.act_size}")
     metadata = {**_metadata(Path(path).with_suffix(".json")), "subtask": subtask, "file": str(path)}
-    return Policy(name=subtask, net=_as_shipped(net, metadata), metadata=metadata)
+    return Policy(name=subtask, net=as_shipped(net, metadata), metadata=metadata)
