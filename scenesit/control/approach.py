@@ -95,9 +95,10 @@ def sit_ready_point(center: np.ndarray, forward: np.ndarray, seat_depth: float) 
 
 
 def corner_point(center: np.ndarray, forward: np.ndarray, seat_depth: float, side: float,
-                 half_width: float) -> np.ndarray:
-    """(2,) world xy: the start of the last leg, on the seat's left (``side`` +1) or right (-1)."""
-    return front_point(center, forward, seat_depth) + side * (half_width + CORNER) * seat_axes(forward)[1]
+                 reach: float) -> np.ndarray:
+    """(2,) world xy: the start of the last leg, on the seat's left (``side`` +1) or right (-1), ``reach``
+    metres being how far the seating object extends from the seat centre on that side."""
+    return front_point(center, forward, seat_depth) + side * (reach + CORNER) * seat_axes(forward)[1]
 
 
 def turn_for_side(side: float) -> str:
@@ -117,21 +118,24 @@ def _blocked(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bo
     return bool(np.any(np.all((p > lo + 1e-6) & (p < hi - 1e-6), axis=1)))
 
 
-def legs_round(pos: np.ndarray, center: np.ndarray, forward: np.ndarray, seat_depth: float, half_width: float,
+def legs_round(pos: np.ndarray, center: np.ndarray, forward: np.ndarray, seat_depth: float, sides: np.ndarray,
                back: float, side: float) -> list[np.ndarray]:
     """Waypoints (2,) each from ``pos`` to the front point in open floor round a lone seating object.
 
     The shortest path to the last leg's corner (``corner_point``) that keeps out of the object's footprint
     grown by ``CLEAR`` at its sides and back (seat frame: u from ``back - CLEAR``, ``back`` its rearmost u,
-    metres, negative, to just short of the last leg; v within ``half_width + CLEAR``), through that box's
-    corners when the straight way is blocked; then the front point.
+    metres, negative, to just short of the last leg; v from ``-(sides[0] + CLEAR)`` to ``sides[1] + CLEAR``,
+    ``sides`` (2,) how far the object extends from the seat centre to the seat's right and left, metres:
+    a bench's end place has its bench on one side only), through that box's corners when the straight way
+    is blocked; then the front point.
     """
     f, lat = seat_axes(forward)
     c = np.asarray(center, dtype=np.float64)[:2]
     frame = np.stack([f, lat])                                  # world offset -> (u, v)
-    lo = np.array([back - CLEAR, -(half_width + CLEAR)])
-    hi = np.array([front_distance(seat_depth) - 0.05, half_width + CLEAR])
-    goal = frame @ (corner_point(c, f, seat_depth, side, half_width) - c)
+    right, left = float(sides[0]), float(sides[1])
+    lo = np.array([back - CLEAR, -(right + CLEAR)])
+    hi = np.array([front_distance(seat_depth) - 0.05, left + CLEAR])
+    goal = frame @ (corner_point(c, f, seat_depth, side, left if side > 0 else right) - c)
     nodes = [frame @ (np.asarray(pos, dtype=np.float64)[:2] - c), goal,
              *(np.array([u, v]) for u in (lo[0], hi[0]) for v in (lo[1], hi[1]))]
     # a start inside the grown box need only keep out of the footprint itself on its first leg

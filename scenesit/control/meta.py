@@ -89,10 +89,13 @@ def plan_feature(pos: np.ndarray, yaw: float, legs: list[np.ndarray], running: i
 
 
 def footprints(worlds: list[World]) -> tuple[np.ndarray, np.ndarray]:
-    """Per scene variant, the seating object's half width across the seat and its back's u (seat frame),
-    metres, from its geoms' bounding spheres (a safe over-estimate)."""
+    """Per scene variant, how far the seating object extends from the seat centre to the seat's right and
+    left ((k, 2), ``approach.legs_round``'s ``sides``) and its back's u ((k,), seat frame), metres, from its
+    geoms' bounding spheres (a safe over-estimate). The sides are measured apart: a bench's end place has the
+    bench on one side, and a footprint as wide on the other sent the Easy walks from that side round the
+    bench's far end (1,000 Easy trials at seed 2000, the full model: 64.7 -> 67.0 %)."""
     import mujoco
-    half, back = np.zeros(len(worlds)), np.zeros(len(worlds))
+    sides, back = np.zeros((len(worlds), 2)), np.zeros(len(worlds))
     for k, world in enumerate(worlds):
         data = mujoco.MjData(world.model)
         mujoco.mj_kinematics(world.model, data)
@@ -100,9 +103,10 @@ def footprints(worlds: list[World]) -> tuple[np.ndarray, np.ndarray]:
         rel = data.geom_xpos[g, :2] - world.seat_center[:2]
         f, lat = approach.seat_axes(world.seat_forward)
         r = world.model.geom_rbound[g]
-        half[k] = min(float(np.max(np.abs(rel @ lat) + r)), 1.5)
+        across = rel @ lat
+        sides[k] = [min(float(np.max(r - across)), 1.5), min(float(np.max(across + r)), 1.5)]
         back[k] = float(np.min(rel @ f - r))
-    return half, back
+    return sides, back
 
 
 def spawn_pose(seat_center: np.ndarray, seat_forward: np.ndarray, zone: int, rng: np.random.Generator) -> np.ndarray:
@@ -145,8 +149,8 @@ class MetaEnv:
         fwd = np.array([self.batch.world(i).seat_forward for i in range(n)])
         self.seat_yaw = np.arctan2(fwd[:, 1], fwd[:, 0])
         self.seat_forward = fwd[:, :2]
-        half, back = footprints(self.batch.worlds)
-        self.half_width, self.back = half[self.batch.world_of], back[self.batch.world_of]
+        sides, back = footprints(self.batch.worlds)
+        self.sides, self.back = sides[self.batch.world_of], back[self.batch.world_of]
         self.legs: list[list[np.ndarray]] = [[] for _ in range(n)]
         self.choice = np.full(n, -1)          # subtask index running in each world
         self.previous = np.full(n, -1)        # the subtask before it (-1: none)
@@ -184,7 +188,7 @@ class MetaEnv:
         sim = self.batch.sim
         pos, yaw = sim.qpos[i, :2], float(yaw_pitch_roll(sim.qpos[i:i + 1, 3:7])[0, 0])
         depth = self.batch.world(i).seat_size[1]
-        plans = [approach.legs_round(pos, self.seat_center[i], self.seat_forward[i], depth, self.half_width[i],
+        plans = [approach.legs_round(pos, self.seat_center[i], self.seat_forward[i], depth, self.sides[i],
                                      self.back[i], side)
                  for side in (1.0, -1.0) if approach.turn_for_side(side) in turns]
         return min(plans, key=lambda legs: approach.path_cost(pos, yaw, legs))

@@ -28,9 +28,9 @@ def _crosses_footprint(start, legs, half_width, back, front_edge) -> bool:
 
 def test_legs_round_go_behind_only_from_behind_and_never_through_the_object() -> None:
     center, fwd = np.zeros(2), np.array([1.0, 0.0])
-    behind = approach.legs_round(np.array([-2.0, 0.1]), center, fwd, 0.5, 0.3, -0.3, 1.0)
-    front = approach.legs_round(np.array([2.0, 0.5]), center, fwd, 0.5, 0.3, -0.3, 1.0)
-    beside = approach.legs_round(np.array([0.0, 1.5]), center, fwd, 0.5, 0.3, -0.3, 1.0)   # level with the seat
+    behind = approach.legs_round(np.array([-2.0, 0.1]), center, fwd, 0.5, (0.3, 0.3), -0.3, 1.0)
+    front = approach.legs_round(np.array([2.0, 0.5]), center, fwd, 0.5, (0.3, 0.3), -0.3, 1.0)
+    beside = approach.legs_round(np.array([0.0, 1.5]), center, fwd, 0.5, (0.3, 0.3), -0.3, 1.0)   # level with the seat
     assert len(behind) == 3 and behind[0][0] < -0.3 and behind[0][1] > 0.3
     assert len(front) == 2 and front[0][1] > 0.3 and abs(front[1][1]) < 1e-9
     assert len(beside) == 2                                        # straight out to the corner, not round the back
@@ -39,10 +39,29 @@ def test_legs_round_go_behind_only_from_behind_and_never_through_the_object() ->
         r, a = rng.uniform(1.75, 2.25), rng.uniform(-np.pi, np.pi)
         start = r * np.array([np.cos(a), np.sin(a)])
         for side in (1.0, -1.0):
-            legs = approach.legs_round(start, center, fwd, 0.5, 0.3, -0.3, side)
+            legs = approach.legs_round(start, center, fwd, 0.5, (0.3, 0.3), -0.3, side)
             assert np.sign(legs[-2][1]) == side and abs(legs[-1][1]) < 1e-9
             assert not _crosses_footprint(start, legs, 0.3 + approach.CLEAR - 0.01, -0.3 - approach.CLEAR + 0.01, 0.25)
     assert approach.turn_for_side(1.0) == "left-turn" and approach.turn_for_side(-1.0) == "right-turn"
+
+
+def test_legs_round_an_end_place_keep_its_open_side_short() -> None:
+    """A bench's end place (the bench 1.5 m to its left, 0.3 m to its right): from its right the last leg
+    starts ``CORNER`` beyond its own short side, not as far out as the bench's far end, and from either side
+    the legs keep out of the bench."""
+    center, fwd, sides = np.zeros(2), np.array([1.0, 0.0]), (0.3, 1.5)
+    right = approach.legs_round(np.array([0.5, -2.0]), center, fwd, 0.5, sides, -0.3, -1.0)
+    left = approach.legs_round(np.array([0.5, -2.0]), center, fwd, 0.5, sides, -0.3, 1.0)
+    assert right[-2][1] == pytest.approx(-(0.3 + approach.CORNER))
+    assert left[-2][1] == pytest.approx(1.5 + approach.CORNER)
+    start, yaw = np.array([0.5, -2.0]), math.pi / 2
+    assert approach.path_cost(start, yaw, right) == pytest.approx(2.0)                  # straight along its front
+    assert approach.path_cost(start, yaw, left) > 4.0                                    # round the far end
+    for legs in (right, left):
+        pts = [np.array([0.5, -2.0]), *legs]
+        for a, b in zip(pts[:-1], pts[1:]):
+            p = a + np.linspace(0, 1, 200)[:, None] * (b - a)
+            assert not np.any((p[:, 0] > -0.3) & (p[:, 0] < 0.25) & (p[:, 1] > -0.3) & (p[:, 1] < 1.5))
 
 
 def test_path_cost_is_length_plus_right_turns() -> None:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from scenesit.control.meta import (DECISION_STEPS, FAR_RANGE, PAPER_SIZE, PLAN_SIZE, SUBTASKS, ZONES, MetaEnv,
-                                   plan_feature, spawn_pose)
+                                   footprints, plan_feature, spawn_pose)
 from scenesit.control.policy import ActorCritic
 from scenesit.control.worlds import seat_world
 from scenesit.schema import Seat
@@ -19,6 +19,18 @@ def box_world():
     seat = Seat(id=0, object_id=0, kind="stool", center=np.array([0.0, 0.0, 0.45]),
                 forward=np.array([0.0, 1.0, 0.0]), size=np.array([0.5, 0.5]), height=0.45, has_backrest=False)
     return seat_world([box], seat, kind="stool")
+
+
+def test_footprint_sides_are_measured_apart(box_world) -> None:
+    """A bench's end place (the bench 1.3 m to the seat's left, 0.25 m to its right) has a footprint that long
+    on its left only; a stool centred on its seat is as wide on both sides and covers its half width."""
+    bench = np.array([[x, y, z] for x in (-0.2, 0.2) for y in (-0.25, 1.3) for z in (0.0, 0.45)])
+    seat = Seat(id=0, object_id=0, kind="bench", center=np.array([0.0, 0.0, 0.45]),
+                forward=np.array([1.0, 0.0, 0.0]), size=np.array([0.5, 0.4]), height=0.45, has_backrest=False)
+    sides, back = footprints([seat_world([bench], seat, kind="bench"), box_world])
+    assert sides[0, 1] >= 1.3 and sides[0, 0] >= 0.25 and sides[0, 1] - sides[0, 0] > 0.8
+    assert sides[1, 0] == pytest.approx(sides[1, 1]) and sides[1, 0] >= 0.25
+    assert back[0] <= -0.2 and back[1] <= -0.25
 
 
 def _nets() -> dict:
