@@ -412,8 +412,9 @@ META_STAGES: tuple[Stage, ...] = (
     # the full model over walk-sym, the walk that turns right as it turns left: run by the full model as it is, it
     # seated 57.0 % of 256 Easy trials against 60.9 % with the walk it was trained over; here it learns the new walk
     # (meta-goal's recipe, from the full model's weights). Selection 63.3 -> 71.5 / 72.7 / 75.0 (136k) / 73.4 / 73.0 /
-    # 71.1 / 68.0 % in 287k decisions (stopped there at a session's end; resumable); its 136k pick seated 60.9 % of
-    # 1,000 Easy trials (seed 2000; the full model 64.7 %), though its 100k weights 68.0 % of 256 (60.9 %)
+    # 71.1 / 68.0 % in 287k decisions, then 71.5 / 72.7 / 64.1 / 75.0 / 71.1 % to 600k (1.2 h in all): no climb.
+    # Its 136k pick seated 60.9 % of 1,000 Easy trials (seed 2000; the full model 64.7 %), though its 100k weights
+    # 68.0 % of 256 (60.9 %); not shipped (training/meta-sym/ keeps its pick, log and curve)
     Stage("meta-sym", "meta", 600_000, "meta-sym", init_from="meta-goal",
           with_policies=(("walk", "walk-sym"), ("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"),
                          ("sit", "sit-meta3")),
