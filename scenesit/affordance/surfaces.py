@@ -171,6 +171,7 @@ class Surface:
         front: (2,) float64 unit xy, for a straight part of an L- or U-shaped patch: toward
             its side that borders the patch's empty inside (the side a sectional's part
             faces); else None.
+        framed: whether ``axes`` are its object's frame (``_object_axes``: box-built furniture).
     """
 
     height: float
@@ -181,6 +182,7 @@ class Surface:
     rectangularity: float
     xy: np.ndarray
     front: np.ndarray | None = None
+    framed: bool = False
 
     @property
     def area(self) -> float:
@@ -374,7 +376,7 @@ def _patches(slab: np.ndarray, cell: float, p: SurfaceParams, frame: np.ndarray 
         if fill < p.straight_max_fill and 2 * half.max() >= p.straight_min_length:
             if in_frame is not None:
                 center, axes, _ = in_frame
-            straight = [_surface(part, cell, axes=frame) for part in _straight_parts(pts, center, axes, cell, p)]
+            straight = [_surface(part, cell, axes=frame, framed=frame is not None) for part in _straight_parts(pts, center, axes, cell, p)]
             if len(straight) >= 2:
                 out.extend(_with_fronts(straight, axes))
                 continue
@@ -384,7 +386,8 @@ def _patches(slab: np.ndarray, cell: float, p: SurfaceParams, frame: np.ndarray 
             parts = [pts[along < 0], pts[along >= 0]]
             parts = [q for q in parts if len(q) >= p.min_peak_points] or [pts]
         for part in parts:
-            out.append(_surface(part, cell, cells if len(parts) == 1 else None, axes if snapped else None))
+            out.append(_surface(part, cell, cells if len(parts) == 1 else None, axes if snapped else None,
+                                framed=snapped))
     return out
 
 
@@ -427,14 +430,15 @@ def _with_fronts(parts: list[Surface], axes: np.ndarray, step: float = 0.02) -> 
     return [dataclasses.replace(part, front=front) for part, front in zip(parts, out)]
 
 
-def _surface(pts: np.ndarray, cell: float, cells: int | None = None, axes: np.ndarray | None = None) -> Surface:
+def _surface(pts: np.ndarray, cell: float, cells: int | None = None, axes: np.ndarray | None = None,
+             framed: bool = False) -> Surface:
     """The Surface of a patch's points ((k, 3)); ``cells``: its occupied cells (None: count them); ``axes``:
-    its rectangle's (None: the minimum-area one)."""
+    its rectangle's (None: the minimum-area one), ``framed`` when they are its object's frame."""
     center, axes, half = _rectangle(pts[:, :2], axes)
     if cells is None:
         cells = len(np.unique(np.floor(pts[:, :2] / cell).astype(np.int64), axis=0))
     area = max(4 * half[0] * half[1], 1e-9)
-    return Surface(height=float(np.median(pts[:, 2])), center=center, axes=axes, half=half,
+    return Surface(height=float(np.median(pts[:, 2])), center=center, axes=axes, half=half, framed=framed,
                    fill=min(1.0, cells * cell ** 2 / area), rectangularity=_hull_area(pts[:, :2]) / area,
                    xy=pts[:, :2])
 
@@ -718,8 +722,10 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
     seat's edge in that direction (within the seat's lateral extent). On a rectangular (or
     elongated) seat the backrest is the side, of the two beside the best direction, whose
     edge band weighs more (straight backs); a round seat takes the direction opposite the
-    opening of the raised points (tub backs). A backrest needs
-    enough points, compared with the seat's own, rising high enough.
+    opening of the raised points (tub backs), snapped to the nearest axis of the seat's rectangle
+    when that is its object's frame (``Surface.framed``: box-built furniture, whose backs stand along
+    its upright faces; a ragged patch between a corner sofa's back and its arm opens diagonally).
+    A backrest needs enough points, compared with the seat's own, rising high enough.
 
     Args:
         s: the seat surface.
@@ -770,6 +776,8 @@ def _backrest_direction(s: Surface, slab: np.ndarray, rel: np.ndarray, dz: np.nd
     opening = _opposite_of_opening(rel)
     if _rise(opening, slab, rel, dz, p) + p.back_over_arm >= _rise(direction, slab, rel, dz, p):
         direction, snap = opening, p.snap_round_deg
+    if s.framed:  # box-built: its back stands along one of its upright faces, however ragged the seat seen
+        snap = 45.0
     close = axes @ direction
     if close.max() > np.cos(np.radians(snap)):
         return axes[int(np.argmax(close))].copy()

@@ -549,3 +549,27 @@ def test_sectional_seen_from_one_path_is_cut_in_its_own_frame():
     assert len(long_part) == 4
     result = match_seats(detection.seats, long_part, labels)
     assert result.n_matched == 4, [(s.kind, s.center.round(2), s.forward.round(2)) for s in detection.seats]
+
+
+def test_a_partly_seen_corner_sofa_place_faces_along_the_sofas_frame():
+    """Hard room 519 (a dev seed): a sofa in a corner, a cushion on one place, seen from one walking path. Its
+    uncushioned place, seen as a ragged patch between its back and the arm against the wall, faced 35 degrees
+    off (the opening of its raised points); box-built furniture's backs stand along its upright faces, so the
+    place faces along one of them and is found."""
+    from scenesit.affordance import object_labels
+    from scenesit.synth import generate_room, scan_room
+
+    room = generate_room(519, "hard")
+    scan = scan_room(room, np.random.default_rng([519, 1]), n_points=200_000)
+    from scenesit.reconstruct import WorldScan
+    world = WorldScan(points=scan.points, colors=None, normals=None, faces=None, input_to_world=np.eye(4),
+                      up_input=np.array([0.0, 0.0, 1.0]), scale=1.0, floor_inlier_fraction=0.0)
+    detection = detect(world)
+    labels = object_labels({s.id: s.point_indices for s in detection.segments}, scan.labels)
+    sofa = [t for t in room.seats if t.object_id == 0]
+    assert len(sofa) == 2 and all(t.kind == "sofa" for t in sofa)
+    on_sofa = [s for s in detection.seats if labels.get(s.object_id) == 0]
+    plain = [t for t in sofa if "cushion" not in t.tags]
+    assert len(plain) == 1 and match_seats(on_sofa, plain, labels).n_matched == 1
+    found = min(on_sofa, key=lambda s: np.linalg.norm(s.center - plain[0].center))
+    assert min(abs(found.forward[0]), abs(found.forward[1])) < 0.02   # within 1 degree of the walls (x and y)
