@@ -59,7 +59,7 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
         InputError: unreadable input or bad output path. NoFloorError: no floor in the scan.
     """
     from scenesit.affordance.decompose import COARSE_PARAMS, DecomposeParams, decompose_many
-    from scenesit.affordance.repair import mesh_from_points, repair_mesh
+    from scenesit.affordance.repair import mesh_from_points, repair_mesh, with_seat_blocks
     from scenesit.affordance.seats import detect, seats_document
     from scenesit.reconstruct import MeshParams, mesh_scan, prepare
     from scenesit.sim.scene import SceneBody, build_scene_spec, furniture_mass
@@ -83,7 +83,9 @@ def build_scene(input_path: str | os.PathLike, out_dir: str | os.PathLike, *, dy
         segments, solids = [], []
         for seg in detection.segments:
             try:
-                solids.append(repair_mesh(mesh_from_points(points[seg.point_indices], voxel=voxel)))
+                solid = repair_mesh(mesh_from_points(points[seg.point_indices], voxel=voxel))
+                # a seat guessed behind a table top has no scanned solid under its hidden front
+                solids.append(with_seat_blocks(solid, [s for s in detection.seats if s.object_id == seg.id]))
                 segments.append(seg)
             except InputError as exc:  # one odd cluster must not stop the scene
                 say(f"object {seg.id} ({seg.kind}) left out of the scene: {exc}")

@@ -121,6 +121,43 @@ def mesh_from_points(points: np.ndarray, *, voxel: float = 0.02, max_cells: int 
     return _union(_column_boxes(np.where(column, top, np.nan), origin, cell))
 
 
+def with_seat_blocks(solid: trimesh.Trimesh, seats: list, inset: float = 0.01) -> trimesh.Trimesh:
+    """``solid`` united with a block under each seat's place: its footprint (``size`` across ``forward``,
+    ``inset`` metres in from each edge) from the floor to ``inset`` under its height.
+
+    A seat guessed from partial evidence (a chair tucked under a table, its seat seen as a strip behind the
+    top: ``confidence`` low) has no scanned solid under its hidden part, and a person sitting there would
+    sit on air (ScanNet scene0451_01's chairs 45 and 46 seated 2 and 6 % of 128 Easy trials as meshes
+    made without it). A seat seen whole lies inside its solid already (``mesh_from_points`` fills under
+    seats), so the union leaves it as it was.
+
+    Args:
+        solid: a watertight mesh, world frame, metres, floor at z = 0.
+        seats: ``schema.Seat`` values on it (world frame).
+        inset: metres.
+
+    Returns:
+        A watertight mesh (``solid`` itself when there are no seats).
+    """
+    import manifold3d as m3
+
+    blocks = []
+    for seat in seats:
+        f = np.asarray(seat.forward, dtype=np.float64)[:2]
+        f = f / np.linalg.norm(f)
+        width, depth = (float(x) - 2 * inset for x in seat.size)
+        height = float(seat.center[2]) - inset
+        if min(width, depth, height) <= 0:
+            continue
+        box = m3.Manifold.cube([depth, width, height], center=True).translate([0.0, 0.0, height / 2])
+        box = box.rotate([0.0, 0.0, float(np.degrees(np.arctan2(f[1], f[0])))])
+        blocks.append(box.translate([float(seat.center[0]), float(seat.center[1]), 0.0]))
+    base = _to_manifold(solid)
+    if not blocks or base is None:
+        return solid
+    return _union([base, *blocks])
+
+
 def _part_solid(part: trimesh.Trimesh, scale: float):
     """One connected part as a manifold3d solid, or None if it is a sliver with no volume."""
     if not part.is_watertight:

@@ -3,7 +3,8 @@
 The mesh (.obj/.ply/.glb/..., metres, Z- or Y-up, centred anywhere) stands on a floor at its lowest
 point, centred over the origin. Its seat is found as in a room: the mesh surface is sampled, a floor
 of points is laid under it (a lone chair has none), and ``affordance.detect`` runs on that; Z-up is
-tried first, then Y-up. The mesh is then repaired and convex-decomposed like any scanned object.
+tried first, then Y-up. The mesh is then repaired, given a block under its seat where a partly scanned
+chair's mesh has none (``affordance.repair.with_seat_blocks``), and convex-decomposed like any scanned object.
 """
 from __future__ import annotations
 
@@ -89,10 +90,10 @@ def load_chair(path: str | Path) -> tuple[list[np.ndarray], Seat]:
         InputError: unreadable or empty mesh, implausible size (not metres?), or no seat on it.
     """
     from scenesit.affordance.decompose import decompose
-    from scenesit.affordance.repair import repair_mesh
+    from scenesit.affordance.repair import repair_mesh, with_seat_blocks
 
     standing, seat = _stand(path)
-    return decompose(repair_mesh(standing)), seat
+    return decompose(with_seat_blocks(repair_mesh(standing), [seat])), seat
 
 
 def chair_room_mesh(path: str | Path, out: str | Path, floor_size: float = FLOOR_SIZE) -> Path:

@@ -110,3 +110,22 @@ def test_mesh_from_points_coarsens_large_objects(rng):
 def test_mesh_from_points_bad_input(points, kwargs, message):
     with pytest.raises(InputError, match=message):
         mesh_from_points(points, **kwargs)
+
+
+def test_seat_blocks_complete_a_seat_seen_as_a_strip_and_leave_a_whole_one(rng):
+    """A chair tucked under a table, its seat seen only as a 0.12 m strip before its back: the block under the
+    seat's place fills the hidden front (a person sits on solid); the chair seen whole is left as it was."""
+    from scenesit.affordance.repair import with_seat_blocks
+    from scenesit.schema import Seat
+
+    seat = Seat(id=0, object_id=0, kind="chair", center=np.array([0.0, -0.025, 0.45]),
+                forward=np.array([0.0, -1.0, 0.0]), size=np.array([0.4, 0.35]), height=0.45, has_backrest=True)
+    whole = mesh_from_points(_scanned_chair(rng))
+    assert with_seat_blocks(whole, [seat]).volume == pytest.approx(whole.volume, rel=0.02)
+    points = _scanned_chair(rng)
+    strip = mesh_from_points(points[points[:, 1] > 0.03])          # the seat's front 0.2 m unseen
+    completed = with_seat_blocks(strip, [seat])
+    assert completed.is_watertight and completed.volume > strip.volume + 0.4 * 0.2 * 0.4
+    front = completed.vertices[completed.vertices[:, 1] < -0.1]
+    assert len(front) and np.max(front[:, 2]) == pytest.approx(0.44, abs=0.005)   # up to the seat, no higher
+    assert with_seat_blocks(strip, []) is strip
