@@ -399,8 +399,8 @@ def _add_populate_room(sub) -> None:
     p.add_argument("--force", action="store_true", help="replace an existing output folder")
     p.add_argument("--cap-humans", action="store_true", help="more people than seats: cap to the seats")
     p.add_argument("--controller", default=None,
-                   help="person controller: the name of a shipped meta policy (default meta-planned, the one that "
-                        "seats the most people in rooms; meta: evaluate's full model): the learned meta controller "
+                   help="person controller: the name of a shipped meta policy (default meta, evaluate's full model, "
+                        "the one that seats the most people in rooms; meta-planned, ...): the learned meta controller "
                         "with it over the trained subtask policies; scripted (rule-timed walk, turn, sit); hold-pose "
                         "(stands still)")
     p.add_argument("--duration", type=float, default=20.0,

@@ -213,12 +213,12 @@ def _floor_colour(world, floor_idx: np.ndarray) -> np.ndarray | None:
 
 DEFAULT_ROOM = Path(__file__).resolve().parents[1] / "scenes" / "default" / "scan.ply"
 """The bundled default room (``populate-room`` without ROOM)."""
-ROOM_CONTROLLER = "meta-planned"
-"""``populate-room``'s default controller: the learned hierarchy with the ``meta-planned`` meta policy. In
-rooms it seats about as many people as the full model of ``evaluate`` (``meta``, trained on with most episodes
-at the DESIGN.md 2 m spawns, over its stand-in turns and sit): over the 20 hard rooms with 3-6 seats of
-``benchmarks.bench_populate`` 24 of 76 against 20, over the 20 easy ones 39 of 93 against 44 (64 of 169 against
-63 over both); before the full model's sit ``sit-meta3`` and turn taking it led clearly (35 of 118 against 28)."""
+ROOM_CONTROLLER = "meta"
+"""``populate-room``'s default controller: the learned hierarchy with the full model of ``evaluate`` (the ``meta``
+meta policy over its stand-in turns and sit). Over the 20 easy and 20 hard rooms with 3-6 seats of
+``benchmarks.bench_populate`` it seated 42 of 93 and 29 of 76 people against ``meta-planned``'s 36 and 20 (71 of
+169 against 56, the same code); before its plans measured the seat's two sides apart and seats got blocks under
+their hidden parts, the two stood even (63 against 64 of 169) and ``meta-planned`` was the default."""
 SEATING_NOTE = ("controller 'hold-pose' is the scripted baseline: it holds the standing pose, so people stay "
                 "where they spawn and nobody sits; seating comes with the learned controller (scenesit.control)")
 

@@ -53,7 +53,7 @@ def test_default_controller_is_the_hierarchy(room_dir, tmp_path):
     report = scenesit.populate_room(room_dir, tmp_path / "r", humans=1, seed=1, duration_s=1.0, video=False)
     from scenesit.pipeline import ROOM_CONTROLLER
 
-    assert report.controller == ROOM_CONTROLLER == "meta-planned"
+    assert report.controller == ROOM_CONTROLLER == "meta"
     assert report.people[0].subtasks[0] == "walk"
     assert report.people[0].walked_m > 0.2 and not report.notes
 
