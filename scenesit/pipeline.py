@@ -217,8 +217,9 @@ ROOM_CONTROLLER = "meta"
 """``populate-room``'s default controller: the learned hierarchy with the full model of ``evaluate`` (the ``meta``
 meta policy over its stand-in turns and sit). Over the 20 easy and 20 hard rooms with 3-6 seats of
 ``benchmarks.bench_populate`` it seated 42 of 93 and 29 of 76 people against ``meta-planned``'s 36 and 20 (71 of
-169 against 56, the same code); before its plans measured the seat's two sides apart and seats got blocks under
-their hidden parts, the two stood even (63 against 64 of 169) and ``meta-planned`` was the default."""
+169 against 56, the same code); before seats got blocks under their hidden parts (``with_seat_blocks``) and
+backrests snapped to their furniture's frame, the two stood even (63 against 64 of 169) and ``meta-planned`` was
+the default."""
 SEATING_NOTE = ("controller 'hold-pose' is the scripted baseline: it holds the standing pose, so people stay "
                 "where they spawn and nobody sits; seating comes with the learned controller (scenesit.control)")
 

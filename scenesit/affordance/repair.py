@@ -143,14 +143,12 @@ def with_seat_blocks(solid: trimesh.Trimesh, seats: list, inset: float = 0.01) -
 
     blocks = []
     for seat in seats:
-        f = np.asarray(seat.forward, dtype=np.float64)[:2]
-        f = f / np.linalg.norm(f)
         width, depth = (float(x) - 2 * inset for x in seat.size)
         height = float(seat.center[2]) - inset
         if min(width, depth, height) <= 0:
             continue
         box = m3.Manifold.cube([depth, width, height], center=True).translate([0.0, 0.0, height / 2])
-        box = box.rotate([0.0, 0.0, float(np.degrees(np.arctan2(f[1], f[0])))])
+        box = box.rotate([0.0, 0.0, float(np.degrees(np.arctan2(seat.forward[1], seat.forward[0])))])
         blocks.append(box.translate([float(seat.center[0]), float(seat.center[1]), 0.0]))
     base = _to_manifold(solid)
     if not blocks or base is None:

@@ -376,7 +376,8 @@ def _patches(slab: np.ndarray, cell: float, p: SurfaceParams, frame: np.ndarray 
         if fill < p.straight_max_fill and 2 * half.max() >= p.straight_min_length:
             if in_frame is not None:
                 center, axes, _ = in_frame
-            straight = [_surface(part, cell, axes=frame, framed=frame is not None) for part in _straight_parts(pts, center, axes, cell, p)]
+            straight = [_surface(part, cell, axes=frame, framed=frame is not None)
+                        for part in _straight_parts(pts, center, axes, cell, p)]
             if len(straight) >= 2:
                 out.extend(_with_fronts(straight, axes))
                 continue
