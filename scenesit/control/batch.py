@@ -65,6 +65,7 @@ class SimBatch:
         body_on_floor: (n,) whether a humanoid geom other than the feet touches the floor.
         on_seat: (n,) whether the pelvis touches the seat inside its footprint grown by 5 cm and
             within 10 cm of its height (the DESIGN.md success contact).
+        on_furniture: (n,) whether any humanoid geom (the feet too) touches the seating object.
     """
 
     qpos: np.ndarray
@@ -74,12 +75,13 @@ class SimBatch:
     feet: np.ndarray
     body_on_floor: np.ndarray
     on_seat: np.ndarray
+    on_furniture: np.ndarray
 
     @classmethod
     def empty(cls, n: int) -> SimBatch:
         """Zeroed arrays for ``n`` worlds."""
         return cls(np.zeros((n, QPOS_SIZE)), np.zeros((n, NV)), np.zeros(n), np.zeros(n), np.zeros((n, 2)),
-                   np.zeros(n, bool), np.zeros(n, bool))
+                   np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool))
 
 
 SEAT_MARGIN = 0.05
@@ -308,6 +310,7 @@ class BatchEnv:
         s.feet[i, 0] = float(bool(seen & _LEFT))
         s.feet[i, 1] = float(bool(seen & _RIGHT))
         s.body_on_floor[i] = fell
+        s.on_furniture[i] = bool(seen & _SEAT)   # static geoms never touch each other: the other is the humanoid
         near = False
         if seat:
             (x, y, z), (cx, cy, cz) = qpos[:3].tolist(), footprint[:3]

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from scenesit.control.meta import BUMP_PENALTY
 from scenesit.control.policy import POLICIES_DIR, as_shipped, load_net, save_net
 from scenesit.control.ppo import Args, train
 
@@ -419,6 +420,13 @@ META_STAGES: tuple[Stage, ...] = (
           with_policies=(("walk", "walk-sym"), ("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"),
                          ("sit", "sit-meta3")),
           overrides={"zones": [1, 1, 1, 2, 3]}, args=_META_TUNE,
+          select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
+    # the full model with the reward taken down for touching the seating object outside the sit
+    # (``meta.BUMP_PENALTY``): on eq. 8 alone it cut round the chair close enough to trip on its legs in 36 % of
+    # Easy trials (the rule-timed chain on the planned legs 19 %), meta-goal's recipe over the subtasks it runs
+    Stage("meta-clear", "meta", 600_000, "meta-clear", init_from="meta-goal",
+          with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta3")),
+          overrides={"zones": [1, 1, 1, 2, 3], "bump_penalty": BUMP_PENALTY}, args=_META_TUNE,
           select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
 )
 """The meta controller's curriculum: the paper's (Fig. 4: spawns in Zone 1, then Zones 1-2, then all three,

@@ -13,7 +13,9 @@ stage-1 policy).
 
 Reward (paper eq. 8): 1 when the pelvis touches the seat (the DESIGN.md seat contact) at the end of
 the meta step, else ``0.5 * (-V_sit)``, ``V_sit`` the rate of change of the pelvis-seat-centre
-distance over the meta step (m/s). An episode ends in success after 3.0 s of continuous seat contact,
+distance over the meta step (m/s); beyond the paper, less ``bump_penalty`` (``BUMP_PENALTY`` where a stage
+sets it) when the humanoid touched the seating object during the step while a subtask other than sit ran.
+An episode ends in success after 3.0 s of continuous seat contact,
 in a fall (head below 0.6 m, torso past horizontal, or a body geom other than the feet on the floor),
 or after 20 s (40 decisions).
 
@@ -56,6 +58,11 @@ SPAWN_RANGE = (1.75, 2.25)
 FAR_RANGE = (2.25, 5.0)
 """Zone 4's spawn distance, metres: ``populate-room`` starts people 1.5 m or more from a seat's front,
 across the room (in 20 generated rooms 92 of 118 paths were longer than 2.5 m)."""
+BUMP_PENALTY = 0.5
+"""Reward off a decision in which the body touched the seating object outside the sit (``MetaEnv``): eq. 8
+pays for closing on the seat, and the full model trained on it alone walked round the chair close enough to
+touch it (feet and shins on its legs and front corners) in 184 of 512 Easy trials (seed 2000), which seated 41 %
+against 80 % of the rest; 54 of the 60 trials that never began the sit had touched it."""
 PAPER_SIZE = 57
 """The paper's meta state: proprioception (50) + chair feature (7)."""
 PLAN_SIZE = 12
@@ -133,13 +140,17 @@ class MetaEnv:
         threads: stepping threads.
         seed: seeds spawns.
         plan: observe the plan (69-d); False: the paper's 57-d state only.
+        bump_penalty: reward taken off a decision in which the humanoid touched the seating object while a
+            subtask other than sit ran (``BUMP_PENALTY``; 0, the default: the paper's eq. 8 alone).
     """
 
     def __init__(self, n: int, *, zones: tuple[int, ...] = (1,), policies: dict[str, ActorCritic] | None = None,
-                 worlds: list[World] | None = None, threads: int = 1, seed: int = 0, plan: bool = True) -> None:
+                 worlds: list[World] | None = None, threads: int = 1, seed: int = 0, plan: bool = True,
+                 bump_penalty: float = 0.0) -> None:
         from scenesit.control.worlds import procedural_chair_worlds
         self.rng = np.random.default_rng(seed)
         self.n, self.zones = n, tuple(zones)
+        self.bump_penalty = float(bump_penalty)
         self._given = dict(policies or {})
         self.nets: dict[str, ActorCritic] = {}
         self.refs = {s: Reference.load(s) for s in SUBTASKS}
@@ -267,21 +278,26 @@ class MetaEnv:
         d0 = np.linalg.norm(sim.qpos[:, :3] - self.seat_center, axis=1)
         fell = np.zeros(self.n, dtype=bool)
         success = np.zeros(self.n, dtype=bool)
+        bumped = np.zeros(self.n, dtype=bool)
+        sitting = k == SUBTASKS.index("sit")
         for _ in range(DECISION_STEPS):
             sim = self.batch.step(self._subtask_targets(self.batch.sim))
             self.clock += 1
             self.seated = np.where(sim.on_seat, self.seated + 1, 0)
             success |= self.seated >= SEATED_STEPS
             fell |= (sim.head_z < 0.6) | (sim.up_z < 0.0) | sim.body_on_floor
+            bumped |= sim.on_furniture & ~sitting
             self.min_dist = np.minimum(self.min_dist, np.linalg.norm(sim.qpos[:, :3] - self.seat_center, axis=1))
         d1 = np.linalg.norm(sim.qpos[:, :3] - self.seat_center, axis=1)
         touching = sim.on_seat
-        reward = np.where(touching, 1.0, 0.5 * -(d1 - d0) / (DECISION_STEPS / CONTROL_HZ))
+        approach_term = np.where(touching, 1.0, 0.5 * -(d1 - d0) / (DECISION_STEPS / CONTROL_HZ))
+        bump_term = -self.bump_penalty * bumped
+        reward = approach_term + bump_term
         self.decisions += 1
         terminated = (fell & ~success) | success
         truncated = (self.decisions >= MAX_DECISIONS) & ~terminated
         self._return += reward
-        info: dict = {"reward/meta": reward}
+        info: dict = {"reward/meta": approach_term, "reward/bump": bump_term}
         done = np.flatnonzero(terminated | truncated)
         if len(done):
             info["final_obs"] = self.observe()

@@ -38,7 +38,7 @@ class Args:
     """Subtask: walk, left-turn, right-turn, sit; or meta (``task_overrides={"zones": [1, 2], "chairs": 12,
     "chair_seed": 0}``: spawn zones and the procedural chairs it trains on; ``"plan": False`` for the paper's
     57-d state, ``"policies": {"sit": "sit-meta-goal"}`` for shipped policies that stand in for the subtasks'
-    own)."""
+    own, ``"bump_penalty": 0.5`` for ``meta.MetaEnv``'s)."""
     out: str = "training/walk"
     """Run folder."""
     samples: int = 2_000_000
@@ -98,7 +98,8 @@ def _make_env_and_net(args: Args):
         policies = {k: load_policy(v).net for k, v in args.task_overrides.get("policies", {}).items()}
         env = MetaEnv(args.n_envs, zones=tuple(args.task_overrides.get("zones", (1,))), worlds=worlds,
                       policies=policies or None, threads=args.threads, seed=args.seed,
-                      plan=bool(args.task_overrides.get("plan", True)))
+                      plan=bool(args.task_overrides.get("plan", True)),
+                      bump_penalty=float(args.task_overrides.get("bump_penalty", 0.0)))
         return env, HybridActorCritic(env.obs_size, len(SUBTASKS), args.hidden, args.action_std, args.learn_std)
     env = VecEnv(TASKS[args.task], args.n_envs, config=_task_config(args), threads=args.threads, seed=args.seed)
     return env, ActorCritic(env.obs_size, env.act_size, args.hidden, args.action_std, args.learn_std)

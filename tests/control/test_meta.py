@@ -167,3 +167,19 @@ def test_a_subtask_stage_stands_in_for_a_meta_policys_subtask_when_it_ships(tmp_
     run_curriculum(tmp_path / "runs", stages=stages[1:], n_envs=4, progress=False, policies_dir=tmp_path)
     assert json.loads((tmp_path / "m.json").read_text())["policies"] == {"left-turn": "left-turn-goal", "sit": "s2"}
     assert (tmp_path / "s2.pt").is_file()
+
+
+@pytest.mark.parametrize("penalty", [0.0, 0.5])
+def test_touching_the_seating_object_outside_the_sit_costs_the_bump_penalty(box_world, penalty: float) -> None:
+    """A humanoid standing with a foot in the stool's side: walking or turning there costs ``bump_penalty``
+    (0 by default, the paper's eq. 8 alone); sitting from there costs nothing, nor walking in open floor."""
+    from scenesit.sim.humanoid import standing_qpos
+    env = MetaEnv(4, policies=_nets(), worlds=[box_world], seed=0, bump_penalty=penalty)
+    env.reset()
+    for i, (x, y) in enumerate([(0.3, 0.0), (0.3, 0.0), (0.3, 0.0), (1.5, 0.0)]):
+        env.batch.set_state(i, standing_qpos(x, y, math.pi / 2), np.zeros(27))
+    assert env.batch.sim.on_furniture[:3].all() and not env.batch.sim.on_furniture[3]
+    walk, turn, sit = (SUBTASKS.index(s) for s in ("walk", "left-turn", "sit"))
+    info = env.step(np.array([[walk, 1.0, 0.0], [turn, 0.0, 0.0], [sit, 0.0, 0.0], [walk, 1.0, 0.0]]))[4]
+    np.testing.assert_allclose(info["reward/bump"], [-penalty, -penalty, 0.0, 0.0])
+    env.close()

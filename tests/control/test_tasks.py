@@ -200,7 +200,8 @@ def test_pelvis_touches_seat_without_a_listed_contact() -> None:
 
 def test_contact_facts_feet_body_on_floor_and_seat() -> None:
     """What ``BatchEnv`` reads from the contacts: both feet down and no fall when standing; a body on the floor
-    when lying; nothing in the air; on the seat when seated, not when standing above it."""
+    when lying; nothing in the air; on the seat when seated, not when standing above it; touching the
+    furniture in both."""
     import math
 
     from scenesit.control.worlds import floor_world, seat_world
@@ -216,6 +217,7 @@ def test_contact_facts_feet_body_on_floor_and_seat() -> None:
     env.step(env.ctrl.copy())
     np.testing.assert_array_equal(env.sim.feet, [[1.0, 1.0], [0.0, 0.0], [0.0, 0.0]])
     np.testing.assert_array_equal(env.sim.body_on_floor, [False, True, False])
+    assert not env.sim.on_furniture.any()   # the floor is not furniture
     env.close()
     box = np.array([[x, y, z] for x in (-0.25, 0.25) for y in (-0.25, 0.25) for z in (0.0, 0.45)])
     seat = Seat(id=0, object_id=0, kind="stool", center=np.array([0.0, 0.0, 0.45]), forward=np.array([1.0, 0.0, 0.0]),
@@ -226,6 +228,7 @@ def test_contact_facts_feet_body_on_floor_and_seat() -> None:
     env.datas[1].qpos[2] += 0.45
     env.set_state(1, env.datas[1].qpos.copy(), np.zeros(27))
     assert env.sim.on_seat[0] and not env.sim.on_seat[1]
+    assert env.sim.on_furniture.all()   # seated, and standing on it
     env.close()
 
 
