@@ -384,6 +384,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         print(f"{args.controller}, {args.setting}: seated {100 * report.success_rate:.1f} % of {report.trials} trials "
               f"(within 20 cm {100 * report.success_within_20cm:.1f} %, min dist {report.min_dist_mean:.3f} "
               f"+- {report.min_dist_std:.3f} m, {report.falls} falls, {report.wall_s:.0f} s)")
+        if report.bumped is not None:
+            print(f"touched the seating object before the sit in {100 * report.bumped:.1f} % of trials")
         print("by chair style: " + ", ".join(f"{name} {100 * s['success_rate']:.0f} % of {s['trials']}"
                                              for name, s in report.styles.items()))
     return 0

@@ -131,6 +131,9 @@ class EvaluationReport:
     falls: int
     mean_time_to_sit_s: float | None
     wall_s: float
+    bumped: float | None = None
+    """Share of trials in which the body touched the seating object outside the sit (``meta.BUMP_PENALTY``);
+    None for the holistic baselines, which have no subtasks."""
     zones: dict = field(default_factory=dict)
     """Zone -> {trials, success_rate, min_dist_mean}."""
     styles: dict = field(default_factory=dict)
@@ -261,6 +264,7 @@ def _wave(env: MetaEnv, ctrl) -> list[dict]:
                              "min_dist": float(info["episode_min_dist"][j]),
                              "final_dist": float(info["episode_final_dist"][j]),
                              "decisions": int(info["episode_length"][j]),
+                             "bumped": bool(info["episode_bumped"][j]),
                              "subtasks": [int(k) for k in info["episode_subtasks"][j]]}
     return trials
 
@@ -337,6 +341,7 @@ def evaluate(setting: str = "easy", controller: str = "scripted", *, trials: int
         min_dist_mean=float(np.mean(min_dist)), min_dist_std=float(np.std(min_dist)),
         falls=int(np.sum(fell)), mean_time_to_sit_s=float(np.mean(sit_t)) if sit_t else None,
         wall_s=round(time.perf_counter() - t0, 2), zones=zones, styles=styles,
+        bumped=float(np.mean([r["bumped"] for r in results])) if "bumped" in results[0] else None,
         transitions=transition_counts([r["subtasks"] for r in results]).tolist())
 
 

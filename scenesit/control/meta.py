@@ -173,6 +173,7 @@ class MetaEnv:
         self.zone = np.ones(n, dtype=np.int64)
         self.min_dist = np.full(n, np.inf)
         self.history: list[list[int]] = [[] for _ in range(n)]
+        self.bumped = np.zeros(n, dtype=bool)  # the episode touched the seating object outside the sit
         self._return = np.zeros(n)
 
     def close(self) -> None:
@@ -189,6 +190,7 @@ class MetaEnv:
             self.choice[i], self.previous[i], self.clock[i], self.decisions[i], self.seated[i] = -1, -1, 0, 0, 0
             self.min_dist[i] = np.linalg.norm(self.batch.sim.qpos[i, :3] - self.seat_center[i])
             self.history[i] = []
+            self.bumped[i] = False
             self._return[i] = 0.0
             self.legs[i] = self.plan(i)
 
@@ -291,6 +293,7 @@ class MetaEnv:
         d1 = np.linalg.norm(sim.qpos[:, :3] - self.seat_center, axis=1)
         touching = sim.on_seat
         approach_term = np.where(touching, 1.0, 0.5 * -(d1 - d0) / (DECISION_STEPS / CONTROL_HZ))
+        self.bumped |= bumped
         bump_term = -self.bump_penalty * bumped
         reward = approach_term + bump_term
         self.decisions += 1
@@ -309,5 +312,6 @@ class MetaEnv:
             info["episode_final_dist"] = d1[done].copy()
             info["episode_zone"] = self.zone[done].copy()
             info["episode_subtasks"] = [list(self.history[i]) for i in done]
+            info["episode_bumped"] = self.bumped[done].copy()
             self.reset_worlds(done)
         return self.observe(), reward, terminated, truncated, info

@@ -80,6 +80,7 @@ def test_evaluate_reports_the_protocol(tmp_path) -> None:
     assert set(r.zones) <= {2, 3} and sum(z["trials"] for z in r.zones.values()) == 3
     assert np.asarray(r.transitions).sum(axis=1)[0] == 3        # every trial starts once
     assert r.min_dist_mean > 0.0 and np.isfinite(r.min_dist_std)
+    assert r.bumped in (0.0, 1 / 3, 2 / 3, 1.0)                 # a share of the 3 trials
     # by chair style: trial i of a wave meets chair i of the seed's 12, whose styles cycle through TRAIN_STYLES
     from scenesit.control.worlds import TRAIN_STYLES
     assert list(r.styles) == sorted(TRAIN_STYLES[:3]) and all(s["trials"] == 1 for s in r.styles.values())
@@ -136,7 +137,7 @@ def test_holistic_baseline_runs_its_imitation_policy() -> None:
     """``holistic`` runs one imitation policy from Zone-1 spawns: untrained (the clip played open loop),
     it falls on the way, seated nowhere, with no subtasks chosen."""
     r = evaluate("easy", "holistic", trials=3, seed=4, policies={"holistic": ActorCritic(57, 21, (8,))})
-    assert r.trials == 3 and r.success_rate == 0.0 and r.falls == 3
+    assert r.trials == 3 and r.success_rate == 0.0 and r.falls == 3 and r.bumped is None
     assert 1.0 < r.min_dist_mean < 2.3 and np.asarray(r.transitions)[0, -1] == 3   # start -> end, no subtask
 
 

@@ -182,4 +182,6 @@ def test_touching_the_seating_object_outside_the_sit_costs_the_bump_penalty(box_
     walk, turn, sit = (SUBTASKS.index(s) for s in ("walk", "left-turn", "sit"))
     info = env.step(np.array([[walk, 1.0, 0.0], [turn, 0.0, 0.0], [sit, 0.0, 0.0], [walk, 1.0, 0.0]]))[4]
     np.testing.assert_allclose(info["reward/bump"], [-penalty, -penalty, 0.0, 0.0])
+    going = np.setdiff1d(np.arange(4), info.get("done_ids", []))   # the episode's flag (``evaluate``'s bumped)
+    np.testing.assert_array_equal(env.bumped[going], np.array([True, True, False, False])[going])
     env.close()
