@@ -30,6 +30,11 @@ _LEVEL_SPAN = 0.015
 _OVERLAP = 1e-4
 """Metres by which neighbouring voxel boxes overlap, so that their union fuses them (exactly
 touching boxes stay apart, and slivers much thinner than this upset CoACD)."""
+MIN_MEASURED = 0.75
+"""``mesh_from_points`` coarsens its cells until at least this share of the footprint's cells holds a point: a real chair scanned as 547 points (ScanNet scene0451_01,
+instance 43) had points in 59 % of its 2 cm cells, and the filled gaps made its seat a field of spikes on which
+the seat was found on the arm, 0.57 m high; at 3 cm (85 % measured) it is found at 0.39 m."""
+_MAX_COARSENING = 4.0
 
 
 def repair_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
@@ -65,7 +70,8 @@ def repair_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
     return _union(solids)
 
 
-def mesh_from_points(points: np.ndarray, *, voxel: float = 0.02, max_cells: int = 48) -> trimesh.Trimesh:
+def mesh_from_points(points: np.ndarray, *, voxel: float = 0.02, max_cells: int = 48,
+                     min_measured: float = MIN_MEASURED) -> trimesh.Trimesh:
     """A watertight solid under the scan points of one (partial) object: a 2.5-D height field.
 
     A scan sees an object's tops and sides but rarely its underside, so the solid is built
@@ -81,12 +87,15 @@ def mesh_from_points(points: np.ndarray, *, voxel: float = 0.02, max_cells: int 
 
     Heights come from the points, not the grid, so large objects use coarser cells (fewer
     faces, much faster convex decomposition) without moving their seat surfaces: the cell
-    grows to ``largest horizontal extent / max_cells`` where that is larger than ``voxel``.
+    grows to ``largest horizontal extent / max_cells`` where that is larger than ``voxel``, and a
+    sparse object's grows until most of its footprint's cells hold a point (``min_measured``).
 
     Args:
         points: (n, 3) float, world frame, metres, Z up, floor at z = 0.
         voxel: smallest cell edge, metres.
         max_cells: most cells along the object's largest horizontal extent.
+        min_measured: the share of the footprint's cells that must hold a point; the cell grows by 1.5x
+            (up to ``_MAX_COARSENING`` times ``voxel``) until they do (0: never).
 
     Returns:
         Watertight, manifold mesh, world frame, metres; its bottom is the floor, z = 0.
@@ -94,20 +103,17 @@ def mesh_from_points(points: np.ndarray, *, voxel: float = 0.02, max_cells: int 
     Raises:
         InputError: too few or non-finite points, or a non-positive voxel size.
     """
-    from scipy import ndimage
-
     points = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
     if not voxel > 0:
         raise InputError(f"`voxel` should be a positive size in metres: got {voxel!r}")
     if len(points) < _MIN_POINTS or not np.all(np.isfinite(points)):
         raise InputError(f"an object needs at least {_MIN_POINTS} finite points to be meshed: got {len(points)}")
     cell = max(voxel, float(np.max(np.ptp(points[:, :2], axis=0))) / max(1, max_cells))
-    origin = points[:, :2].min(axis=0) - 2 * cell
-    idx = np.floor((points[:, :2] - origin) / cell).astype(np.int64)
-    top = np.full(tuple(idx.max(axis=0) + 3), np.nan)  # two empty cells of margin on each side
-    np.fmax.at(top, (idx[:, 0], idx[:, 1]), points[:, 2])
+    origin, top, footprint = _height_grid(points, cell)
+    while np.isfinite(top).sum() < min_measured * footprint.sum() and cell < _MAX_COARSENING * voxel:
+        cell *= 1.5   # a sparse object: coarser cells, each measured, instead of a spiky solid of filled gaps
+        origin, top, footprint = _height_grid(points, cell)
     measured = np.isfinite(top)
-    footprint = ndimage.binary_fill_holes(ndimage.binary_closing(measured, structure=np.ones((3, 3), dtype=bool)))
     for i, j in np.argwhere(footprint & ~measured):  # median of the measured cells around it
         for r in (1, 2):  # a closed gap is at most 2 cells from a measured one
             window = top[max(0, i - r):i + r + 1, max(0, j - r):j + r + 1]
@@ -119,6 +125,20 @@ def mesh_from_points(points: np.ndarray, *, voxel: float = 0.02, max_cells: int 
     if not column.any():
         raise InputError("the object's points all lie on the floor: nothing stands there to collide with")
     return _union(_column_boxes(np.where(column, top, np.nan), origin, cell))
+
+
+def _height_grid(points: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(origin (2,) metres, top (a, b) highest point per cell or NaN, footprint (a, b) bool: the measured
+    cells closed over gaps of up to two cells, holes filled) of ``points`` (n, 3) on square cells of edge
+    ``cell``, two empty cells of margin on each side."""
+    from scipy import ndimage
+
+    origin = points[:, :2].min(axis=0) - 2 * cell
+    idx = np.floor((points[:, :2] - origin) / cell).astype(np.int64)
+    top = np.full(tuple(idx.max(axis=0) + 3), np.nan)
+    np.fmax.at(top, (idx[:, 0], idx[:, 1]), points[:, 2])
+    closed = ndimage.binary_closing(np.isfinite(top), structure=np.ones((3, 3), dtype=bool))
+    return origin, top, ndimage.binary_fill_holes(closed)
 
 
 def with_seat_blocks(solid: trimesh.Trimesh, seats: list, inset: float = 0.01) -> trimesh.Trimesh:

@@ -129,3 +129,17 @@ def test_seat_blocks_complete_a_seat_seen_as_a_strip_and_leave_a_whole_one(rng):
     front = completed.vertices[completed.vertices[:, 1] < -0.1]
     assert len(front) and np.max(front[:, 2]) == pytest.approx(0.44, abs=0.005)   # up to the seat, no higher
     assert with_seat_blocks(strip, []) is strip
+
+
+def test_mesh_from_points_coarsens_a_sparse_scan_instead_of_leaving_ridges(rng):
+    """A seat seen as scan lines 7 cm apart (3.5 cells of 2 cm): on 2 cm cells its solid is a row of ridges
+    (gaps wider than the closing bridges); coarser cells, each measured, make it whole."""
+    rows = [np.c_[rng.uniform(-0.22, 0.22, 60), np.full(60, y) + rng.normal(0, 0.002, 60),
+                  0.42 + rng.normal(0, 0.002, 60)] for y in np.arange(-0.22, 0.221, 0.07)]
+    seat = np.vstack(rows)
+    box = 0.44 * 0.44 * 0.42
+    ridged = mesh_from_points(seat, min_measured=0.0)   # 2 cm cells, whatever the density
+    whole = mesh_from_points(seat)
+    assert ridged.volume < 0.75 * box
+    assert 0.95 * box < whole.volume < 1.3 * box and whole.is_watertight
+    assert whole.bounds[1][2] == pytest.approx(0.42, abs=0.01)
