@@ -428,6 +428,11 @@ META_STAGES: tuple[Stage, ...] = (
           with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta3")),
           overrides={"zones": [1, 1, 1, 2, 3], "bump_penalty": BUMP_PENALTY}, args=_META_TUNE,
           select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
+    # the same with four times the penalty
+    Stage("meta-clear2", "meta", 600_000, "meta-clear2", init_from="meta-goal",
+          with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta3")),
+          overrides={"zones": [1, 1, 1, 2, 3], "bump_penalty": 4 * BUMP_PENALTY}, args=_META_TUNE,
+          select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
 )
 """The meta controller's curriculum: the paper's (Fig. 4: spawns in Zone 1, then Zones 1-2, then all three,
 each stage fine-tuned from the one before), from the paper's 57-d state; then ours: the rules cloned from
