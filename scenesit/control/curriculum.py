@@ -355,7 +355,7 @@ _META_TUNE = {**_META, "lr": 1e-4, "target_kl": 0.01, "critic_warmup": 30, "chec
 """PPO from the cloned rules: a fine-tuning rate, and the critic fitted first (the clone has none)."""
 
 _GOAL_STAND_INS = (*_GOAL_TURNS, ("sit", "sit-meta-goal"))
-"""The subtask policies the full model (``meta-goal``, shipped as ``meta``) trains and runs over."""
+"""The subtask policies meta-goal (the full model until meta-clear) trained over."""
 
 META_STAGES: tuple[Stage, ...] = (
     Stage("meta-zone1", "meta", 200_000, "meta-zone1", overrides={"zones": [1], "plan": False}, args=_META,
@@ -388,8 +388,9 @@ META_STAGES: tuple[Stage, ...] = (
           args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"}, {"setting": "far"})),
     # the full model over the goal turns and the sit trained where meta-planned hands over to them: each of the
     # three, better alone (turns after the walk 74.5 / 74.0 % against 36 / 42 %), seats fewer under a meta
-    # controller tuned to the chain's own (Easy 200 trials: meta 58.5 -> 42.0 %), so the meta learns them
-    Stage("meta-goal", "meta", 600_000, "meta", init_from="meta-planned3",
+    # controller tuned to the chain's own (Easy 200 trials: meta 58.5 -> 42.0 %), so the meta learns them (the full
+    # model, ``meta``, until meta-clear)
+    Stage("meta-goal", "meta", 600_000, "meta-goal", init_from="meta-planned3",
           with_policies=_GOAL_STAND_INS,
           overrides={"zones": [1, 1, 1, 2, 3]}, args=_META_TUNE, select=({"setting": "easy"}, {"setting": "hard"})),
     # on from the full model's pick over 64 chairs (seed 10) instead of the 12 every meta stage trained on (seed 0):
@@ -423,12 +424,16 @@ META_STAGES: tuple[Stage, ...] = (
           select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
     # the full model with the reward taken down for touching the seating object outside the sit
     # (``meta.BUMP_PENALTY``): on eq. 8 alone it cut round the chair close enough to trip on its legs in 36 % of
-    # Easy trials (the rule-timed chain on the planned legs 19 %), meta-goal's recipe over the subtasks it runs
-    Stage("meta-clear", "meta", 600_000, "meta-clear", init_from="meta-goal",
+    # Easy trials (the rule-timed chain on the planned legs 19 %), meta-goal's recipe over the subtasks it runs.
+    # Selection 74.6 -> 77.3 / 78.1 / 78.1 / 69.1 / 76.6 / 71.1 / 76.2 / 72.3 / 69.5 / 81.3 % (its last weights) in
+    # 600k decisions (0.9 h); they seat 72.4 % of 1,000 Easy trials (seed 2000; meta-goal 68.0 %, the same session),
+    # 71.7 % at seed 3000 and 74.2 % of 1,000 Hard (meta-goal 76.6 %): shipped as the full model, ``meta``
+    Stage("meta-clear", "meta", 600_000, "meta", init_from="meta-goal",
           with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta3")),
           overrides={"zones": [1, 1, 1, 2, 3], "bump_penalty": BUMP_PENALTY}, args=_META_TUNE,
           select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
-    # the same with four times the penalty
+    # the same with four times the penalty: selection 74.6 -> 75.8 / 74.6 / 75.0 / 76.6 % in its first 315k
+    # decisions (stopped there for meta-clear's evaluation; resumable)
     Stage("meta-clear2", "meta", 600_000, "meta-clear2", init_from="meta-goal",
           with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta3")),
           overrides={"zones": [1, 1, 1, 2, 3], "bump_penalty": 4 * BUMP_PENALTY}, args=_META_TUNE,
@@ -436,8 +441,9 @@ META_STAGES: tuple[Stage, ...] = (
 )
 """The meta controller's curriculum: the paper's (Fig. 4: spawns in Zone 1, then Zones 1-2, then all three,
 each stage fine-tuned from the one before), from the paper's 57-d state; then ours: the rules cloned from
-the 69-d planned state, PPO from there over all zones, on with half its episodes in Zone 1, and on with three
-fifths, which ships as ``meta``; then on with half the episodes from a room's distances (``meta-room``)."""
+the 69-d planned state, PPO from there over all zones, on with half its episodes in Zone 1, on with three
+fifths over the goal turns (``meta-goal``), and on with a penalty for touching the seating object outside the sit
+(``meta-clear``), which ships as ``meta``; then on with half the episodes from a room's distances (``meta-room``)."""
 
 BASELINE_STAGES: tuple[Stage, ...] = (
     Stage("holistic", "holistic", 4_000_000, "holistic", select=({"setting": "easy", "controller": "holistic"},)),
