@@ -219,7 +219,8 @@ meta policy over its stand-in turns and sit). Over the 20 easy and 20 hard rooms
 ``benchmarks.bench_populate`` it seated 42 of 93 and 29 of 76 people against ``meta-planned``'s 36 and 20 (71 of
 169 against 56, the same code); before seats got blocks under their hidden parts (``with_seat_blocks``) and
 backrests snapped to their furniture's frame, the two stood even (63 against 64 of 169) and ``meta-planned`` was
-the default."""
+the default. Since ``meta`` became ``meta-clear`` (a penalty for touching the seating object outside the sit) it
+seated 42 of 93 and 21 of 76 there (``meta-goal``, the full model before, 16 of 76 hard with the same code)."""
 SEATING_NOTE = ("controller 'hold-pose' is the scripted baseline: it holds the standing pose, so people stay "
                 "where they spawn and nobody sits; seating comes with the learned controller (scenesit.control)")
 
