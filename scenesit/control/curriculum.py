@@ -432,8 +432,8 @@ META_STAGES: tuple[Stage, ...] = (
           with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta3")),
           overrides={"zones": [1, 1, 1, 2, 3], "bump_penalty": BUMP_PENALTY}, args=_META_TUNE,
           select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
-    # the same with four times the penalty: selection 74.6 -> 75.8 / 74.6 / 75.0 / 76.6 % in its first 315k
-    # decisions (stopped there for meta-clear's evaluation; resumable)
+    # the same with four times the penalty: selection 74.6 -> 75.8 / 74.6 / 75.0 / 76.6 / 78.9 / 75.4 / 77.0 % in its
+    # first 441k decisions (resumable)
     Stage("meta-clear2", "meta", 600_000, "meta-clear2", init_from="meta-goal",
           with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta3")),
           overrides={"zones": [1, 1, 1, 2, 3], "bump_penalty": 4 * BUMP_PENALTY}, args=_META_TUNE,
