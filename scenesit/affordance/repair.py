@@ -31,10 +31,12 @@ _OVERLAP = 1e-4
 """Metres by which neighbouring voxel boxes overlap, so that their union fuses them (exactly
 touching boxes stay apart, and slivers much thinner than this upset CoACD)."""
 MIN_MEASURED = 0.75
-"""``mesh_from_points`` coarsens its cells until at least this share of the footprint's cells holds a point: a real chair scanned as 547 points (ScanNet scene0451_01,
-instance 43) had points in 59 % of its 2 cm cells, and the filled gaps made its seat a field of spikes on which
-the seat was found on the arm, 0.57 m high; at 3 cm (85 % measured) it is found at 0.39 m."""
+"""``mesh_from_points`` coarsens its cells until at least this share of the footprint's cells holds a point:
+a real chair scanned as 547 points (ScanNet scene0451_01, instance 43) had points in 59 % of its 2 cm cells,
+and the filled gaps made its seat a field of spikes on which the seat was found on the arm, 0.57 m high; at
+3 cm (85 % measured) it is found at 0.39 m."""
 _MAX_COARSENING = 4.0
+"""The coarsest cell ``mesh_from_points`` grows to for a sparse object, in multiples of ``voxel``."""
 
 
 def repair_mesh(mesh: trimesh.Trimesh) -> trimesh.Trimesh:

@@ -356,6 +356,8 @@ _META_TUNE = {**_META, "lr": 1e-4, "target_kl": 0.01, "critic_warmup": 30, "chec
 
 _GOAL_STAND_INS = (*_GOAL_TURNS, ("sit", "sit-meta-goal"))
 """The subtask policies meta-goal (the full model until meta-clear) trained over."""
+_FULL_STAND_INS = (*_GOAL_TURNS, ("sit", "sit-meta3"))
+"""The subtask policies the full model (``meta-clear``, shipped as ``meta``) trains and runs over: the goal turns, ``sit-meta3``."""
 
 META_STAGES: tuple[Stage, ...] = (
     Stage("meta-zone1", "meta", 200_000, "meta-zone1", overrides={"zones": [1], "plan": False}, args=_META,
@@ -407,7 +409,7 @@ META_STAGES: tuple[Stage, ...] = (
     # batch (256 worlds x 16 decisions), a third of the rate, the critic fitted first, 128 + 128 selection trials:
     # selection 77.3 -> 71.9 / 71.5 / 68.8 % in 332k decisions (none above its start, like meta-chairs); stopped there
     Stage("meta-goal2", "meta", 600_000, "meta-goal2", init_from="meta-goal",
-          with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta3")),
+          with_policies=_FULL_STAND_INS,
           overrides={"zones": [1, 1, 1, 2, 3]},
           args={**_META_TUNE, "n_envs": 256, "lr": 3e-5, "critic_warmup": 15, "checkpoint_minutes": 10.0},
           select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
@@ -418,8 +420,7 @@ META_STAGES: tuple[Stage, ...] = (
     # Its 136k pick seated 60.9 % of 1,000 Easy trials (seed 2000; the full model 64.7 %), though its 100k weights
     # 68.0 % of 256 (60.9 %); not shipped (training/meta-sym/ keeps its pick, log and curve)
     Stage("meta-sym", "meta", 600_000, "meta-sym", init_from="meta-goal",
-          with_policies=(("walk", "walk-sym"), ("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"),
-                         ("sit", "sit-meta3")),
+          with_policies=(("walk", "walk-sym"), *_FULL_STAND_INS),
           overrides={"zones": [1, 1, 1, 2, 3]}, args=_META_TUNE,
           select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
     # the full model with the reward taken down for touching the seating object outside the sit
@@ -429,13 +430,13 @@ META_STAGES: tuple[Stage, ...] = (
     # 600k decisions (0.9 h); they seat 72.4 % of 1,000 Easy trials (seed 2000; meta-goal 68.0 %, the same session),
     # 71.7 % at seed 3000 and 74.2 % of 1,000 Hard (meta-goal 76.6 %): shipped as the full model, ``meta``
     Stage("meta-clear", "meta", 600_000, "meta", init_from="meta-goal",
-          with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta3")),
+          with_policies=_FULL_STAND_INS,
           overrides={"zones": [1, 1, 1, 2, 3], "bump_penalty": BUMP_PENALTY}, args=_META_TUNE,
           select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
     # the same with four times the penalty: selection 74.6 -> 75.8 / 74.6 / 75.0 / 76.6 / 78.9 / 75.4 / 77.0 % in its
     # first 441k decisions (resumable)
     Stage("meta-clear2", "meta", 600_000, "meta-clear2", init_from="meta-goal",
-          with_policies=(("left-turn", "left-turn-goal"), ("right-turn", "right-turn-goal"), ("sit", "sit-meta3")),
+          with_policies=_FULL_STAND_INS,
           overrides={"zones": [1, 1, 1, 2, 3], "bump_penalty": 4 * BUMP_PENALTY}, args=_META_TUNE,
           select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
 )
