@@ -355,9 +355,9 @@ _META_TUNE = {**_META, "lr": 1e-4, "target_kl": 0.01, "critic_warmup": 30, "chec
 """PPO from the cloned rules: a fine-tuning rate, and the critic fitted first (the clone has none)."""
 
 _GOAL_STAND_INS = (*_GOAL_TURNS, ("sit", "sit-meta-goal"))
-"""The subtask policies meta-goal (the full model until meta-clear) trained over."""
+"""The subtask policies meta-goal (the full model before meta-clear) trained over."""
 _FULL_STAND_INS = (*_GOAL_TURNS, ("sit", "sit-meta3"))
-"""The subtask policies the full model (``meta-clear``, shipped as ``meta``) trains and runs over: the goal turns, ``sit-meta3``."""
+"""The subtask policies the full model (``meta-clear2``, shipped as ``meta``) trains and runs over: the goal turns, ``sit-meta3``."""
 
 META_STAGES: tuple[Stage, ...] = (
     Stage("meta-zone1", "meta", 200_000, "meta-zone1", overrides={"zones": [1], "plan": False}, args=_META,
@@ -428,23 +428,32 @@ META_STAGES: tuple[Stage, ...] = (
     # Easy trials (the rule-timed chain on the planned legs 19 %), meta-goal's recipe over the subtasks it runs.
     # Selection 74.6 -> 77.3 / 78.1 / 78.1 / 69.1 / 76.6 / 71.1 / 76.2 / 72.3 / 69.5 / 81.3 % (its last weights) in
     # 600k decisions (0.9 h); they seat 72.4 % of 1,000 Easy trials (seed 2000; meta-goal 68.0 %, the same session),
-    # 71.7 % at seed 3000 and 74.2 % of 1,000 Hard (meta-goal 76.6 %): shipped as the full model, ``meta``
-    Stage("meta-clear", "meta", 600_000, "meta", init_from="meta-goal",
+    # 71.7 % at seed 3000 and 74.2 % of 1,000 Hard (meta-goal 76.6 %): shipped as the full model, ``meta``, until
+    # meta-clear2 (since: as ``meta-clear``)
+    Stage("meta-clear", "meta", 600_000, "meta-clear", init_from="meta-goal",
           with_policies=_FULL_STAND_INS,
           overrides={"zones": [1, 1, 1, 2, 3], "bump_penalty": BUMP_PENALTY}, args=_META_TUNE,
           select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
-    # the same with four times the penalty: selection 74.6 -> 75.8 / 74.6 / 75.0 / 76.6 / 78.9 / 75.4 / 77.0 % in its
-    # first 441k decisions (resumable)
-    Stage("meta-clear2", "meta", 600_000, "meta-clear2", init_from="meta-goal",
+    # the same with four times the penalty: selection 74.6 -> 75.8 / 74.6 / 75.0 / 76.6 / 78.9 / 75.4 / 77.0 / 82.0
+    # (494k) / 77.3 / 76.6 % in 600k decisions (0.9 h); its 494k pick seats 76.8 % of 1,000 Easy trials (seed 2000;
+    # meta-clear 72.4 %) touching the chair in 16.0 % (32.0 %), and 75.1 % of 1,000 Hard (74.2 %): shipped as the
+    # full model, ``meta``
+    Stage("meta-clear2", "meta", 600_000, "meta", init_from="meta-goal",
           with_policies=_FULL_STAND_INS,
           overrides={"zones": [1, 1, 1, 2, 3], "bump_penalty": 4 * BUMP_PENALTY}, args=_META_TUNE,
+          select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
+    # on from meta-clear2's pick with twice its penalty again (eight times ``BUMP_PENALTY``): from 0.5 to 2.0 the
+    # full model's Easy score rose 72.4 -> 76.8 % and its touches fell 32 -> 16 %
+    Stage("meta-clear3", "meta", 600_000, "meta-clear3", init_from="meta-clear2",
+          with_policies=_FULL_STAND_INS,
+          overrides={"zones": [1, 1, 1, 2, 3], "bump_penalty": 8 * BUMP_PENALTY}, args=_META_TUNE,
           select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
 )
 """The meta controller's curriculum: the paper's (Fig. 4: spawns in Zone 1, then Zones 1-2, then all three,
 each stage fine-tuned from the one before), from the paper's 57-d state; then ours: the rules cloned from
 the 69-d planned state, PPO from there over all zones, on with half its episodes in Zone 1, on with three
 fifths over the goal turns (``meta-goal``), and on with a penalty for touching the seating object outside the sit
-(``meta-clear``), which ships as ``meta``; then on with half the episodes from a room's distances (``meta-room``)."""
+(``meta-clear``; four times that, ``meta-clear2``, ships as ``meta``); then on with half the episodes from a room's distances (``meta-room``)."""
 
 BASELINE_STAGES: tuple[Stage, ...] = (
     Stage("holistic", "holistic", 4_000_000, "holistic", select=({"setting": "easy", "controller": "holistic"},)),

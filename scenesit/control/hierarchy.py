@@ -121,13 +121,16 @@ class HierarchicalController:
             ``sit_reach`` too).
         sit_reach: metres: one chosen with the seat further than this behind where the sit clip starts
             becomes a step back (``SIT_REACH``).
+        commit_turns: a learned meta's turn chosen against the turn still playing keeps the one playing.
+            Facing a seat's back, the full model switched turns at every decision (a generated room's stool:
+            24 switches in 12 s, each restarting a clip from its first frame) and never turned round.
     """
 
     def __init__(self, meta: str | Policy = "scripted", policies: dict[str, Policy] | None = None,
                  stop: bool = False, step_back: bool = False, sit_facing_tol: float | None = SIT_FACING_TOL,
-                 sit_reach: float = SIT_REACH) -> None:
+                 sit_reach: float = SIT_REACH, commit_turns: bool = True) -> None:
         self.name = meta if isinstance(meta, str) else "meta"
-        self.sit_facing_tol, self.sit_reach = sit_facing_tol, sit_reach
+        self.sit_facing_tol, self.sit_reach, self.commit_turns = sit_facing_tol, sit_reach, commit_turns
         self._meta = None if meta == "scripted" else (load_policy(meta) if isinstance(meta, str) else meta)
         self._stop, self._step_back = stop, step_back
         # a meta policy trained over stand-in subtask policies runs them (policies given here still win)
@@ -227,7 +230,7 @@ class HierarchicalController:
             k, x, y = self._meta.act(obs[:self._meta.net.obs_size])[0]
             name = META_SUBTASKS[int(np.clip(round(k), 0, len(META_SUBTASKS) - 1))]
             self._target = root[:2] + to_heading(np.array([[x, y, 0.0]]), np.array([-yaw]))[0, :2]  # heading -> world
-            guarded = self._sit_guard(name, root[:2], yaw, seat_yaw)
+            guarded = self._guard(name, root[:2], yaw, seat_yaw, clock < steps - 1)
             replay = guarded != name and guarded == self._subtask and clock >= steps - 1
             name = guarded
         if name != self._subtask or replay:
@@ -235,11 +238,14 @@ class HierarchicalController:
             self.history.append(name)
             self._driver(name).restart()
 
-    def _sit_guard(self, name: str, pos: np.ndarray, yaw: float, seat_yaw: float) -> str:
-        """The learned meta's choice, with a sit begun where it cannot reach the seat made what gets it there:
-        facing more than ``sit_facing_tol`` off the seat's forward direction, the turn toward it (the rules'
-        ``approach.FACING_TOL`` does the same); the seat more than ``sit_reach`` further behind than the sit
-        clip's start, a step back (the rules' ``approach.BACK_TRIGGER``)."""
+    def _guard(self, name: str, pos: np.ndarray, yaw: float, seat_yaw: float, playing: bool) -> str:
+        """The learned meta's choice, with a turn chosen against the turn still playing (``playing``: its clip
+        has not ended) kept as it was (``commit_turns``), and a sit begun where it cannot reach the seat made
+        what gets it there: facing more than ``sit_facing_tol`` off the seat's forward direction, the turn
+        toward it (the rules' ``approach.FACING_TOL`` does the same); the seat more than ``sit_reach`` further
+        behind than the sit clip's start, a step back (the rules' ``approach.BACK_TRIGGER``)."""
+        if self.commit_turns and playing and {name, self._subtask} == {"left-turn", "right-turn"}:
+            return self._subtask
         if name != "sit" or self._subtask == "sit" or self.sit_facing_tol is None:
             return name
         diff = float(angle_diff(seat_yaw, yaw))

@@ -168,6 +168,37 @@ def test_learned_meta_picks_the_subtask_and_a_heading_frame_target() -> None:
     env.close()
 
 
+def test_a_turn_chosen_against_the_turn_playing_waits_for_its_clip_to_end() -> None:
+    """A learned meta switching from right turn to left turn mid-clip keeps the right turn until its clip has
+    played (``commit_turns``; off: the switch as made), then takes the left turn."""
+    from scenesit.control.hierarchy import HierarchicalController
+    from scenesit.sim.humanoid import standing_qpos
+    world, seat = _stool()
+    env = VecEnv(Sit, 1, worlds=[world], seed=2)
+    env.reset()
+    d = env.batch.datas[0]
+    subtasks = {n: _policy(n) for n in _SIZES}
+    for commit, want in ((True, ["right-turn"]), (False, ["right-turn", "left-turn"])):
+        env.batch.set_state(0, standing_qpos(1.5, 0.0, math.pi), np.zeros(27))
+        ctrl = HierarchicalController(_meta_policy(2, (0.0, 0.0)), subtasks, commit_turns=commit)
+        ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
+        ctrl._meta = _meta_policy(1, (0.0, 0.0))             # from now on the meta wants the left turn
+        for _ in range(31):                                  # past the next decision, within the turn's clip
+            ctrl.act(world.model, d, world.idx)
+        assert ctrl.history == want, commit
+    env.batch.set_state(0, standing_qpos(1.5, 0.0, math.pi), np.zeros(27))
+    ctrl = HierarchicalController(_meta_policy(2, (0.0, 0.0)), subtasks)
+    ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
+    ctrl._meta = _meta_policy(1, (0.0, 0.0))
+    turn = next(iter(ctrl.drivers.values()))
+    for _ in range(600):
+        if ctrl.history != ["right-turn"]:
+            break
+        ctrl.act(world.model, d, world.idx)
+    assert ctrl.history == ["right-turn", "left-turn"] and turn.t >= turn.ref.n_steps - 1   # once it played out
+    env.close()
+
+
 def test_a_sit_chosen_facing_away_from_the_seat_becomes_the_turn_toward_it() -> None:
     from scenesit.control.hierarchy import SIT_FACING_TOL, HierarchicalController
     from scenesit.sim.humanoid import standing_qpos
