@@ -220,7 +220,8 @@ meta policy over its stand-in turns and sit). Over the 20 easy and 20 hard rooms
 169 against 56, the same code); before seats got blocks under their hidden parts (``with_seat_blocks``) and
 backrests snapped to their furniture's frame, the two stood even (63 against 64 of 169) and ``meta-planned`` was
 the default. Since ``meta`` became ``meta-clear`` (a penalty for touching the seating object outside the sit) it
-seated 42 of 93 and 21 of 76 there (``meta-goal``, the full model before, 16 of 76 hard with the same code)."""
+seated 42 of 93 and 21 of 76 there (``meta-goal``, the full model before, 16 of 76 hard with the same code); as
+``meta-clear2`` (four times the penalty) 40 of 93 and 25 of 76."""
 SEATING_NOTE = ("controller 'hold-pose' is the scripted baseline: it holds the standing pose, so people stay "
                 "where they spawn and nobody sits; seating comes with the learned controller (scenesit.control)")
 
@@ -244,8 +245,8 @@ def populate_room(room: str | os.PathLike | None = None, out: str | os.PathLike 
         force: replace an existing ``out``.
         cap_humans: more people than seats are capped to the seats instead of refused.
         controller: controller name (``populate.controller.controller_names()``; default ``ROOM_CONTROLLER``,
-            the learned hierarchy over the shipped subtask policies, ``control.hierarchy.LearnedHierarchy``: in
-            20 generated rooms it seated 45 of 118 people, the full model ``meta`` 34).
+            the learned hierarchy with the full model ``meta`` over its subtask policies,
+            ``control.hierarchy.LearnedHierarchy``; its figures: ``ROOM_CONTROLLER``).
         duration_s: simulated seconds each person has from setting off (people bound for neighbouring seats
             take turns: ``populate.turns``); the run ends once everybody is seated,
             fallen or out of time.

@@ -123,7 +123,8 @@ class HierarchicalController:
             becomes a step back (``SIT_REACH``).
         commit_turns: a learned meta's turn chosen against the turn still playing keeps the one playing.
             Facing a seat's back, the full model switched turns at every decision (a generated room's stool:
-            24 switches in 12 s, each restarting a clip from its first frame) and never turned round.
+            24 switches in 12 s, each restarting a clip from its first frame) and never turned round. Over the
+            20 easy rooms of ``benchmarks.bench_populate`` 40 of 93 people sat with it, 38 without (within spread).
     """
 
     def __init__(self, meta: str | Policy = "scripted", policies: dict[str, Policy] | None = None,
