@@ -221,7 +221,8 @@ meta policy over its stand-in turns and sit). Over the 20 easy and 20 hard rooms
 backrests snapped to their furniture's frame, the two stood even (63 against 64 of 169) and ``meta-planned`` was
 the default. Since ``meta`` became ``meta-clear`` (a penalty for touching the seating object outside the sit) it
 seated 42 of 93 and 21 of 76 there (``meta-goal``, the full model before, 16 of 76 hard with the same code); as
-``meta-clear2`` (four times the penalty) 40 of 93 and 25 of 76."""
+``meta-clear2`` (four times the penalty) 40 of 93 and 25 of 76, and 47 of 93 and 28 of 76 once the hierarchy let
+the step backs and turns it starts play out (``HierarchicalController(finish_clips=True)``)."""
 SEATING_NOTE = ("controller 'hold-pose' is the scripted baseline: it holds the standing pose, so people stay "
                 "where they spawn and nobody sits; seating comes with the learned controller (scenesit.control)")
 

@@ -121,17 +121,22 @@ class HierarchicalController:
             ``sit_reach`` too).
         sit_reach: metres: one chosen with the seat further than this behind where the sit clip starts
             becomes a step back (``SIT_REACH``).
-        commit_turns: a learned meta's turn chosen against the turn still playing keeps the one playing.
-            Facing a seat's back, the full model switched turns at every decision (a generated room's stool:
-            24 switches in 12 s, each restarting a clip from its first frame) and never turned round. Over the
-            20 easy rooms of ``benchmarks.bench_populate`` 40 of 93 people sat with it, 38 without (within spread).
+        finish_clips: the step backs and turns the hierarchy starts play out: a learned meta's choice made
+            while a step back (only ever the guard's) plays, or its turn chosen against the turn still playing,
+            keeps the clip playing. Facing a seat's back, the full model switched turns at every decision (a
+            generated room's stool: 24 switches in 12 s, each restarting a clip from its first frame) and never
+            turned round; in the real room a bench place's sit became a step back 11 times, each cut off after
+            one decision by the meta's turn, 1.0 m in front of the seat. Over the rooms of
+            ``benchmarks.bench_populate`` (3-6 seats) 47 of 93 easy and 28 of 76 hard people sat with the rule,
+            40 and 25 with its turns' part alone, 38 of 93 easy with neither; the real room (seeds 0-2) 6 of 9,
+            3 of 9 with the turns' part.
     """
 
     def __init__(self, meta: str | Policy = "scripted", policies: dict[str, Policy] | None = None,
                  stop: bool = False, step_back: bool = False, sit_facing_tol: float | None = SIT_FACING_TOL,
-                 sit_reach: float = SIT_REACH, commit_turns: bool = True) -> None:
+                 sit_reach: float = SIT_REACH, finish_clips: bool = True) -> None:
         self.name = meta if isinstance(meta, str) else "meta"
-        self.sit_facing_tol, self.sit_reach, self.commit_turns = sit_facing_tol, sit_reach, commit_turns
+        self.sit_facing_tol, self.sit_reach, self.finish_clips = sit_facing_tol, sit_reach, finish_clips
         self._meta = None if meta == "scripted" else (load_policy(meta) if isinstance(meta, str) else meta)
         self._stop, self._step_back = stop, step_back
         # a meta policy trained over stand-in subtask policies runs them (policies given here still win)
@@ -240,12 +245,14 @@ class HierarchicalController:
             self._driver(name).restart()
 
     def _guard(self, name: str, pos: np.ndarray, yaw: float, seat_yaw: float, playing: bool) -> str:
-        """The learned meta's choice, with a turn chosen against the turn still playing (``playing``: its clip
-        has not ended) kept as it was (``commit_turns``), and a sit begun where it cannot reach the seat made
-        what gets it there: facing more than ``sit_facing_tol`` off the seat's forward direction, the turn
-        toward it (the rules' ``approach.FACING_TOL`` does the same); the seat more than ``sit_reach`` further
-        behind than the sit clip's start, a step back (the rules' ``approach.BACK_TRIGGER``)."""
-        if self.commit_turns and playing and {name, self._subtask} == {"left-turn", "right-turn"}:
+        """The learned meta's choice, with any choice made while a step back plays, or a turn chosen against the
+        turn still playing (``playing``: its clip has not ended), kept as it was (``finish_clips``), and a sit
+        begun where it cannot reach the seat made what gets it there: facing more than ``sit_facing_tol`` off
+        the seat's forward direction, the turn toward it (the rules' ``approach.FACING_TOL`` does the same); the
+        seat more than ``sit_reach`` further behind than the sit clip's start, a step back (the rules'
+        ``approach.BACK_TRIGGER``)."""
+        if self.finish_clips and playing and (self._subtask == "step-back"
+                                              or {name, self._subtask} == {"left-turn", "right-turn"}):
             return self._subtask
         if name != "sit" or self._subtask == "sit" or self.sit_facing_tol is None:
             return name

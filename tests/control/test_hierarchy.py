@@ -170,7 +170,7 @@ def test_learned_meta_picks_the_subtask_and_a_heading_frame_target() -> None:
 
 def test_a_turn_chosen_against_the_turn_playing_waits_for_its_clip_to_end() -> None:
     """A learned meta switching from right turn to left turn mid-clip keeps the right turn until its clip has
-    played (``commit_turns``; off: the switch as made), then takes the left turn."""
+    played (``finish_clips``; off: the switch as made), then takes the left turn."""
     from scenesit.control.hierarchy import HierarchicalController
     from scenesit.sim.humanoid import standing_qpos
     world, seat = _stool()
@@ -180,7 +180,7 @@ def test_a_turn_chosen_against_the_turn_playing_waits_for_its_clip_to_end() -> N
     subtasks = {n: _policy(n) for n in _SIZES}
     for commit, want in ((True, ["right-turn"]), (False, ["right-turn", "left-turn"])):
         env.batch.set_state(0, standing_qpos(1.5, 0.0, math.pi), np.zeros(27))
-        ctrl = HierarchicalController(_meta_policy(2, (0.0, 0.0)), subtasks, commit_turns=commit)
+        ctrl = HierarchicalController(_meta_policy(2, (0.0, 0.0)), subtasks, finish_clips=commit)
         ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
         ctrl._meta = _meta_policy(1, (0.0, 0.0))             # from now on the meta wants the left turn
         for _ in range(31):                                  # past the next decision, within the turn's clip
@@ -249,6 +249,29 @@ def test_a_sit_chosen_short_of_the_seat_becomes_a_step_back() -> None:
         ctrl = HierarchicalController(_meta_policy(3, (0.0, 0.0)), subtasks, sit_facing_tol=tol)
         ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
         assert ctrl.subtask == want, x
+    env.close()
+
+
+def test_a_step_back_the_guard_starts_plays_out_whatever_the_meta_chooses() -> None:
+    """The guard's step back (a sit chosen short of the seat) is not cut off by the meta's next choice until its
+    clip has played (``finish_clips``; off: the meta's turn at the next decision)."""
+    from scenesit.control.hierarchy import SIT_REACH, HierarchicalController
+    from scenesit.control.tasks.sit import start_distance
+    from scenesit.sim.humanoid import standing_qpos
+    world, seat = _stool()                                   # the seat faces +X, centre at the origin
+    env = VecEnv(Sit, 1, worlds=[world], seed=2)
+    env.reset()
+    d = env.batch.datas[0]
+    subtasks = {n: _policy(n) for n in _SIZES}
+    x = start_distance(float(seat.size[1])) + SIT_REACH + 0.3
+    for finish, want in ((True, ["step-back"]), (False, ["step-back", "left-turn"])):
+        env.batch.set_state(0, standing_qpos(x, 0.0, 0.0), np.zeros(27))
+        ctrl = HierarchicalController(_meta_policy(3, (0.0, 0.0)), subtasks, finish_clips=finish)
+        ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
+        ctrl._meta = _meta_policy(1, (0.0, 0.0))             # from now on the meta wants the left turn
+        for _ in range(31):
+            ctrl.act(world.model, d, world.idx)
+        assert ctrl.history == want, finish
     env.close()
 
 
