@@ -444,7 +444,8 @@ META_STAGES: tuple[Stage, ...] = (
           select=({"setting": "easy"}, {"setting": "hard"}), select_trials=128),
     # on from meta-clear2's pick with twice its penalty again (eight times ``BUMP_PENALTY``): from 0.5 to 2.0 the
     # full model's Easy score rose 72.4 -> 76.8 % and its touches fell 32 -> 16 %. Selection 82.0 (its start) ->
-    # 75.4 / 76.2 / 75.4 / 75.4 % in its first 196k decisions (stopped there for the benchmarks; resumable)
+    # 75.4 / 76.2 / 75.4 / 75.4 / 77.3 / 80.1 / 76.6 / 77.7 / 76.2 / 76.6 / 75.8 % in 600k decisions (0.9 h): never
+    # above its start, so not shipped (its best.pt is meta-clear2's pick)
     Stage("meta-clear3", "meta", 600_000, "meta-clear3", init_from="meta-clear2",
           with_policies=_FULL_STAND_INS,
           overrides={"zones": [1, 1, 1, 2, 3], "bump_penalty": 8 * BUMP_PENALTY}, args=_META_TUNE,
