@@ -236,8 +236,9 @@ class HierarchicalController:
             k, x, y = self._meta.act(obs[:self._meta.net.obs_size])[0]
             name = META_SUBTASKS[int(np.clip(round(k), 0, len(META_SUBTASKS) - 1))]
             self._target = root[:2] + to_heading(np.array([[x, y, 0.0]]), np.array([-yaw]))[0, :2]  # heading -> world
-            guarded = self._guard(name, root[:2], yaw, seat_yaw, clock < steps - 1)
-            replay = guarded != name and guarded == self._subtask and clock >= steps - 1
+            playing = clock < steps - 1
+            guarded = self._guard(name, root[:2], yaw, seat_yaw, playing)
+            replay = guarded != name and guarded == self._subtask and not playing
             name = guarded
         if name != self._subtask or replay:
             self._subtask = name

@@ -178,14 +178,14 @@ def test_a_turn_chosen_against_the_turn_playing_waits_for_its_clip_to_end() -> N
     env.reset()
     d = env.batch.datas[0]
     subtasks = {n: _policy(n) for n in _SIZES}
-    for commit, want in ((True, ["right-turn"]), (False, ["right-turn", "left-turn"])):
+    for finish, want in ((True, ["right-turn"]), (False, ["right-turn", "left-turn"])):
         env.batch.set_state(0, standing_qpos(1.5, 0.0, math.pi), np.zeros(27))
-        ctrl = HierarchicalController(_meta_policy(2, (0.0, 0.0)), subtasks, finish_clips=commit)
+        ctrl = HierarchicalController(_meta_policy(2, (0.0, 0.0)), subtasks, finish_clips=finish)
         ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
         ctrl._meta = _meta_policy(1, (0.0, 0.0))             # from now on the meta wants the left turn
         for _ in range(31):                                  # past the next decision, within the turn's clip
             ctrl.act(world.model, d, world.idx)
-        assert ctrl.history == want, commit
+        assert ctrl.history == want, finish
     env.batch.set_state(0, standing_qpos(1.5, 0.0, math.pi), np.zeros(27))
     ctrl = HierarchicalController(_meta_policy(2, (0.0, 0.0)), subtasks)
     ctrl.reset(world.model, d, world.idx, seat, np.zeros((0, 2)))
